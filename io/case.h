@@ -27,6 +27,30 @@ struct FluidBlock {
   Vec3d velocity{0, 0, 0};           // initial velocity, m/s
 };
 
+// One keyframe of a magnet's motion ([[magnet.key]]): absolute time and the values it sets.
+// A value the key leaves out holds the magnet's own (the [[magnet]] table's) value.
+struct MagnetKey {
+  double t = 0;                   // s
+  std::optional<Vec3d> position;  // m
+  std::optional<Vec3d> moment;    // A m^2 (dipole)
+  std::optional<Vec3d> magnetization;  // A/m (bar)
+  std::optional<Vec3d> field;     // A/m (uniform)
+};
+
+// An external magnet ([[magnet]]). Fields of all magnets add.
+struct MagnetSpec {
+  enum class Kind { Dipole, Bar, Uniform } kind = Kind::Dipole;
+  std::string name;             // optional label (output, messages)
+  Vec3d position{0, 0, 0};      // m: dipole centre / bar centre
+  Vec3d moment{0, 0, 1};        // A m^2, dipole; its direction is the magnet's axis
+  double radius = 0;            // m, dipole body (a sphere); 0 = a point dipole, no body
+  Vec3d size{0, 0, 0};          // m, bar edge lengths along its local x, y, z
+  Vec3d magnetization{0, 0, 0};  // A/m, bar, world frame
+  Vec3d axis{0, 0, 1};          // bar's local z axis (world frame); default: along magnetization
+  Vec3d field{0, 0, 0};         // A/m, uniform
+  std::vector<MagnetKey> keys;  // strictly increasing t
+};
+
 struct Case {
   std::string name;
   std::string source_path;  // file it came from ("<embedded>" for the built-in default)
@@ -68,6 +92,29 @@ struct Case {
     double artificial_viscosity = 0.02;  // Monaghan alpha (dimensionless)
     double max_density_error = 0.01;     // relative; sets c = v_ref/sqrt(this) (Becker & Teschner)
   } sph;
+
+  std::vector<MagnetSpec> magnets;  // [[magnet]]; none builds no magnetic stage
+
+  struct Magnetics {
+    double susceptibility = 1.0;       // chi (dimensionless), linear M = chi H
+    std::string law = "linear";        // "linear" | "langevin"
+    double saturation = 0;             // A/m, Ms of the Langevin law (required with it)
+    std::string solver = "cg";         // "none" | "jacobi" | "cg" | "gauss-seidel"
+    double tolerance = 1e-4;           // relative residual of the magnetization solve
+    int max_iterations = 200;          // per solve
+    int update_every = 1;              // steps between solves (warm-started)
+    std::string field_method = "all_pairs";  // "all_pairs" (a tree method is issue 6)
+  } magnetics;
+
+  struct FieldLines {
+    bool enabled = false;               // true when [fieldlines] is present (and magnets exist)
+    std::vector<Vec3d> seeds;           // explicit seed points, m; empty = automatic
+    int count = 24;                     // automatic seeds per magnet
+    double length = 0;                  // m, max length per direction; 0 = 4x the bounds diagonal
+    std::optional<std::array<Vec3d, 2>> bounds;  // stop box; default: domain + magnets, grown
+    double fps = 0;                     // frames per second of fieldlines.pvd; 0 = output.fps
+    std::array<int, 3> grid{0, 0, 0};   // > 0: also sample H on this grid (field.pvd of .vti)
+  } fieldlines;
 };
 
 // Loads, applies `overrides` ("key=value", TOML value syntax, arrays of tables by index:

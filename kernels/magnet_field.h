@@ -22,6 +22,16 @@ struct DipoleMagnet {
   float radius = 0;        // body radius, m
 };
 
+// Uniformly magnetized cuboid (a bar magnet). Its edges lie along the orthonormal local axes
+// ex, ey, ez (ez is the case file's `axis`); `half` holds the half edge lengths along them.
+// Field and Jacobian: kernels/magnet_bar.h.
+struct BarMagnet {
+  Vec3 center{0, 0, 0};         // m
+  Vec3 half{0, 0, 0};           // m, half edge lengths along ex, ey, ez
+  Vec3 ex{1, 0, 0}, ey{0, 1, 0}, ez{0, 0, 1};
+  Vec3 magnetization{0, 0, 0};  // A/m, world frame
+};
+
 constexpr float kInvFourPi = 0.0795774715f;  // 1 / (4 pi)
 
 // H (A/m) at x.
