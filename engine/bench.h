@@ -12,8 +12,10 @@ struct BenchOptions {
   int steps = 50;
   int warmup = 10;
   std::string kernel = "cubic";
+  bool magnetics = false;  // time the all-pairs sweeps and a solve instead of the dam break
 };
 
 int run_bench(const BenchOptions& o);
+int run_bench_magnetics(const BenchOptions& o);
 
 }  // namespace ferro

@@ -41,13 +41,16 @@ int main(int argc, char** argv) {
   run->add_flag("--quiet", ro.quiet, "no progress output");
 
   BenchOptions bo;
-  CLI::App* bench = app.add_subcommand("bench", "Time the fluid-only dam break");
+  CLI::App* bench =
+      app.add_subcommand("bench", "Time the dam break (or, with --magnetics, the dipole sweeps)");
   bench->add_option("--backend", bo.backend, "cpu or cuda (default: both when available)");
   bench->add_option("--particles", bo.particles, "fluid particle counts")->expected(1, -1);
   bench->add_option("--support", bo.support, "kernel support radius in spacings")->expected(1, -1);
   bench->add_option("--steps", bo.steps, "timed steps");
   bench->add_option("--warmup", bo.warmup, "untimed steps first");
   bench->add_option("--kernel", bo.kernel, "cubic or wendland");
+  bench->add_flag("--magnetics", bo.magnetics,
+                  "time the all-pairs dipole sweeps and a magnetization solve instead");
 
   try {
     app.parse(argc, argv);
@@ -66,7 +69,7 @@ int main(int argc, char** argv) {
       return kExitOk;
     }
     if (*run) return run_case(load(case_path, sets), ro);
-    if (*bench) return run_bench(bo);
+    if (*bench) return bo.magnetics ? run_bench_magnetics(bo) : run_bench(bo);
   } catch (const CaseError& e) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;

@@ -9,6 +9,7 @@
 #include <iostream>
 #include <stdexcept>
 
+#include "engine/fieldlines.h"
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
 #include "git_rev.h"  // FERRO_GIT_REV, written at build time
@@ -92,6 +93,30 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     stages.push_back(s);
   }
   j.set("stages", stages);
+  if (const MagneticsState* g = sim.magnetics()) {
+    Json m = Json::object();
+    m.set("solver", c.magnetics.solver);
+    m.set("law", c.magnetics.law);
+    m.set("susceptibility", c.magnetics.susceptibility);
+    m.set("tolerance", c.magnetics.tolerance);
+    m.set("field_method", g->solver.field_method().name());
+    m.set("magnets", static_cast<long long>(c.magnets.size()));
+    m.set("solves", g->solves);
+    m.set("total_iterations", g->total_iterations);
+    m.set("unconverged_solves", g->unconverged);
+    m.set("max_residual", g->max_residual);
+    // One entry per solve: the step it ran at, its iterations and final residual.
+    Json steps = Json::array(), its = Json::array(), res = Json::array();
+    for (const SolveRecord& r : g->history) {
+      steps.push_back(r.step);
+      its.push_back(static_cast<long long>(r.iterations));
+      res.push_back(r.residual);
+    }
+    m.set("solve_step", steps);
+    m.set("solve_iterations", its);
+    m.set("solve_residual", res);
+    j.set("magnetics", m);
+  }
   return j;
 }
 
@@ -140,6 +165,9 @@ int run_case(const Case& c, const RunOptions& opt) {
   } catch (const std::bad_alloc&) {
     std::cerr << "ferro: out of memory while creating the particles\n";
     return kExitError;
+  } catch (const std::runtime_error& e) {  // a setting this backend cannot run
+    std::cerr << "ferro: " << e.what() << "\n";
+    return kExitBadInput;
   }
 
   fs::create_directories(dir);
@@ -149,6 +177,23 @@ int run_case(const Case& c, const RunOptions& opt) {
   write_points((dir / ("boundary." + fmt)).string(), sim->boundary_cloud(), fmt);
   PvdSeries series(dir.string(), "particles", fmt);
   series.add(0.0, sim->fluid_cloud(c.output.fields));
+  // Field lines (and the sampled field grid) at their own rate, by default every frame.
+  std::unique_ptr<FieldLineTracer> tracer;
+  std::unique_ptr<PvdSeries> lines;
+  double lines_dt = 0, next_lines = 0;
+  auto write_lines = [&]() {
+    if (!tracer || sim->time() + 1e-12 < next_lines) return;
+    const MagneticsState& g = *sim->magnetics();
+    lines->add(sim->time(),
+               fieldline_cloud(tracer->trace(sim->exec(), g.now, sim->fluid_dipoles())));
+    next_lines += lines_dt;
+  };
+  if (c.fieldlines.enabled && sim->magnetics()) {
+    tracer = std::make_unique<FieldLineTracer>(c, sim->magnetics()->now);
+    lines = std::make_unique<PvdSeries>(dir.string(), "fieldlines", "vtp");
+    lines_dt = 1.0 / (c.fieldlines.fps > 0 ? c.fieldlines.fps : c.output.fps);
+    write_lines();
+  }
 
   const bool tty = isatty(STDERR_FILENO);
   double last_report = -1;
@@ -162,6 +207,7 @@ int run_case(const Case& c, const RunOptions& opt) {
       sim->step(t_frame);
       if (sim->time() >= t_frame) {
         series.add(sim->time(), sim->fluid_cloud(c.output.fields));
+        write_lines();
         write_json_file(json_path, run_record(c, *sim, "running", wall(), dir.string()));
         ++frame;
       }

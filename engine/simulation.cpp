@@ -57,6 +57,29 @@ float cohesion_internal_pressure(float gamma, float rho0, float H) {
 // Strength of the wall contact term relative to c^2 (kernels/wall_contact.h).
 constexpr double kWallContactKappa = 0.1;
 
+double magnetic_pressure_bound(const Case& c) {
+  const MagnetSystem sys(c.magnets);
+  std::vector<double> times{0.0};
+  for (const MagnetSpec& m : c.magnets)
+    for (const MagnetKey& k : m.keys) times.push_back(k.t);
+  const FluidSample fs = sample_fluid(c);
+  const size_t stride = std::max<size_t>(1, fs.x.size() / 20000);
+  double hmax = 0;
+  for (double t : times) {
+    const MagnetSet set = sys.at(t);
+    for (size_t i = 0; i < fs.x.size(); i += stride)
+      hmax = std::max(hmax, double(norm(external_field(set, fs.x[i]))));
+  }
+  const double chi = c.magnetics.susceptibility, mu0 = 4e-7 * 3.14159265358979;
+  if (c.magnetics.law != "langevin") return mu0 * chi * hmax * hmax / 2;
+  // int_0^H Ms L(3 chi h / Ms) dh = Ms^2/(3 chi) ln(sinh(xi)/xi), xi = 3 chi H / Ms.
+  const double Ms = c.magnetics.saturation, xi = 3 * chi * hmax / Ms;
+  const double lnsh = xi < 1e-4 ? xi * xi / 6
+                      : xi > 20 ? xi - std::log(2 * xi)
+                                : std::log(std::sinh(xi) / xi);
+  return mu0 * Ms * Ms / (3 * chi) * lnsh;
+}
+
 SimParams derive_params(const Case& c) {
   SimParams P;
   const double s = c.fluid.spacing;
@@ -98,6 +121,10 @@ SimParams derive_params(const Case& c) {
   if (P.surface_tension)
     v2 = std::max(
         v2, double(cohesion_internal_pressure(P.st.gamma, P.rho0, P.kernel.H)) / c.fluid.density);
+  // Magnetic pressure: the Kelvin force is balanced by a pressure rise of up to
+  // mu0 int_0^H M dh (ferrohydrostatics, Rosensweig 1985 Sec. 5.2), often far above rho g h
+  // near a magnet; c must hold that within the density error too.
+  if (!c.magnets.empty()) v2 = std::max(v2, magnetic_pressure_bound(c) / c.fluid.density);
   const double v_ref = std::max(std::sqrt(v2), 1e-2);
   P.c = float(c.sph.speed_of_sound > 0 ? c.sph.speed_of_sound
                                        : v_ref / std::sqrt(c.sph.max_density_error));
@@ -122,6 +149,23 @@ SimParams derive_params(const Case& c) {
 
   P.cfl = float(c.time.cfl);
   P.dt_max = float(c.time.dt_max);
+
+  if (!c.magnets.empty()) {
+    P.magnetics = true;
+    P.mag.law.chi = float(c.magnetics.susceptibility);
+    P.mag.law.Ms = c.magnetics.law == "langevin" ? float(c.magnetics.saturation) : 0.0f;
+    P.mag.solver = mag_solver_from_name(c.magnetics.solver);
+    P.mag.tolerance = float(c.magnetics.tolerance);
+    P.mag.max_iterations = c.magnetics.max_iterations;
+    P.mag.update_every = c.magnetics.update_every;
+    P.mag.volume = P.mass / P.rho0;  // the particle's share of the fluid volume, m^3
+    P.mag.kernel = DipoleKernel::make(P.kernel.H);
+    MagnetSystem sys(c.magnets);
+    P.magnets_move = sys.moves();
+    // Contact is built when a body, at any of its keyed positions, reaches the container.
+    for (const MagnetSpec& m : c.magnets)
+      P.body_contact = P.body_contact || body_reaches_domain(m, c, P.kernel.H);
+  }
   return P;
 }
 
@@ -132,9 +176,23 @@ Simulation::Simulation(const Case& c, Backend backend) {
   params_ = derive_params(c);
   auto it = solver_registry().find(c.sph.solver);
   if (it == solver_registry().end()) throw std::runtime_error("unknown solver " + c.sph.solver);
+  if (params_.magnetics) {
+    mag_ = std::make_unique<MagneticsState>(c.magnets, params_.mag, c.magnetics.field_method);
+    mag_->now = mag_->system.at(0.0);
+    if (params_.mag.solver == MagSolver::GaussSeidel && backend != Backend::Cpu)
+      throw std::runtime_error(
+          "magnetics.solver = \"gauss-seidel\" runs on the CPU backend only (use --backend cpu, "
+          "or solver = \"cg\")");
+  }
   stages_ = it->second(params_);
   for (const auto& s : stages_) timing_.push_back({s->name(), 0.0, 0});
   init_particles(c);
+  if (mag_) {
+    // Solve the magnetization once before the first frame, so frame 0 shows H and M.
+    stage_sort(*this);
+    stage_magnetization(*this);
+    mag_->force.zero();
+  }
   // Viscous and capillary limits do not change during a run: fold them into dt_limit_.
   const double h = 0.5 * params_.kernel.H;
   dt_limit_ = params_.dt_max;
@@ -146,6 +204,16 @@ Simulation::Simulation(const Case& c, Backend backend) {
 }
 
 Simulation::~Simulation() = default;
+
+FluidDipoles Simulation::fluid_dipoles() const {
+  FluidDipoles d;
+  if (!mag_ || params_.mag.solver == MagSolver::None) return d;
+  d.x = fluid_.x.data();
+  d.m = mag_->m.data();
+  d.n = fluid_.n;
+  d.k = params_.mag.kernel;
+  return d;
+}
 
 void Simulation::init_particles(const Case& c) {
   const Backend b = exec_.backend;
@@ -187,19 +255,60 @@ void Simulation::init_particles(const Case& c) {
     fluid_.normal.reset(b, n);
     fluid_.normal.zero();
   }
+  if (mag_) {
+    for (Buffer<Vec3>* v : {&mag_->m, &mag_->H, &mag_->force}) {
+      v->reset(b, n);
+      v->zero();
+    }
+  }
   fluid_.grid.params = g;
 
+  // Magnet bodies that reach the container are solids: boundary particles in their outer
+  // layers, moved with the magnet when it has keyframes.
+  n_wall_ = static_cast<int>(wall.x.size());
+  if (mag_) {
+    for (int k = 0; k < mag_->system.size(); ++k) {
+      const MagnetSpec& spec = mag_->system.track(k).spec();
+      if (!body_reaches_domain(spec, c, H)) continue;
+      const BodySample bs = sample_body(spec, s, layers);
+      const Vec3d p0 = mag_->system.track(k).position(0.0);
+      const Vec3 pos = make_vec3(float(p0[0]), float(p0[1]), float(p0[2]));
+      for (size_t i = 0; i < bs.offset.size(); ++i) {
+        wall.x.push_back(pos + bs.offset[i]);
+        wall.volume.push_back(bs.volume[i]);
+        body_owner_.push_back(k);
+        body_offset_.push_back(bs.offset[i]);
+      }
+      bodies_move_ = bodies_move_ || mag_->system.track(k).moves();
+    }
+  }
   boundary_.n = static_cast<int>(wall.x.size());
   boundary_.grid.params = g;
   // Psi_b = rho0 V_b with V_b the sample's cell volume, in the fluid's mass calibration
   // (m = rho0 / lattice sum of W), so a wall continues the fluid lattice exactly.
-  std::vector<float> psi(boundary_.n);
+  boundary_host_psi_.resize(boundary_.n);
   const double m_per_volume = params_.mass / (double(s) * s * s);
-  for (int i = 0; i < boundary_.n; ++i) psi[i] = float(m_per_volume * wall.volume[i]);
+  for (int i = 0; i < boundary_.n; ++i)
+    boundary_host_psi_[i] = float(m_per_volume * wall.volume[i]);
+  boundary_host_x_ = wall.x;
+  sort_boundary();
+  if (!bodies_move_) {  // the boundary's sort scratch is not needed after this
+    boundary_.grid.key.release();
+    boundary_.grid.rank.release();
+    boundary_.grid.perm.release();
+    boundary_.grid.count.release();
+    boundary_host_x_.clear();
+    boundary_host_psi_.clear();
+  }
+  synchronize(b);
+}
+
+void Simulation::sort_boundary() {
+  const Backend b = exec_.backend;
   Buffer<Vec3> raw;
   Buffer<float> raw_psi;
-  raw.from_host(b, wall.x);
-  raw_psi.from_host(b, psi);
+  raw.from_host(b, boundary_host_x_);
+  raw_psi.from_host(b, boundary_host_psi_);
   boundary_.x.reset(b, boundary_.n);
   boundary_.psi.reset(b, boundary_.n);
   sort_by_cell(exec_, boundary_.grid, raw.data(), boundary_.n);
@@ -207,12 +316,18 @@ void Simulation::init_particles(const Case& c) {
     gather(exec_, boundary_.grid.perm.data(), raw.data(), boundary_.x.data(), boundary_.n);
     gather(exec_, boundary_.grid.perm.data(), raw_psi.data(), boundary_.psi.data(), boundary_.n);
   }
-  // The boundary's sort scratch is not needed after this.
-  boundary_.grid.key.release();
-  boundary_.grid.rank.release();
-  boundary_.grid.perm.release();
-  boundary_.grid.count.release();
-  synchronize(b);
+}
+
+void Simulation::move_bodies(double t) {
+  if (!bodies_move_) return;
+  std::vector<Vec3> pos(mag_->system.size());
+  for (int k = 0; k < mag_->system.size(); ++k) {
+    const Vec3d p = mag_->system.track(k).position(t);
+    pos[k] = make_vec3(float(p[0]), float(p[1]), float(p[2]));
+  }
+  for (size_t i = 0; i < body_owner_.size(); ++i)
+    boundary_host_x_[n_wall_ + i] = pos[body_owner_[i]] + body_offset_[i];
+  sort_boundary();
 }
 
 void Simulation::step(double t_limit) {
@@ -309,6 +424,14 @@ PointCloud Simulation::fluid_cloud(const std::vector<std::string>& fields) const
       add_f32(pc, "pressure", pressures());
     else if (f == "acceleration")
       add_vec3(pc, "acceleration", by_id(fluid_.a));
+    else if (f == "H" && mag_)
+      add_vec3(pc, "H", by_id(mag_->H));
+    else if (f == "M" && mag_) {
+      std::vector<Vec3> m = by_id(mag_->m);
+      for (Vec3& v : m) v = (1.0f / params_.mag.volume) * v;
+      add_vec3(pc, "M", m);
+    } else if (f == "magnetic_force" && mag_)
+      add_vec3(pc, "magnetic_force", by_id(mag_->force));
     else if (f == "id") {
       std::vector<int32_t> id(x.size());
       for (size_t i = 0; i < id.size(); ++i) id[i] = int32_t(i);

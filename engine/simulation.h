@@ -5,11 +5,13 @@
 #include <string>
 #include <vector>
 
+#include "engine/magnetics.h"
 #include "engine/state.h"
 #include "io/case.h"
 #include "io/point_data.h"
 #include "kernels/eos_tait.h"
 #include "kernels/exec.h"
+#include "kernels/fieldline.h"
 #include "kernels/sph_kernel.h"
 #include "kernels/surface_tension.h"
 #include "kernels/viscosity.h"
@@ -35,9 +37,18 @@ struct SimParams {
   float cfl = 0.4f;
   float dt_max = 1e-3f;
   Vec3 domain_min{0, 0, 0}, domain_max{1, 1, 1};
+  // Magnetics: only when the case has [[magnet]]s.
+  bool magnetics = false;
+  MagneticsParams mag;
+  bool magnets_move = false;  // keyframes: the MagnetMotion stage is built
+  bool body_contact = false;  // a magnet body reaches into the container
 };
 
 SimParams derive_params(const Case& c);
+// Upper bound (Pa) of the magnetic pressure the Kelvin force builds in the fluid: mu0 times the
+// magnetization integrated up to the strongest external field at the fluid's initial
+// positions over the magnets' keyframes.
+double magnetic_pressure_bound(const Case& c);
 // gamma (m^4 kg^-1 s^-2) of Akinci's model for a physical sigma (N/m); see surface_tension.h.
 float surface_tension_gamma(float sigma, float rho0, float H);
 // Bulk internal pressure (Pa) the cohesion term creates (virial of the pair force).
@@ -96,6 +107,14 @@ class Simulation {
   void set_dt(double dt) { dt_ = dt; }
   double dt_limit() const { return dt_limit_; }  // viscous, capillary and dt_max bounds
   double t_limit() const { return t_limit_; }    // the step must not pass this time
+  MagneticsState* magnetics() { return mag_.get(); }
+  // The fluid as smoothed dipoles for field evaluation away from the particles (field lines,
+  // field grids); empty unless the solver is mutual (not "none").
+  FluidDipoles fluid_dipoles() const;
+  // Moves the boundary particles of moving magnet bodies to time t and re-sorts the boundary.
+  void move_bodies(double t);
+  bool bodies_move() const { return bodies_move_; }
+  const MagneticsState* magnetics() const { return mag_.get(); }
 
  private:
   void init_particles(const Case& c);
@@ -106,6 +125,15 @@ class Simulation {
   SimParams params_;
   FluidState fluid_;
   BoundaryState boundary_;
+  std::unique_ptr<MagneticsState> mag_;
+  // Boundary samples on the host (walls first, then magnet bodies), to rebuild moving bodies.
+  std::vector<Vec3> boundary_host_x_;
+  std::vector<float> boundary_host_psi_;
+  std::vector<int> body_owner_;  // magnet index of each body sample
+  std::vector<Vec3> body_offset_;
+  int n_wall_ = 0;
+  bool bodies_move_ = false;
+  void sort_boundary();
   std::vector<std::unique_ptr<Stage>> stages_;
   std::vector<StageTiming> timing_;
   double t_ = 0, dt_ = 0, dt_limit_ = 0, t_limit_ = 0;
@@ -115,5 +143,12 @@ class Simulation {
 // Solver registry: [sph] solver = NAME -> the list of stages of one step.
 using SolverFactory = std::vector<std::unique_ptr<Stage>> (*)(const SimParams&);
 const std::map<std::string, SolverFactory>& solver_registry();
+
+// Magnetics stages (engine/magnetics_stages.cpp), built only for cases with magnets.
+void stage_sort(Simulation& sim);  // engine/sph_wcsph.cpp
+void stage_magnet_motion(Simulation& sim);
+void stage_magnetization(Simulation& sim);
+void stage_magnetic_force(Simulation& sim);
+void stage_body_contact(Simulation& sim);
 
 }  // namespace ferro

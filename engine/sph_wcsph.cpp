@@ -31,6 +31,10 @@ void stage_sort(Simulation& sim) {
   f.v.swap(f.tmp3);
   gather(ex, perm, f.id.data(), f.tmpi.data(), n);
   f.id.swap(f.tmpi);
+  if (MagneticsState* g = sim.magnetics()) {  // the warm start follows its particles
+    gather(ex, perm, g->m.data(), f.tmp3.data(), n);
+    g->m.swap(f.tmp3);
+  }
 }
 
 void stage_density(Simulation& sim) {
@@ -209,12 +213,18 @@ struct Solver_WCSPH_Becker2007 {
 
 std::vector<std::unique_ptr<Stage>> Solver_WCSPH_Becker2007::stages(const SimParams& P) {
   std::vector<std::unique_ptr<Stage>> s;
+  if (P.magnetics && P.magnets_move)
+    s.push_back(make_stage("MagnetMotion_Keyframes", stage_magnet_motion));
   s.push_back(make_stage("NeighborSearch_UniformGrid", stage_sort));
   s.push_back(make_stage("Density_Summation_Tait", stage_density));
   if (P.surface_tension) s.push_back(make_stage("SurfaceNormals_Akinci2013", stage_normals));
+  if (P.magnetics)
+    s.push_back(make_stage(mag_solver_stage_name(P.mag.solver), stage_magnetization));
   s.push_back(make_stage("Forces_WCSPH_Becker2007", stage_forces));
   if (P.surface_tension)
     s.push_back(make_stage("SurfaceTension_Akinci2013", stage_surface_tension));
+  if (P.magnetics) s.push_back(make_stage("MagneticForce_Kelvin", stage_magnetic_force));
+  if (P.body_contact) s.push_back(make_stage("MagnetBodies_Contact", stage_body_contact));
   s.push_back(make_stage("TimeStep_CFL", stage_timestep));
   s.push_back(make_stage("Integrator_SymplecticEuler", stage_integrate));
   return s;

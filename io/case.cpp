@@ -27,6 +27,11 @@ CaseError::CaseError(std::string file_, int line_, int col_, std::string key_, s
       key(std::move(key_)),
       message(std::move(msg_)) {}
 
+// The local axes {ex, ey, ez} of a bar magnet whose local z is `axis` (any nonzero vector; it is
+// normalised). Not in io/case.h yet; the engine needs the same rule (see cases/README.md,
+// "Bar magnet axes"): ez = axis / |axis|; ex = normalize(world_y x ez), unless ez is parallel to
+// world y (|world_y x ez| < 1e-6), then ex = normalize(ez x world_x); ey = ez x ex. For
+// axis = +z this gives ex = +x, ey = +y.
 namespace {
 
 constexpr double kMaxParticles = 50e6;     // hard limit on fluid + boundary particles
@@ -81,6 +86,42 @@ const Spec& schema() {
             {"speed_of_sound", Kind::Value, {}},
             {"artificial_viscosity", Kind::Value, {}},
             {"max_density_error", Kind::Value, {}}}},
+          {"magnet",
+           Kind::TableArray,
+           {{"kind", Kind::Value, {}},
+            {"name", Kind::Value, {}},
+            {"position", Kind::Value, {}},
+            {"moment", Kind::Value, {}},
+            {"radius", Kind::Value, {}},
+            {"size", Kind::Value, {}},
+            {"magnetization", Kind::Value, {}},
+            {"axis", Kind::Value, {}},
+            {"field", Kind::Value, {}},
+            {"key",
+             Kind::TableArray,
+             {{"t", Kind::Value, {}},
+              {"position", Kind::Value, {}},
+              {"moment", Kind::Value, {}},
+              {"magnetization", Kind::Value, {}},
+              {"field", Kind::Value, {}}}}}},
+          {"magnetics",
+           Kind::Table,
+           {{"susceptibility", Kind::Value, {}},
+            {"law", Kind::Value, {}},
+            {"saturation", Kind::Value, {}},
+            {"solver", Kind::Value, {}},
+            {"tolerance", Kind::Value, {}},
+            {"max_iterations", Kind::Value, {}},
+            {"update_every", Kind::Value, {}},
+            {"field_method", Kind::Value, {}}}},
+          {"fieldlines",
+           Kind::Table,
+           {{"seeds", Kind::Value, {}},
+            {"count", Kind::Value, {}},
+            {"length", Kind::Value, {}},
+            {"bounds", Kind::Value, {}},
+            {"fps", Kind::Value, {}},
+            {"grid", Kind::Value, {}}}},
       }};
   return root;
 }
@@ -229,6 +270,85 @@ double sphere_count(const FluidBlock& b, double s) {
   return count;
 }
 
+// ---- Geometry of magnet bodies (double precision) ----
+
+constexpr int kMagnetLimit = 16;  // kernels/magnet_set.h holds at most this many
+
+double dot3(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3d sub3(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3d cross3(const Vec3d& a, const Vec3d& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+double norm3(const Vec3d& a) { return std::sqrt(dot3(a, a)); }
+
+// v / |v|, scaled first so that tiny or huge components neither underflow nor overflow.
+// False (v unchanged) for the zero vector.
+bool normalize3(Vec3d& v) {
+  const double s = std::max({std::fabs(v[0]), std::fabs(v[1]), std::fabs(v[2])});
+  if (!(s > 0)) return false;
+  Vec3d u{v[0] / s, v[1] / s, v[2] / s};
+  const double n = norm3(u);
+  v = {u[0] / n, u[1] / n, u[2] / n};
+  return true;
+}
+
+// A bar's body: an oriented box (centre, orthonormal axes, half edge lengths).
+struct OrientedBox {
+  Vec3d center;
+  std::array<Vec3d, 3> axes;
+  Vec3d half;
+};
+
+// Squared distance from point p to an oriented box (0 inside).
+double obb_distance2(const OrientedBox& b, const Vec3d& p) {
+  const Vec3d r = sub3(p, b.center);
+  double d2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double q = std::fabs(dot3(r, b.axes[k])) - b.half[k];
+    if (q > 0) d2 += q * q;
+  }
+  return d2;
+}
+
+// Squared distance from point p to the axis-aligned box [mn, mx] (0 inside).
+double aabb_distance2(const Vec3d& mn, const Vec3d& mx, const Vec3d& p) {
+  double d2 = 0;
+  for (int a = 0; a < 3; ++a) {
+    const double q = p[a] < mn[a] ? mn[a] - p[a] : (p[a] > mx[a] ? p[a] - mx[a] : 0);
+    d2 += q * q;
+  }
+  return d2;
+}
+
+// Whether the axis-aligned box [mn, mx] and the oriented box b share interior points:
+// the separating-axis test over the 15 candidate axes (3 world axes, 3 box axes, their 9 cross
+// products; a cross product of (nearly) parallel edges is skipped: the face axes decide then).
+// Boxes that only touch are not overlapping.
+bool aabb_obb_overlap(const Vec3d& mn, const Vec3d& mx, const OrientedBox& b) {
+  const Vec3d ca{(mn[0] + mx[0]) / 2, (mn[1] + mx[1]) / 2, (mn[2] + mx[2]) / 2};
+  const Vec3d ha{(mx[0] - mn[0]) / 2, (mx[1] - mn[1]) / 2, (mx[2] - mn[2]) / 2};
+  const Vec3d t = sub3(b.center, ca);
+  auto separated = [&](Vec3d l) {
+    if (!normalize3(l)) return false;  // degenerate axis: no information
+    double ra = 0, rb = 0;
+    for (int k = 0; k < 3; ++k) {
+      ra += ha[k] * std::fabs(l[k]);
+      rb += b.half[k] * std::fabs(dot3(l, b.axes[k]));
+    }
+    return std::fabs(dot3(t, l)) >= ra + rb;
+  };
+  const Vec3d world[3] = {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  for (int i = 0; i < 3; ++i)
+    if (separated(world[i]) || separated(b.axes[i])) return false;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const Vec3d l = cross3(world[i], b.axes[j]);
+      if (norm3(l) < 1e-9) continue;  // parallel edges
+      if (separated(l)) return false;
+    }
+  return true;
+}
+
 // ---- The loader ----
 
 struct Pos {
@@ -297,6 +417,8 @@ class Loader {
   double number(const toml::node& n, const std::string& key) const;
   Vec3d vec3(const toml::node& n, const std::string& key) const;
   std::string string(const toml::node& n, const std::string& key) const;
+  // An integer; a float with an integral value (1e3) is accepted, 2.5 is not.
+  long long integer(const toml::node& n, const std::string& key) const;
   // Optional keys: leave `out` at its default when absent; return the node (or nullptr).
   const toml::node* opt_number(const toml::table* t, std::string_view name,
                                const std::string& prefix, double& out) const;
@@ -304,12 +426,22 @@ class Loader {
                              Vec3d& out) const;
   const toml::node* opt_string(const toml::table* t, std::string_view name,
                                const std::string& prefix, std::string& out) const;
+  const toml::node* opt_integer(const toml::table* t, std::string_view name,
+                                const std::string& prefix, long long& out) const;
   const toml::node* require(const toml::table* t, std::string_view name, const std::string& prefix,
                             const std::string& what) const;
   void one_of(const toml::node* n, const std::string& key, const std::string& v,
               std::initializer_list<const char*> allowed) const;
 
   void read_block(const toml::table& bt, const std::string& prefix, const Case& c, FluidBlock& b);
+  void read_magnet(const toml::table& mt, const std::string& prefix, MagnetSpec& m);
+  void read_magnet_keys(const toml::node& kn, const std::string& prefix, const std::string& kind,
+                        MagnetSpec& m);
+  // Fails unless every key of `t` is in `allowed`; the earliest offending key is reported.
+  void only_keys(const toml::table& t, const std::string& prefix,
+                 const std::vector<std::string_view>& allowed, const std::string& msg) const;
+  void check_magnet_overlap(const Case& c, const std::vector<const toml::node*>& block_nodes) const;
+  void read_fieldlines(const toml::table& t, Case& c);
 };
 
 void Loader::check_unknown(const toml::table& t, const Spec& spec, const std::string& prefix,
@@ -369,6 +501,19 @@ std::string Loader::string(const toml::node& n, const std::string& key) const {
   fail(&n, key, "must be a string (got " + describe(n) + ")");
 }
 
+long long Loader::integer(const toml::node& n, const std::string& key) const {
+  if (auto i = n.as_integer()) return i->get();
+  if (auto f = n.as_floating_point()) {
+    const double v = f->get();
+    if (!std::isfinite(v)) fail(&n, key, "must be finite (got " + fmt(v) + ")");
+    if (v != std::floor(v)) fail(&n, key, "must be an integer (got " + describe(n) + ")");
+    if (std::fabs(v) > 9007199254740992.0)  // 2^53: every integer up to it is exact
+      fail(&n, key, "must be an integer of magnitude <= 2^53 (got " + fmt(v) + ")");
+    return static_cast<long long>(v);
+  }
+  fail(&n, key, "must be an integer (got " + describe(n) + ")");
+}
+
 const toml::node* Loader::opt_number(const toml::table* t, std::string_view name,
                                      const std::string& prefix, double& out) const {
   const toml::node* n = t ? t->get(name) : nullptr;
@@ -387,6 +532,13 @@ const toml::node* Loader::opt_string(const toml::table* t, std::string_view name
                                      const std::string& prefix, std::string& out) const {
   const toml::node* n = t ? t->get(name) : nullptr;
   if (n) out = string(*n, join(prefix, name));
+  return n;
+}
+
+const toml::node* Loader::opt_integer(const toml::table* t, std::string_view name,
+                                      const std::string& prefix, long long& out) const {
+  const toml::node* n = t ? t->get(name) : nullptr;
+  if (n) out = integer(*n, join(prefix, name));
   return n;
 }
 
@@ -471,6 +623,215 @@ void Loader::read_block(const toml::table& bt, const std::string& p, const Case&
   opt_vec3(&bt, "velocity", p, b.velocity);
 }
 
+void Loader::only_keys(const toml::table& t, const std::string& prefix,
+                       const std::vector<std::string_view>& allowed, const std::string& msg) const {
+  std::string bad;
+  Pos at;
+  for (auto&& [k, v] : t) {
+    if (std::find(allowed.begin(), allowed.end(), std::string_view(k.str())) != allowed.end())
+      continue;
+    const Pos p = pos(k, &v);
+    if (bad.empty() || std::make_tuple(p.file != file_, p.line, p.col) <
+                           std::make_tuple(at.file != file_, at.line, at.col))
+      bad = k.str(), at = p;
+  }
+  if (!bad.empty()) fail(at, join(prefix, bad), msg);
+}
+
+void Loader::read_magnet(const toml::table& mt, const std::string& p, MagnetSpec& m) {
+  const toml::node* kn = require(&mt, "kind", p, "\"dipole\", \"bar\" or \"uniform\"");
+  const std::string kind = string(*kn, p + ".kind");
+  one_of(kn, p + ".kind", kind, {"dipole", "bar", "uniform"});
+  // Keys of another kind are mistakes, not silently ignored.
+  const std::string not_of = "not a key of kind = \"" + kind + "\" (" + kind + ": ";
+  if (kind == "dipole") {
+    m.kind = MagnetSpec::Kind::Dipole;
+    only_keys(mt, p, {"kind", "name", "position", "moment", "radius", "key"},
+              not_of + "position, moment, radius, name, key)");
+  } else if (kind == "bar") {
+    m.kind = MagnetSpec::Kind::Bar;
+    only_keys(mt, p, {"kind", "name", "position", "size", "magnetization", "axis", "key"},
+              not_of + "position, size, magnetization, axis, name, key)");
+  } else {
+    m.kind = MagnetSpec::Kind::Uniform;
+    only_keys(mt, p, {"kind", "name", "field", "key"}, not_of + "field, name, key)");
+  }
+  opt_string(&mt, "name", p, m.name);
+  static const char* axis = "xyz";
+  switch (m.kind) {
+    case MagnetSpec::Kind::Dipole: {
+      opt_vec3(&mt, "position", p, m.position);
+      m.moment = vec3(*require(&mt, "moment", p, "dipole moment [x, y, z], A m^2"), p + ".moment");
+      const toml::node* rn = opt_number(&mt, "radius", p, m.radius);
+      FERRO_CHECK(m.radius >= 0, rn, p + ".radius",
+                  "must be >= 0 (0 = a point dipole) (got " + fmt(m.radius) + ")");
+      break;
+    }
+    case MagnetSpec::Kind::Bar: {
+      opt_vec3(&mt, "position", p, m.position);
+      const toml::node* sn =
+          require(&mt, "size", p, "edge lengths [x, y, z] along the bar's local axes, m");
+      m.size = vec3(*sn, p + ".size");
+      for (int a = 0; a < 3; ++a)
+        FERRO_CHECK(m.size[a] > 0, sn, p + ".size",
+                    std::string("must be > 0 on every axis (") + axis[a] + ": " + fmt(m.size[a]) +
+                        " <= 0)");
+      m.magnetization =
+          vec3(*require(&mt, "magnetization", p, "magnetization [x, y, z], A/m, world frame"),
+               p + ".magnetization");
+      // Default axis: along the magnetization, +z for a zero magnetization.
+      Vec3d ax = m.magnetization;
+      if (!normalize3(ax)) ax = {0, 0, 1};
+      if (const toml::node* an = opt_vec3(&mt, "axis", p, ax)) {
+        const bool nonzero = normalize3(ax);
+        FERRO_CHECK(nonzero, an, p + ".axis", "must be a nonzero vector (got " + fmt_vec(ax) + ")");
+      }
+      m.axis = ax;
+      break;
+    }
+    case MagnetSpec::Kind::Uniform:
+      m.field = vec3(*require(&mt, "field", p, "field H [x, y, z], A/m"), p + ".field");
+      break;
+  }
+  if (const toml::node* keys = mt.get("key")) read_magnet_keys(*keys, p + ".key", kind, m);
+}
+
+void Loader::read_magnet_keys(const toml::node& kn, const std::string& prefix,
+                              const std::string& kind, MagnetSpec& m) {
+  auto arr = kn.as_array();
+  if (!arr)
+    fail(&kn, prefix, "must be an array of tables ([[magnet.key]]) (got " + describe(kn) + ")");
+  // The values a key may set: those of its magnet's kind.
+  std::vector<std::string_view> allowed{"t"};
+  if (m.kind != MagnetSpec::Kind::Uniform) allowed.push_back("position");
+  if (m.kind == MagnetSpec::Kind::Dipole) allowed.push_back("moment");
+  if (m.kind == MagnetSpec::Kind::Bar) allowed.push_back("magnetization");
+  if (m.kind == MagnetSpec::Kind::Uniform) allowed.push_back("field");
+  std::string list;
+  for (std::string_view a : allowed) list += (list.empty() ? "" : ", ") + std::string(a);
+  const std::string msg =
+      "not a key of a [[magnet.key]] of kind = \"" + kind + "\" (" + kind + " keys: " + list + ")";
+  for (size_t i = 0; i < arr->size(); ++i) {
+    const toml::node& e = (*arr)[i];
+    const std::string kp = prefix + "[" + std::to_string(i) + "]";
+    auto kt = e.as_table();
+    if (!kt) fail(&e, kp, "must be a table (got " + describe(e) + ")");
+    only_keys(*kt, kp, allowed, msg);
+    MagnetKey k;
+    const toml::node* tn = require(kt, "t", kp, "keyframe time, s");
+    k.t = number(*tn, kp + ".t");
+    FERRO_CHECK(k.t >= 0, tn, kp + ".t", "must be >= 0 (got " + fmt(k.t) + ")");
+    if (!m.keys.empty())
+      FERRO_CHECK(k.t > m.keys.back().t, tn, kp + ".t",
+                  "must be > " + prefix + "[" + std::to_string(i - 1) +
+                      "].t = " + fmt(m.keys.back().t) + " (keys must be in strictly increasing t)");
+    Vec3d v;
+    if (opt_vec3(kt, "position", kp, v)) k.position = v;
+    if (opt_vec3(kt, "moment", kp, v)) k.moment = v;
+    if (opt_vec3(kt, "magnetization", kp, v)) k.magnetization = v;
+    if (opt_vec3(kt, "field", kp, v)) k.field = v;
+    m.keys.push_back(k);
+  }
+}
+
+// A fluid block that starts inside a magnet's body (at t = 0) is an error. Bodies: a dipole's
+// sphere (radius > 0; a point dipole has none), a bar's oriented box; a uniform field has none.
+// Touching is allowed. The error points at the block.
+void Loader::check_magnet_overlap(const Case& c,
+                                  const std::vector<const toml::node*>& block_nodes) const {
+  for (size_t j = 0; j < c.magnets.size(); ++j) {
+    const MagnetSpec& m = c.magnets[j];
+    // Where the body is at t = 0: a key at t = 0 that sets the position wins.
+    Vec3d p0 = m.position;
+    if (!m.keys.empty() && m.keys[0].t == 0 && m.keys[0].position) p0 = *m.keys[0].position;
+    const bool sphere = m.kind == MagnetSpec::Kind::Dipole && m.radius > 0;
+    const bool bar = m.kind == MagnetSpec::Kind::Bar;
+    if (!sphere && !bar) continue;
+    const OrientedBox box{
+        p0, bar_local_axes(m.axis), {m.size[0] / 2, m.size[1] / 2, m.size[2] / 2}};
+    for (size_t i = 0; i < c.fluid.blocks.size(); ++i) {
+      const FluidBlock& b = c.fluid.blocks[i];
+      const bool is_box = b.shape == FluidBlock::Shape::Box;
+      bool hit;
+      if (sphere)
+        hit = is_box ? aabb_distance2(b.min, b.max, p0) < m.radius * m.radius
+                     : norm3(sub3(b.center, p0)) < b.radius + m.radius;
+      else
+        hit = is_box ? aabb_obb_overlap(b.min, b.max, box)
+                     : obb_distance2(box, b.center) < b.radius * b.radius;
+      if (hit)
+        fail(block_nodes[i], "fluid.block[" + std::to_string(i) + "]",
+             "overlaps magnet[" + std::to_string(j) + "] (" + (sphere ? "dipole" : "bar") +
+                 (m.name.empty() ? "" : " \"" + m.name + "\"") +
+                 ") body; the fluid must start outside every magnet");
+    }
+  }
+}
+
+void Loader::read_fieldlines(const toml::table& t, Case& c) {
+  Case::FieldLines& f = c.fieldlines;
+  f.enabled = true;
+  const std::string p = "fieldlines";
+  if (const toml::node* sn = t.get("seeds")) {
+    auto arr = sn->as_array();
+    if (!arr)
+      fail(sn, p + ".seeds",
+           "must be an array of points [[x, y, z], ...] (got " + describe(*sn) + ")");
+    for (size_t i = 0; i < arr->size(); ++i)
+      f.seeds.push_back(vec3((*arr)[i], p + ".seeds[" + std::to_string(i) + "]"));
+  }
+  const toml::node* n;
+  long long count = f.count;
+  n = opt_integer(&t, "count", p, count);
+  FERRO_CHECK(count >= 0 && count <= 10000, n, p + ".count",
+              "must be in [0, 10000] (got " + std::to_string(count) + ")");
+  f.count = static_cast<int>(count);
+  n = opt_number(&t, "length", p, f.length);
+  FERRO_CHECK(f.length >= 0, n, p + ".length",
+              "must be >= 0 (0 = 4x the bounds diagonal) (got " + fmt(f.length) + ")");
+  if (const toml::node* bn = t.get("bounds")) {
+    auto arr = bn->as_array();
+    if (!arr || arr->size() != 2)
+      fail(bn, p + ".bounds",
+           "must be an array of 2 points [[x, y, z], [x, y, z]] (min and max corner) (got " +
+               describe(*bn) + ")");
+    const Vec3d lo = vec3((*arr)[0], p + ".bounds[0]");
+    const Vec3d hi = vec3((*arr)[1], p + ".bounds[1]");
+    static const char* axis = "xyz";
+    for (int a = 0; a < 3; ++a)
+      FERRO_CHECK(lo[a] < hi[a], &(*arr)[1], p + ".bounds[1]",
+                  std::string("must be > fieldlines.bounds[0] on every axis (") + axis[a] +
+                      ": max " + fmt(hi[a]) + " <= min " + fmt(lo[a]) + ")");
+    f.bounds = std::array<Vec3d, 2>{lo, hi};
+  }
+  n = opt_number(&t, "fps", p, f.fps);
+  FERRO_CHECK(f.fps >= 0, n, p + ".fps", "must be >= 0 (0 = output.fps) (got " + fmt(f.fps) + ")");
+  if (const toml::node* gn = t.get("grid")) {
+    auto arr = gn->as_array();
+    if (!arr || arr->size() != 3)
+      fail(gn, p + ".grid",
+           "must be an array of 3 integers [nx, ny, nz] (got " + describe(*gn) + ")");
+    long long g[3];
+    for (int a = 0; a < 3; ++a) {
+      const std::string key = p + ".grid[" + std::to_string(a) + "]";
+      g[a] = integer((*arr)[a], key);
+      FERRO_CHECK(g[a] >= 0, &(*arr)[a], key, "must be >= 0 (got " + std::to_string(g[a]) + ")");
+    }
+    const std::string got = "[" + std::to_string(g[0]) + ", " + std::to_string(g[1]) + ", " +
+                            std::to_string(g[2]) + "]";
+    const bool off = g[0] == 0 && g[1] == 0 && g[2] == 0;
+    const bool on = g[0] >= 2 && g[1] >= 2 && g[2] >= 2;
+    FERRO_CHECK(off || on, gn, p + ".grid",
+                "must be all 0 (no field grid) or all >= 2 points per axis (got " + got + ")");
+    const double points =
+        static_cast<double>(g[0]) * static_cast<double>(g[1]) * static_cast<double>(g[2]);
+    FERRO_CHECK(points <= 2e7, gn, p + ".grid",
+                "a grid of " + fmt_count(points) + " points " + got +
+                    " is more than the limit of 20000000");
+    for (int a = 0; a < 3; ++a) f.grid[a] = static_cast<int>(g[a]);
+  }
+}
+
 Case Loader::build(const toml::table& root) {
   root_ = &root;
   Case c;
@@ -523,6 +884,8 @@ Case Loader::build(const toml::table& root) {
   }
 
   // [output]
+  const toml::node* magnetic_field_n = nullptr;  // the first field that needs a magnet
+  std::string magnetic_field_key, magnetic_field_name;
   {
     const toml::table* t = table(&root, "output", "output");
     opt_string(t, "dir", "output", c.output.dir);
@@ -536,7 +899,11 @@ Case Loader::build(const toml::table& root) {
         const toml::node& e = (*arr)[i];
         const std::string key = "output.fields[" + std::to_string(i) + "]";
         std::string name = string(e, key);
-        one_of(&e, key, name, {"velocity", "density", "pressure", "acceleration", "id"});
+        one_of(
+            &e, key, name,
+            {"velocity", "density", "pressure", "acceleration", "id", "H", "M", "magnetic_force"});
+        if (!magnetic_field_n && (name == "H" || name == "M" || name == "magnetic_force"))
+          magnetic_field_n = &e, magnetic_field_key = key, magnetic_field_name = name;
         FERRO_CHECK(std::find(c.output.fields.begin(), c.output.fields.end(), name) ==
                         c.output.fields.end(),
                     &e, key, "\"" + name + "\" is listed twice");
@@ -564,6 +931,7 @@ Case Loader::build(const toml::table& root) {
 
   // [fluid] (spacing required)
   const toml::node* spacing_n = nullptr;
+  std::vector<const toml::node*> block_nodes;  // each block's table, for the magnet overlap check
   {
     const toml::table* t = table(&root, "fluid", "fluid");
     if (!t) fail(&root, "fluid.spacing", "missing required key (table [fluid] with spacing, m)");
@@ -594,6 +962,7 @@ Case Loader::build(const toml::table& root) {
         FluidBlock b;
         read_block(*bt, p, c, b);
         c.fluid.blocks.push_back(b);
+        block_nodes.push_back(&e);
       }
     }
   }
@@ -621,6 +990,76 @@ Case Loader::build(const toml::table& root) {
                 "sph.max_density_error",
                 "must be in (0, 0.5] (got " + fmt(c.sph.max_density_error) + ")");
   }
+
+  // [[magnet]] (after [domain] and [fluid]: every block must start outside every magnet body)
+  if (const toml::node* mn = root.get("magnet")) {
+    auto arr = mn->as_array();
+    if (!arr)
+      fail(mn, "magnet", "must be an array of tables ([[magnet]]) (got " + describe(*mn) + ")");
+    if (arr->size() > static_cast<size_t>(kMagnetLimit))
+      fail(&(*arr)[kMagnetLimit], "magnet[" + std::to_string(kMagnetLimit) + "]",
+           "at most " + std::to_string(kMagnetLimit) + " magnets (the case has " +
+               std::to_string(arr->size()) + ")");
+    for (size_t i = 0; i < arr->size(); ++i) {
+      const toml::node& e = (*arr)[i];
+      const std::string p = "magnet[" + std::to_string(i) + "]";
+      auto mt = e.as_table();
+      if (!mt) fail(&e, p, "must be a table (got " + describe(e) + ")");
+      MagnetSpec m;
+      read_magnet(*mt, p, m);
+      c.magnets.push_back(m);
+    }
+    check_magnet_overlap(c, block_nodes);
+  }
+
+  // [magnetics]
+  {
+    const toml::table* t = table(&root, "magnetics", "magnetics");
+    Case::Magnetics& g = c.magnetics;
+    const std::string p = "magnetics";
+    const toml::node* n;
+    n = opt_number(t, "susceptibility", p, g.susceptibility);
+    FERRO_CHECK(g.susceptibility > 0 && g.susceptibility <= 1000, n, p + ".susceptibility",
+                "must be in (0, 1000] (got " + fmt(g.susceptibility) + ")");
+    n = opt_string(t, "law", p, g.law);
+    one_of(n, p + ".law", g.law, {"linear", "langevin"});
+    n = opt_number(t, "saturation", p, g.saturation);
+    if (n)
+      FERRO_CHECK(g.saturation > 0, n, p + ".saturation",
+                  "must be > 0 (got " + fmt(g.saturation) + ")");
+    else if (g.law == "langevin")
+      require(t, "saturation", p, "saturation magnetization Ms, A/m; law = \"langevin\" needs it");
+    n = opt_string(t, "solver", p, g.solver);
+    one_of(n, p + ".solver", g.solver, {"none", "jacobi", "cg", "gauss-seidel"});
+    n = opt_number(t, "tolerance", p, g.tolerance);
+    FERRO_CHECK(g.tolerance > 0 && g.tolerance <= 0.5, n, p + ".tolerance",
+                "must be in (0, 0.5] (got " + fmt(g.tolerance) + ")");
+    long long iters = g.max_iterations;
+    n = opt_integer(t, "max_iterations", p, iters);
+    FERRO_CHECK(iters >= 1 && iters <= 100000, n, p + ".max_iterations",
+                "must be in [1, 100000] (got " + std::to_string(iters) + ")");
+    g.max_iterations = static_cast<int>(iters);
+    long long every = g.update_every;
+    n = opt_integer(t, "update_every", p, every);
+    FERRO_CHECK(every >= 1, n, p + ".update_every",
+                "must be >= 1 (got " + std::to_string(every) + ")");
+    FERRO_CHECK(every <= 2147483647LL, n, p + ".update_every",
+                "must be <= 2147483647 (got " + std::to_string(every) + ")");
+    g.update_every = static_cast<int>(every);
+    n = opt_string(t, "field_method", p, g.field_method);
+    one_of(n, p + ".field_method", g.field_method, {"all_pairs"});
+  }
+
+  // [fieldlines]: present = enabled; there must be a magnet whose field the lines trace.
+  if (const toml::table* t = table(&root, "fieldlines", "fieldlines")) {
+    FERRO_CHECK(!c.magnets.empty(), t, "fieldlines",
+                "needs at least one [[magnet]] (field lines trace the magnets' field)");
+    read_fieldlines(*t, c);
+  }
+
+  // Magnetic output fields need a magnet.
+  FERRO_CHECK(!magnetic_field_n || !c.magnets.empty(), magnetic_field_n, magnetic_field_key,
+              "\"" + magnetic_field_name + "\" needs at least one [[magnet]]");
 
   // Particle budget.
   {
@@ -816,6 +1255,15 @@ bool read_file(const std::string& path, std::string& out, std::string& err) {
 }
 
 }  // namespace
+
+std::array<Vec3d, 3> bar_local_axes(const Vec3d& axis) {
+  Vec3d ez = axis;
+  if (!normalize3(ez)) ez = {0, 0, 1};
+  Vec3d ex = cross3({0, 1, 0}, ez);                  // world_y x ez
+  if (norm3(ex) < 1e-6) ex = cross3(ez, {1, 0, 0});  // ez parallel to world y
+  normalize3(ex);
+  return {ex, cross3(ez, ex), ez};
+}
 
 ParticleEstimate estimate_particles(const Case& c) {
   ParticleEstimate e;

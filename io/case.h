@@ -30,37 +30,37 @@ struct FluidBlock {
 // One keyframe of a magnet's motion ([[magnet.key]]): absolute time and the values it sets.
 // A value the key leaves out holds the magnet's own (the [[magnet]] table's) value.
 struct MagnetKey {
-  double t = 0;                   // s
-  std::optional<Vec3d> position;  // m
-  std::optional<Vec3d> moment;    // A m^2 (dipole)
+  double t = 0;                        // s
+  std::optional<Vec3d> position;       // m
+  std::optional<Vec3d> moment;         // A m^2 (dipole)
   std::optional<Vec3d> magnetization;  // A/m (bar)
-  std::optional<Vec3d> field;     // A/m (uniform)
+  std::optional<Vec3d> field;          // A/m (uniform)
 };
 
 // An external magnet ([[magnet]]). Fields of all magnets add.
 struct MagnetSpec {
   enum class Kind { Dipole, Bar, Uniform } kind = Kind::Dipole;
-  std::string name;             // optional label (output, messages)
-  Vec3d position{0, 0, 0};      // m: dipole centre / bar centre
-  Vec3d moment{0, 0, 1};        // A m^2, dipole; its direction is the magnet's axis
-  double radius = 0;            // m, dipole body (a sphere); 0 = a point dipole, no body
-  Vec3d size{0, 0, 0};          // m, bar edge lengths along its local x, y, z
+  std::string name;              // optional label (output, messages)
+  Vec3d position{0, 0, 0};       // m: dipole centre / bar centre
+  Vec3d moment{0, 0, 1};         // A m^2, dipole; its direction is the magnet's axis
+  double radius = 0;             // m, dipole body (a sphere); 0 = a point dipole, no body
+  Vec3d size{0, 0, 0};           // m, bar edge lengths along its local x, y, z
   Vec3d magnetization{0, 0, 0};  // A/m, bar, world frame
-  Vec3d axis{0, 0, 1};          // bar's local z axis (world frame); default: along magnetization
-  Vec3d field{0, 0, 0};         // A/m, uniform
-  std::vector<MagnetKey> keys;  // strictly increasing t
+  Vec3d axis{0, 0, 1};           // bar's local z axis (world frame); default: along magnetization
+  Vec3d field{0, 0, 0};          // A/m, uniform
+  std::vector<MagnetKey> keys;   // strictly increasing t
 };
 
 struct Case {
   std::string name;
-  std::string source_path;  // file it came from ("<embedded>" for the built-in default)
-  std::string source_text;  // the TOML text as read (before --set overrides)
+  std::string source_path;             // file it came from ("<embedded>" for the built-in default)
+  std::string source_text;             // the TOML text as read (before --set overrides)
   std::vector<std::string> overrides;  // the --set key=value strings applied, in order
 
   struct Time {
-    double end = 1.0;     // s; 0 writes the initial frame only
+    double end = 1.0;      // s; 0 writes the initial frame only
     double dt_max = 1e-3;  // s, upper bound of the adaptive step
-    double cfl = 0.4;     // Courant number of the adaptive step
+    double cfl = 0.4;      // Courant number of the adaptive step
   } time;
 
   struct Output {
@@ -77,18 +77,18 @@ struct Case {
   Vec3d gravity{0, 0, -9.81};  // m/s^2
 
   struct Fluid {
-    double spacing = 0.01;         // m, initial particle spacing
-    double density = 1000;         // kg/m^3, rest density
-    double viscosity = 1e-3;       // Pa*s, dynamic
-    double surface_tension = 0;    // N/m (sigma); 0 builds no surface-tension stage
+    double spacing = 0.01;       // m, initial particle spacing
+    double density = 1000;       // kg/m^3, rest density
+    double viscosity = 1e-3;     // Pa*s, dynamic
+    double surface_tension = 0;  // N/m (sigma); 0 builds no surface-tension stage
     std::vector<FluidBlock> blocks;
   } fluid;
 
   struct Sph {
-    std::string solver = "wcsph";    // "wcsph" (Becker & Teschner 2007)
-    std::string kernel = "cubic";    // "cubic" | "wendland"
-    double support = 2.0;            // kernel support radius in units of fluid.spacing
-    double speed_of_sound = 0;       // m/s; 0 = derived (10x the largest expected speed)
+    std::string solver = "wcsph";        // "wcsph" (Becker & Teschner 2007)
+    std::string kernel = "cubic";        // "cubic" | "wendland"
+    double support = 2.0;                // kernel support radius in units of fluid.spacing
+    double speed_of_sound = 0;           // m/s; 0 = derived (10x the largest expected speed)
     double artificial_viscosity = 0.02;  // Monaghan alpha (dimensionless)
     double max_density_error = 0.01;     // relative; sets c = v_ref/sqrt(this) (Becker & Teschner)
   } sph;
@@ -96,24 +96,24 @@ struct Case {
   std::vector<MagnetSpec> magnets;  // [[magnet]]; none builds no magnetic stage
 
   struct Magnetics {
-    double susceptibility = 1.0;       // chi (dimensionless), linear M = chi H
-    std::string law = "linear";        // "linear" | "langevin"
-    double saturation = 0;             // A/m, Ms of the Langevin law (required with it)
-    std::string solver = "cg";         // "none" | "jacobi" | "cg" | "gauss-seidel"
-    double tolerance = 1e-4;           // relative residual of the magnetization solve
-    int max_iterations = 200;          // per solve
-    int update_every = 1;              // steps between solves (warm-started)
+    double susceptibility = 1.0;             // chi (dimensionless), linear M = chi H
+    std::string law = "linear";              // "linear" | "langevin"
+    double saturation = 0;                   // A/m, Ms of the Langevin law (required with it)
+    std::string solver = "cg";               // "none" | "jacobi" | "cg" | "gauss-seidel"
+    double tolerance = 1e-4;                 // relative residual of the magnetization solve
+    int max_iterations = 200;                // per solve
+    int update_every = 1;                    // steps between solves (warm-started)
     std::string field_method = "all_pairs";  // "all_pairs" (a tree method is issue 6)
   } magnetics;
 
   struct FieldLines {
-    bool enabled = false;               // true when [fieldlines] is present (and magnets exist)
-    std::vector<Vec3d> seeds;           // explicit seed points, m; empty = automatic
-    int count = 24;                     // automatic seeds per magnet
-    double length = 0;                  // m, max length per direction; 0 = 4x the bounds diagonal
+    bool enabled = false;      // true when [fieldlines] is present (and magnets exist)
+    std::vector<Vec3d> seeds;  // explicit seed points, m; empty = automatic
+    int count = 24;            // automatic seeds per magnet
+    double length = 0;         // m, max length per direction; 0 = 4x the bounds diagonal
     std::optional<std::array<Vec3d, 2>> bounds;  // stop box; default: domain + magnets, grown
-    double fps = 0;                     // frames per second of fieldlines.pvd; 0 = output.fps
-    std::array<int, 3> grid{0, 0, 0};   // > 0: also sample H on this grid (field.pvd of .vti)
+    double fps = 0;                    // frames per second of fieldlines.pvd; 0 = output.fps
+    std::array<int, 3> grid{0, 0, 0};  // > 0: also sample H on this grid (field.pvd of .vti)
   } fieldlines;
 };
 
@@ -123,6 +123,10 @@ Case load_case(const std::string& path, const std::vector<std::string>& override
 // Same, from text (used for the embedded default case; `name_for_errors` stands for the file).
 Case load_case_text(const std::string& text, const std::string& name_for_errors,
                     const std::vector<std::string>& overrides = {});
+
+// A bar's local frame {ex, ey, ez} from its axis (ez): ex = normalize(y x ez), or
+// normalize(ez x x) when the axis is along y; an axis of +z gives the world axes.
+std::array<Vec3d, 3> bar_local_axes(const Vec3d& axis);
 
 // The default case embedded in the binary (`ferro run` with no case file).
 const char* default_case_text();

@@ -4,6 +4,7 @@
 #include <cctype>
 #include <cerrno>
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstring>
@@ -20,7 +21,9 @@
 #include <vtkCommand.h>
 #include <vtkDataArray.h>
 #include <vtkFloatArray.h>
+#include <vtkIdList.h>
 #include <vtkIdTypeArray.h>
+#include <vtkImageData.h>
 #include <vtkIntArray.h>
 #include <vtkPointData.h>
 #include <vtkPointSet.h>
@@ -28,6 +31,8 @@
 #include <vtkPolyData.h>
 #include <vtkSmartPointer.h>
 #include <vtkUnstructuredGrid.h>
+#include <vtkXMLImageDataReader.h>
+#include <vtkXMLImageDataWriter.h>
 #include <vtkXMLPolyDataReader.h>
 #include <vtkXMLPolyDataWriter.h>
 #include <vtkXMLReader.h>
@@ -40,29 +45,7 @@ namespace fs = std::filesystem;
 namespace ferro {
 namespace {
 
-[[noreturn]] void fail(const std::string& what) {
-  throw std::runtime_error(what);
-}
-
-void check_format(const std::string& format) {
-  if (format != "vtu" && format != "vtp")
-    fail("point output format must be \"vtu\" or \"vtp\", got \"" + format + "\"");
-}
-
-void check_cloud(const PointCloud& cloud) {
-  if (cloud.xyz.size() % 3 != 0) fail("point cloud: xyz size is not a multiple of 3");
-  const size_t n = cloud.size();
-  if (n > static_cast<size_t>(INT32_MAX)) fail("point cloud: too many points for one file");
-  for (const PointArray& a : cloud.arrays) {
-    if (a.name.empty()) fail("point cloud: an array has no name");
-    if (a.components < 1) fail("point cloud: array '" + a.name + "' has no components");
-    const size_t want = n * static_cast<size_t>(a.components);
-    const size_t have = a.is_int ? a.i32.size() : a.f32.size();
-    if (have != want)
-      fail("point cloud: array '" + a.name + "' has " + std::to_string(have) +
-           " values, expected " + std::to_string(want));
-  }
-}
+[[noreturn]] void fail(const std::string& what) { throw std::runtime_error(what); }
 
 // Renames tmp onto path (atomic on POSIX within one file system); removes tmp on failure.
 void commit_tmp(const std::string& tmp, const std::string& path) {
@@ -94,6 +77,68 @@ std::string format_double(double v) {
   char buf[64];
   auto res = std::to_chars(buf, buf + sizeof buf, v);
   return std::string(buf, res.ptr);
+}
+
+void check_format(const std::string& format) {
+  if (format != "vtu" && format != "vtp")
+    fail("point output format must be \"vtu\" or \"vtp\", got \"" + format + "\"");
+}
+
+void check_series_format(const std::string& format) {
+  if (format != "vtu" && format != "vtp" && format != "vti")
+    fail("series output format must be \"vtu\", \"vtp\" or \"vti\", got \"" + format + "\"");
+}
+
+// `what` ("point cloud", "image grid") prefixes the messages.
+void check_arrays(const std::vector<PointArray>& arrays, size_t n, const std::string& what) {
+  for (const PointArray& a : arrays) {
+    if (a.name.empty()) fail(what + ": an array has no name");
+    if (a.components < 1) fail(what + ": array '" + a.name + "' has no components");
+    const size_t want = n * static_cast<size_t>(a.components);
+    const size_t have = a.is_int ? a.i32.size() : a.f32.size();
+    if (have != want)
+      fail(what + ": array '" + a.name + "' has " + std::to_string(have) + " values, expected " +
+           std::to_string(want));
+  }
+}
+
+void check_cloud(const PointCloud& cloud) {
+  if (cloud.xyz.size() % 3 != 0) fail("point cloud: xyz size is not a multiple of 3");
+  const size_t n = cloud.size();
+  if (n > static_cast<size_t>(INT32_MAX)) fail("point cloud: too many points for one file");
+  check_arrays(cloud.arrays, n, "point cloud");
+  const std::vector<int64_t>& o = cloud.line_offsets;
+  if (o.empty()) return;
+  if (o.size() - 1 > static_cast<size_t>(INT32_MAX))
+    fail("point cloud: too many lines for one file");
+  if (o.front() != 0)
+    fail("point cloud: line_offsets[0] is " + std::to_string(o.front()) + ", must be 0");
+  for (size_t k = 1; k < o.size(); ++k)
+    if (o[k] < o[k - 1])
+      fail("point cloud: line_offsets decrease at index " + std::to_string(k) + " (" +
+           std::to_string(o[k - 1]) + " then " + std::to_string(o[k]) + ")");
+  if (o.back() != static_cast<int64_t>(n))
+    fail("point cloud: line_offsets end at " + std::to_string(o.back()) +
+         ", must end at the number of points (" + std::to_string(n) + ")");
+}
+
+void check_image(const ImageGrid& g) {
+  static const char* axis[3] = {"x", "y", "z"};
+  size_t n = 1;
+  for (int k = 0; k < 3; ++k) {
+    if (g.dims[k] < 1)
+      fail(std::string("image grid: dims[") + axis[k] + "] is " + std::to_string(g.dims[k]) +
+           ", must be >= 1");
+    if (!std::isfinite(g.spacing[k]) || !(g.spacing[k] > 0))
+      fail(std::string("image grid: spacing[") + axis[k] + "] is " + format_double(g.spacing[k]) +
+           ", must be finite and > 0");
+    if (!std::isfinite(g.origin[k]))
+      fail(std::string("image grid: origin[") + axis[k] + "] is " + format_double(g.origin[k]) +
+           ", must be finite");
+    n *= static_cast<size_t>(g.dims[k]);
+    if (n > static_cast<size_t>(INT32_MAX)) fail("image grid: too many points for one file");
+  }
+  check_arrays(g.arrays, n, "image grid");
 }
 
 std::string xml_escape(const std::string& s) {
@@ -227,29 +272,16 @@ void builtin_array(std::string& out, const char* type, const std::string& name, 
   out += "</DataArray>\n";
 }
 
-std::string builtin_xml(const PointCloud& cloud, const std::string& format) {
-  const bool vtu = format == "vtu";
-  const size_t n = cloud.size();
-  const std::string ns = std::to_string(n);
-  std::string out;
-  // base64 is 4/3 of the bytes; reserve roughly.
-  size_t bytes = cloud.xyz.size() * 4 + n * (vtu ? 9 : 8);
-  for (const PointArray& a : cloud.arrays) bytes += n * a.components * 4;
-  out.reserve(bytes * 4 / 3 + 4096);
+// <?xml ...?> and the <VTKFile> start tag of a built-in file of `type`.
+std::string builtin_file_start(const char* type) {
+  return std::string("<?xml version=\"1.0\"?>\n<VTKFile type=\"") + type +
+         "\" version=\"1.0\" byte_order=\"" + (little_endian() ? "LittleEndian" : "BigEndian") +
+         "\" header_type=\"UInt32\">\n";
+}
 
-  const char* type = vtu ? "UnstructuredGrid" : "PolyData";
-  out += "<?xml version=\"1.0\"?>\n";
-  out += std::string("<VTKFile type=\"") + type + "\" version=\"1.0\" byte_order=\"" +
-         (little_endian() ? "LittleEndian" : "BigEndian") + "\" header_type=\"UInt32\">\n";
-  out += std::string("  <") + type + ">\n";
-  if (vtu)
-    out += "    <Piece NumberOfPoints=\"" + ns + "\" NumberOfCells=\"" + ns + "\">\n";
-  else
-    out += "    <Piece NumberOfPoints=\"" + ns + "\" NumberOfVerts=\"" + ns +
-           "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
-
+void builtin_point_data(std::string& out, const std::vector<PointArray>& arrays) {
   out += "      <PointData>\n";
-  for (const PointArray& a : cloud.arrays) {
+  for (const PointArray& a : arrays) {
     if (a.is_int)
       builtin_array(out, "Int32", a.name, a.components, a.i32.data(), a.i32.size(), "        ");
     else
@@ -257,27 +289,76 @@ std::string builtin_xml(const PointCloud& cloud, const std::string& format) {
   }
   out += "      </PointData>\n";
   out += "      <CellData>\n      </CellData>\n";
+}
+
+std::string builtin_xml(const PointCloud& cloud, const std::string& format) {
+  const bool vtu = format == "vtu";
+  const bool lines = !cloud.line_offsets.empty();
+  const size_t n = cloud.size();
+  const size_t ncells = lines ? cloud.lines() : n;
+  const std::string ns = std::to_string(n), cs = std::to_string(ncells);
+  std::string out;
+  // base64 is 4/3 of the bytes; reserve roughly.
+  size_t bytes = cloud.xyz.size() * 4 + n * 4 + ncells * (vtu ? 5 : 4);
+  for (const PointArray& a : cloud.arrays) bytes += n * a.components * 4;
+  out.reserve(bytes * 4 / 3 + 4096);
+
+  const char* type = vtu ? "UnstructuredGrid" : "PolyData";
+  out += builtin_file_start(type);
+  out += std::string("  <") + type + ">\n";
+  if (vtu)
+    out += "    <Piece NumberOfPoints=\"" + ns + "\" NumberOfCells=\"" + cs + "\">\n";
+  else if (lines)
+    out += "    <Piece NumberOfPoints=\"" + ns + "\" NumberOfVerts=\"0\" NumberOfLines=\"" + cs +
+           "\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
+  else
+    out += "    <Piece NumberOfPoints=\"" + ns + "\" NumberOfVerts=\"" + ns +
+           "\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
+
+  builtin_point_data(out, cloud.arrays);
 
   out += "      <Points>\n";
   builtin_array(out, "Float32", "Points", 3, cloud.xyz.data(), cloud.xyz.size(), "        ");
   out += "      </Points>\n";
 
-  std::vector<int32_t> conn(n), offs(n);
-  for (size_t i = 0; i < n; ++i) {
-    conn[i] = static_cast<int32_t>(i);
-    offs[i] = static_cast<int32_t>(i + 1);
-  }
-  const char* cells = vtu ? "Cells" : "Verts";
+  // Cells use the points in order: connectivity 0..n-1; offsets are the cells' end offsets.
+  std::vector<int32_t> conn(n), offs(ncells);
+  for (size_t i = 0; i < n; ++i) conn[i] = static_cast<int32_t>(i);
+  for (size_t c = 0; c < ncells; ++c)
+    offs[c] = static_cast<int32_t>(lines ? cloud.line_offsets[c + 1] : static_cast<int64_t>(c + 1));
+  const char* cells = vtu ? "Cells" : lines ? "Lines" : "Verts";
   out += std::string("      <") + cells + ">\n";
   builtin_array(out, "Int32", "connectivity", 1, conn.data(), n, "        ");
-  builtin_array(out, "Int32", "offsets", 1, offs.data(), n, "        ");
+  builtin_array(out, "Int32", "offsets", 1, offs.data(), ncells, "        ");
   if (vtu) {
-    std::vector<uint8_t> types(n, 1);  // VTK_VERTEX
-    builtin_array(out, "UInt8", "types", 1, types.data(), n, "        ");
+    std::vector<uint8_t> types(ncells, lines ? 4 : 1);  // VTK_POLY_LINE or VTK_VERTEX
+    builtin_array(out, "UInt8", "types", 1, types.data(), ncells, "        ");
   }
   out += std::string("      </") + cells + ">\n";
   out += "    </Piece>\n";
   out += std::string("  </") + type + ">\n";
+  out += "</VTKFile>\n";
+  return out;
+}
+
+std::string builtin_image_xml(const ImageGrid& g) {
+  std::string extent;
+  for (int k = 0; k < 3; ++k)
+    extent += std::string(k ? " " : "") + "0 " + std::to_string(g.dims[k] - 1);
+  auto vec3 = [](const std::array<double, 3>& v) {
+    return format_double(v[0]) + " " + format_double(v[1]) + " " + format_double(v[2]);
+  };
+  std::string out;
+  size_t bytes = 0;
+  for (const PointArray& a : g.arrays) bytes += g.points() * a.components * 4;
+  out.reserve(bytes * 4 / 3 + 4096);
+  out += builtin_file_start("ImageData");
+  out += "  <ImageData WholeExtent=\"" + extent + "\" Origin=\"" + vec3(g.origin) +
+         "\" Spacing=\"" + vec3(g.spacing) + "\" Direction=\"1 0 0 0 1 0 0 0 1\">\n";
+  out += "    <Piece Extent=\"" + extent + "\">\n";
+  builtin_point_data(out, g.arrays);
+  out += "    </Piece>\n";
+  out += "  </ImageData>\n";
   out += "</VTKFile>\n";
   return out;
 }
@@ -300,6 +381,29 @@ struct VtkErrors {
   }
 };
 
+vtkSmartPointer<vtkDataArray> to_vtk(const PointArray& a, vtkIdType n) {
+  vtkSmartPointer<vtkDataArray> arr;
+  if (a.is_int) {
+    auto ia = vtkSmartPointer<vtkIntArray>::New();
+    ia->SetNumberOfComponents(a.components);
+    ia->SetNumberOfTuples(n);
+    if (n) std::memcpy(ia->GetPointer(0), a.i32.data(), a.i32.size() * sizeof(int32_t));
+    arr = ia;
+  } else {
+    auto fa = vtkSmartPointer<vtkFloatArray>::New();
+    fa->SetNumberOfComponents(a.components);
+    fa->SetNumberOfTuples(n);
+    if (n) std::memcpy(fa->GetPointer(0), a.f32.data(), a.f32.size() * sizeof(float));
+    arr = fa;
+  }
+  arr->SetName(a.name.c_str());
+  return arr;
+}
+
+void add_point_arrays(vtkPointData* pd, const std::vector<PointArray>& arrays, vtkIdType n) {
+  for (const PointArray& a : arrays) pd->AddArray(to_vtk(a, n));
+}
+
 template <typename Grid>
 void fill_vtk(Grid* grid, const PointCloud& cloud) {
   const vtkIdType n = static_cast<vtkIdType>(cloud.size());
@@ -310,37 +414,21 @@ void fill_vtk(Grid* grid, const PointCloud& cloud) {
   auto points = vtkSmartPointer<vtkPoints>::New();
   points->SetData(xyz);
   grid->SetPoints(points);
-
-  for (const PointArray& a : cloud.arrays) {
-    vtkSmartPointer<vtkDataArray> arr;
-    if (a.is_int) {
-      auto ia = vtkSmartPointer<vtkIntArray>::New();
-      ia->SetNumberOfComponents(a.components);
-      ia->SetNumberOfTuples(n);
-      if (n) std::memcpy(ia->GetPointer(0), a.i32.data(), a.i32.size() * sizeof(int32_t));
-      arr = ia;
-    } else {
-      auto fa = vtkSmartPointer<vtkFloatArray>::New();
-      fa->SetNumberOfComponents(a.components);
-      fa->SetNumberOfTuples(n);
-      if (n) std::memcpy(fa->GetPointer(0), a.f32.data(), a.f32.size() * sizeof(float));
-      arr = fa;
-    }
-    arr->SetName(a.name.c_str());
-    grid->GetPointData()->AddArray(arr);
-  }
+  add_point_arrays(grid->GetPointData(), cloud.arrays, n);
 }
 
-vtkSmartPointer<vtkCellArray> vertex_cells(vtkIdType n) {
+// The cloud's cells over its points in order: one vertex per point, or one cell per polyline.
+vtkSmartPointer<vtkCellArray> point_cells(const PointCloud& cloud) {
+  const vtkIdType n = static_cast<vtkIdType>(cloud.size());
+  const bool lines = !cloud.line_offsets.empty();
+  const vtkIdType ncells = lines ? static_cast<vtkIdType>(cloud.lines()) : n;
   auto offsets = vtkSmartPointer<vtkIdTypeArray>::New();
   auto conn = vtkSmartPointer<vtkIdTypeArray>::New();
-  offsets->SetNumberOfTuples(n + 1);
+  offsets->SetNumberOfTuples(ncells + 1);
   conn->SetNumberOfTuples(n);
-  for (vtkIdType i = 0; i < n; ++i) {
-    conn->SetValue(i, i);
-    offsets->SetValue(i, i);
-  }
-  offsets->SetValue(n, n);
+  for (vtkIdType i = 0; i < n; ++i) conn->SetValue(i, i);
+  for (vtkIdType c = 0; c <= ncells; ++c)
+    offsets->SetValue(c, lines ? static_cast<vtkIdType>(cloud.line_offsets[c]) : c);
   auto cells = vtkSmartPointer<vtkCellArray>::New();
   cells->SetData(offsets, conn);
   return cells;
@@ -361,24 +449,32 @@ void run_vtk_writer(Writer* writer, const std::string& tmp) {
   }
 }
 
-void write_points_vtk(const std::string& path, const PointCloud& cloud, const std::string& format) {
+// Creates path + ".tmp" and returns its name: a clean error (and no VTK pipeline noise) when the
+// directory is missing or read-only.
+std::string open_tmp(const std::string& path) {
   const std::string tmp = path + ".tmp";
-  {  // clean error (and no VTK pipeline noise) when the directory is missing or read-only
-    std::ofstream probe(tmp, std::ios::binary | std::ios::trunc);
-    if (!probe) fail("cannot open " + tmp + " for writing: " + std::strerror(errno));
-  }
-  const vtkIdType n = static_cast<vtkIdType>(cloud.size());
+  std::ofstream probe(tmp, std::ios::binary | std::ios::trunc);
+  if (!probe) fail("cannot open " + tmp + " for writing: " + std::strerror(errno));
+  return tmp;
+}
+
+void write_points_vtk(const std::string& path, const PointCloud& cloud, const std::string& format) {
+  const std::string tmp = open_tmp(path);
+  const bool lines = !cloud.line_offsets.empty();
   if (format == "vtu") {
     auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
     fill_vtk(grid.Get(), cloud);
-    grid->SetCells(VTK_VERTEX, vertex_cells(n));
+    grid->SetCells(lines ? VTK_POLY_LINE : VTK_VERTEX, point_cells(cloud));
     auto writer = vtkSmartPointer<vtkXMLUnstructuredGridWriter>::New();
     writer->SetInputData(grid);
     run_vtk_writer(writer.Get(), tmp);
   } else {
     auto poly = vtkSmartPointer<vtkPolyData>::New();
     fill_vtk(poly.Get(), cloud);
-    poly->SetVerts(vertex_cells(n));
+    if (lines)
+      poly->SetLines(point_cells(cloud));
+    else
+      poly->SetVerts(point_cells(cloud));
     auto writer = vtkSmartPointer<vtkXMLPolyDataWriter>::New();
     writer->SetInputData(poly);
     run_vtk_writer(writer.Get(), tmp);
@@ -386,25 +482,21 @@ void write_points_vtk(const std::string& path, const PointCloud& cloud, const st
   commit_tmp(tmp, path);
 }
 
-template <typename Reader>
-PointCloud read_with(const std::string& path) {
-  auto reader = vtkSmartPointer<Reader>::New();
-  VtkErrors errors(reader);
-  if (!reader->CanReadFile(path.c_str())) fail("VTK cannot read " + path);
-  reader->SetFileName(path.c_str());
-  reader->Update();
-  vtkPointSet* data = reader->GetOutput();
-  if (!errors.text.empty() || !data) fail("VTK failed to read " + path + ": " + errors.text);
+void write_image_vtk(const std::string& path, const ImageGrid& g) {
+  const std::string tmp = open_tmp(path);
+  auto image = vtkSmartPointer<vtkImageData>::New();
+  image->SetDimensions(g.dims[0], g.dims[1], g.dims[2]);
+  image->SetOrigin(g.origin[0], g.origin[1], g.origin[2]);
+  image->SetSpacing(g.spacing[0], g.spacing[1], g.spacing[2]);
+  add_point_arrays(image->GetPointData(), g.arrays, static_cast<vtkIdType>(g.points()));
+  auto writer = vtkSmartPointer<vtkXMLImageDataWriter>::New();
+  writer->SetInputData(image);
+  run_vtk_writer(writer.Get(), tmp);
+  commit_tmp(tmp, path);
+}
 
-  PointCloud cloud;
-  const vtkIdType n = data->GetNumberOfPoints();
-  cloud.xyz.resize(static_cast<size_t>(n) * 3);
-  for (vtkIdType i = 0; i < n; ++i) {
-    double p[3];
-    data->GetPoint(i, p);
-    for (int k = 0; k < 3; ++k) cloud.xyz[3 * i + k] = static_cast<float>(p[k]);
-  }
-  vtkPointData* pd = data->GetPointData();
+std::vector<PointArray> from_vtk(vtkPointData* pd, vtkIdType n) {
+  std::vector<PointArray> arrays;
   for (int j = 0; j < pd->GetNumberOfArrays(); ++j) {
     vtkDataArray* arr = pd->GetArray(j);
     if (!arr) continue;  // not a numeric array
@@ -427,8 +519,67 @@ PointCloud read_with(const std::string& path) {
         else
           a.f32[idx] = static_cast<float>(v);
       }
-    cloud.arrays.push_back(std::move(a));
+    arrays.push_back(std::move(a));
   }
+  return arrays;
+}
+
+// line_offsets of polyline `cells` that use the n points in order, as write_points() writes
+// them; throws for other layouts (files not written by ferro).
+std::vector<int64_t> polyline_offsets(vtkCellArray* cells, vtkIdType n, const std::string& path) {
+  std::vector<int64_t> offsets;
+  offsets.reserve(static_cast<size_t>(cells->GetNumberOfCells()) + 1);
+  offsets.push_back(0);
+  auto ids = vtkSmartPointer<vtkIdList>::New();
+  vtkIdType next = 0;
+  for (vtkIdType c = 0; c < cells->GetNumberOfCells(); ++c) {
+    cells->GetCellAtId(c, ids);
+    for (vtkIdType j = 0; j < ids->GetNumberOfIds(); ++j)
+      if (ids->GetId(j) != next++)
+        fail(path + ": polyline " + std::to_string(c) + " does not take the points in order");
+    offsets.push_back(static_cast<int64_t>(next));
+  }
+  if (next != n)
+    fail(path + ": the polylines use " + std::to_string(next) + " of " + std::to_string(n) +
+         " points");
+  return offsets;
+}
+
+void read_cells(vtkPolyData* poly, PointCloud& cloud, const std::string& path) {
+  if (poly->GetNumberOfLines() == 0) return;  // vertices
+  if (poly->GetNumberOfVerts() || poly->GetNumberOfStrips() || poly->GetNumberOfPolys())
+    fail(path + ": lines mixed with other cells");
+  cloud.line_offsets = polyline_offsets(poly->GetLines(), poly->GetNumberOfPoints(), path);
+}
+
+void read_cells(vtkUnstructuredGrid* grid, PointCloud& cloud, const std::string& path) {
+  const vtkIdType ncells = grid->GetNumberOfCells();
+  if (ncells == 0 || grid->GetCellType(0) != VTK_POLY_LINE) return;  // vertices
+  for (vtkIdType c = 0; c < ncells; ++c)
+    if (grid->GetCellType(c) != VTK_POLY_LINE) fail(path + ": polylines mixed with other cells");
+  cloud.line_offsets = polyline_offsets(grid->GetCells(), grid->GetNumberOfPoints(), path);
+}
+
+template <typename Reader>
+PointCloud read_with(const std::string& path) {
+  auto reader = vtkSmartPointer<Reader>::New();
+  VtkErrors errors(reader);
+  if (!reader->CanReadFile(path.c_str())) fail("VTK cannot read " + path);
+  reader->SetFileName(path.c_str());
+  reader->Update();
+  auto* data = reader->GetOutput();
+  if (!errors.text.empty() || !data) fail("VTK failed to read " + path + ": " + errors.text);
+
+  PointCloud cloud;
+  const vtkIdType n = data->GetNumberOfPoints();
+  cloud.xyz.resize(static_cast<size_t>(n) * 3);
+  for (vtkIdType i = 0; i < n; ++i) {
+    double p[3];
+    data->GetPoint(i, p);
+    for (int k = 0; k < 3; ++k) cloud.xyz[3 * i + k] = static_cast<float>(p[k]);
+  }
+  cloud.arrays = from_vtk(data->GetPointData(), n);
+  read_cells(data, cloud, path);
   return cloud;
 }
 
@@ -482,6 +633,20 @@ void write_points(const std::string& path, const PointCloud& cloud, const std::s
 #endif
 }
 
+void write_image_builtin(const std::string& path, const ImageGrid& g) {
+  check_image(g);
+  write_text_atomic(path, builtin_image_xml(g));
+}
+
+void write_image(const std::string& path, const ImageGrid& g) {
+  check_image(g);
+#ifdef FERRO_HAVE_VTK
+  write_image_vtk(path, g);
+#else
+  write_text_atomic(path, builtin_image_xml(g));
+#endif
+}
+
 PointCloud read_points(const std::string& path) {
 #ifdef FERRO_HAVE_VTK
   const std::string ext = extension_of(path);
@@ -493,18 +658,43 @@ PointCloud read_points(const std::string& path) {
 #endif
 }
 
+ImageGrid read_image(const std::string& path) {
+#ifdef FERRO_HAVE_VTK
+  auto reader = vtkSmartPointer<vtkXMLImageDataReader>::New();
+  VtkErrors errors(reader);
+  if (!reader->CanReadFile(path.c_str())) fail("VTK cannot read " + path);
+  reader->SetFileName(path.c_str());
+  reader->Update();
+  vtkImageData* image = reader->GetOutput();
+  if (!errors.text.empty() || !image) fail("VTK failed to read " + path + ": " + errors.text);
+  ImageGrid g;
+  int extent[6];
+  image->GetExtent(extent);
+  double origin[3], spacing[3];
+  image->GetOrigin(origin);
+  image->GetSpacing(spacing);
+  for (int k = 0; k < 3; ++k) {
+    g.dims[k] = extent[2 * k + 1] - extent[2 * k] + 1;
+    g.spacing[k] = spacing[k];
+    g.origin[k] = origin[k] + extent[2 * k] * spacing[k];  // 0 for files written above
+  }
+  g.arrays = from_vtk(image->GetPointData(), image->GetNumberOfPoints());
+  return g;
+#else
+  fail("read_image(" + path + "): ferro was built without VTK");
+#endif
+}
+
 // ---- PvdSeries ----
 
 PvdSeries::PvdSeries(std::string dir, std::string base, std::string format)
     : dir_(std::move(dir)), base_(std::move(base)), format_(std::move(format)) {
-  check_format(format_);
+  check_series_format(format_);
   if (base_.empty()) fail("PvdSeries: empty base name");
   if (dir_.empty()) dir_ = ".";
 }
 
-std::string PvdSeries::pvd_path() const {
-  return (fs::path(dir_) / (base_ + ".pvd")).string();
-}
+std::string PvdSeries::pvd_path() const { return (fs::path(dir_) / (base_ + ".pvd")).string(); }
 
 PvdSeries PvdSeries::resume(std::string dir, std::string base, std::string format) {
   PvdSeries s(std::move(dir), std::move(base), std::move(format));
@@ -537,16 +727,34 @@ PvdSeries PvdSeries::resume(std::string dir, std::string base, std::string forma
   return s;
 }
 
-std::string PvdSeries::add(double time, const PointCloud& cloud) {
+std::string PvdSeries::next_frame() const {
   const fs::path sub = fs::path(dir_) / base_;
   std::error_code ec;
   fs::create_directories(sub, ec);
   if (ec) fail("cannot create directory " + sub.string() + ": " + ec.message());
   char name[64];
   std::snprintf(name, sizeof name, "_%06d.", frames());
-  const std::string rel = base_ + "/" + base_ + name + format_;
+  return base_ + "/" + base_ + name + format_;
+}
+
+std::string PvdSeries::add(double time, const PointCloud& cloud) {
+  if (format_ == "vti")
+    fail("PvdSeries " + pvd_path() + ": a \"vti\" series takes ImageGrid frames, not points");
+  const std::string rel = next_frame();
   const std::string full = (fs::path(dir_) / rel).string();
   write_points(full, cloud, format_);
+  entries_.push_back({time, rel});
+  write_pvd();
+  return full;
+}
+
+std::string PvdSeries::add(double time, const ImageGrid& g) {
+  if (format_ != "vti")
+    fail("PvdSeries " + pvd_path() + ": a \"" + format_ +
+         "\" series takes PointCloud frames, not images");
+  const std::string rel = next_frame();
+  const std::string full = (fs::path(dir_) / rel).string();
+  write_image(full, g);
   entries_.push_back({time, rel});
   write_pvd();
   return full;

@@ -4,14 +4,17 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
 #include <new>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "kernels/all_pairs.h"
 #include "kernels/exec.h"
 
 #if defined(FERRO_HAVE_CUDA)
@@ -70,6 +73,19 @@ int cuda_block_size() {
     return (v >= 32 && v <= 1024 && v % 32 == 0) ? v : 256;
   }();
   return b;
+}
+
+void all_pairs_shape(int& block, int& targets_per_thread) {
+  static const std::pair<int, int> shape = [] {
+    std::pair<int, int> d{128, 4};
+    if (const char* e = std::getenv("FERRO_ALLPAIRS")) {
+      int b = 0, t = 0;
+      if (std::sscanf(e, "%dx%d", &b, &t) == 2) d = {b, t};
+    }
+    return d;
+  }();
+  block = shape.first;
+  targets_per_thread = shape.second;
 }
 
 void check_cuda_launch(const char* name) {

@@ -19,29 +19,31 @@ struct Mat3 {
 struct DipoleMagnet {
   Vec3 position{0, 0, 0};  // m
   Vec3 moment{0, 0, 0};    // A m^2
-  float radius = 0;        // body radius, m
+  float radius = 0;        // body radius, m; 0 = a point dipole
 };
 
 // Uniformly magnetized cuboid (a bar magnet). Its edges lie along the orthonormal local axes
 // ex, ey, ez (ez is the case file's `axis`); `half` holds the half edge lengths along them.
 // Field and Jacobian: kernels/magnet_bar.h.
 struct BarMagnet {
-  Vec3 center{0, 0, 0};         // m
-  Vec3 half{0, 0, 0};           // m, half edge lengths along ex, ey, ez
+  Vec3 center{0, 0, 0};  // m
+  Vec3 half{0, 0, 0};    // m, half edge lengths along ex, ey, ez
   Vec3 ex{1, 0, 0}, ey{0, 1, 0}, ez{0, 0, 1};
   Vec3 magnetization{0, 0, 0};  // A/m, world frame
 };
 
+constexpr float kFourPi = 12.5663706f;
 constexpr float kInvFourPi = 0.0795774715f;  // 1 / (4 pi)
 
 // H (A/m) at x.
 FERRO_HD inline Vec3 dipole_field(const DipoleMagnet& d, Vec3 x) {
   const Vec3 r = x - d.position;
   const float r2 = norm2(r);
-  if (r2 < d.radius * d.radius) {
+  if (r2 < d.radius * d.radius) {  // inside the body (never for a point dipole)
     const float vol = 4.18879020f * d.radius * d.radius * d.radius;  // 4/3 pi R^3
     return (-1.0f / (3.0f * vol)) * d.moment;
   }
+  if (r2 == 0.0f) return Vec3{0, 0, 0};  // the singular centre of a point dipole
   const float inv_r = 1.0f / sqrtf(r2);
   const float inv_r3 = inv_r * inv_r * inv_r;
   const float mr = dot(d.moment, r) * inv_r * inv_r;  // (m.r)/r^2

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -40,6 +41,37 @@ max = [0.5, 0.5, 0.5]
 shape = "sphere"
 center = [0.7, 0.7, 0.7]
 radius = 0.2
+)";
+
+// kBase plus a dipole below the tank, a bar above it and a uniform field, each with one key.
+const std::string kMagnetBase = kBase + R"(
+[[magnet]]
+kind = "dipole"
+position = [0.5, 0.5, -0.5]
+moment = [0, 0, 2]
+[[magnet.key]]
+t = 1
+[[magnet]]
+kind = "bar"
+position = [0.5, 0.5, 1.5]
+size = [0.1, 0.1, 0.2]
+magnetization = [0, 0, 1e5]
+[[magnet.key]]
+t = 1
+[[magnet]]
+kind = "uniform"
+field = [0, 0, 100]
+[[magnet.key]]
+t = 1
+)";
+
+// An empty 1 m tank (blocks and magnets come from the tests).
+const std::string kEmptyTank = R"(name = "e"
+[domain]
+min = [0, 0, 0]
+max = [1, 1, 1]
+[fluid]
+spacing = 0.1
 )";
 
 // Runs `f`, which must throw CaseError; returns it.
@@ -273,6 +305,46 @@ TEST(Case, ReadmeDocumentsEveryKey) {
     EXPECT_NE(readme.find("| `" + leaf + "`"), std::string::npos);
     EXPECT_NO_THROW(load_case_text(kBase, "b.toml", {k + "=" + value}));
   }
+  // Magnet keys, on a case with a dipole, a bar and a uniform field, one key each.
+  const std::pair<const char*, const char*> magnet_keys[] = {
+      {"magnet[0].kind", "\"dipole\""},
+      {"magnet[0].name", "\"n\""},
+      {"magnet[0].position", "[0.5,0.5,-0.4]"},
+      {"magnet[0].moment", "[0,0,3]"},
+      {"magnet[0].radius", "0.1"},
+      {"magnet[1].size", "[0.1,0.2,0.3]"},
+      {"magnet[1].magnetization", "[0,1e5,0]"},
+      {"magnet[1].axis", "[1,0,0]"},
+      {"magnet[2].field", "[0,0,1]"},
+      {"magnet[0].key[0].t", "0.5"},
+      {"magnet[0].key[0].position", "[0.5,0.5,-0.3]"},
+      {"magnet[0].key[0].moment", "[0,0,1]"},
+      {"magnet[1].key[0].magnetization", "[0,0,2e5]"},
+      {"magnet[2].key[0].field", "[0,0,2]"},
+      {"magnetics.susceptibility", "3"},
+      {"magnetics.law", "\"linear\""},
+      {"magnetics.saturation", "1e4"},
+      {"magnetics.solver", "\"none\""},
+      {"magnetics.tolerance", "1e-3"},
+      {"magnetics.max_iterations", "50"},
+      {"magnetics.update_every", "2"},
+      {"magnetics.field_method", "\"all_pairs\""},
+      {"fieldlines.seeds", "[[0.5,0.5,0.5]]"},
+      {"fieldlines.count", "4"},
+      {"fieldlines.length", "1"},
+      {"fieldlines.bounds", "[[0,0,0],[1,1,1]]"},
+      {"fieldlines.fps", "5"},
+      {"fieldlines.grid", "[4,4,4]"},
+  };
+  for (const auto& [key, value] : magnet_keys) {
+    SCOPED_TRACE(key);
+    const std::string k = key;
+    const std::string leaf = k.substr(k.find_last_of('.') + 1);
+    EXPECT_NE(readme.find("| `" + leaf + "`"), std::string::npos);
+    EXPECT_NO_THROW(load_case_text(kMagnetBase, "m.toml", {k + "=" + value}));
+  }
+  for (const char* field : {"\"H\"", "\"M\"", "\"magnetic_force\""})
+    EXPECT_NE(readme.find(std::string("`") + field + "`"), std::string::npos) << field;
 }
 
 TEST(Case, EarliestUnknownKeyReported) {
@@ -365,6 +437,30 @@ const Bad kBadCases[] = {
     {"missing_name.toml", 1, 1, "name", "missing required key"},
     {"missing_domain_max.toml", 4, 1, "domain.max", "missing required key"},
     {"missing_spacing.toml", 8, 1, "fluid.spacing", "missing required key"},
+    {"magnet_unknown_kind.toml", 12, 8, "magnet[0].kind",
+     "must be one of \"dipole\", \"bar\", \"uniform\" (got \"horseshoe\")"},
+    {"magnet_key_of_other_kind.toml", 15, 1, "magnet[0].size",
+     "not a key of kind = \"dipole\" (dipole: position, moment, radius, name, key)"},
+    {"magnet_keys_out_of_order.toml", 21, 5, "magnet[0].key[1].t",
+     "must be > magnet[0].key[0].t = 0.5 (keys must be in strictly increasing t)"},
+    {"magnet_key_negative_t.toml", 16, 5, "magnet[0].key[0].t", "must be >= 0 (got -1)"},
+    {"magnet_bar_zero_size.toml", 14, 8, "magnet[0].size", "must be > 0 on every axis (y: 0 <= 0)"},
+    {"magnet_too_many.toml", 20, 3, "magnet[16]", "at most 16 magnets (the case has 17)"},
+    {"magnet_dipole_overlaps_block.toml", 11, 1, "fluid.block[0]",
+     "overlaps magnet[0] (dipole) body; the fluid must start outside every magnet"},
+    {"magnet_bar_overlaps_sphere.toml", 11, 1, "fluid.block[0]",
+     "overlaps magnet[1] (bar \"north\") body; the fluid must start outside every magnet"},
+    {"magnetics_langevin_no_saturation.toml", 15, 1, "magnetics.saturation",
+     "missing required key"},
+    {"magnetics_max_iterations_float.toml", 16, 18, "magnetics.max_iterations",
+     "must be an integer (got float 2.5)"},
+    {"magnetics_unknown_solver.toml", 16, 10, "magnetics.solver",
+     "must be one of \"none\", \"jacobi\", \"cg\", \"gauss-seidel\" (got \"sor\")"},
+    {"fieldlines_without_magnet.toml", 11, 1, "fieldlines", "needs at least one [[magnet]]"},
+    {"fieldlines_bounds_min_ge_max.toml", 16, 22, "fieldlines.bounds[1]",
+     "must be > fieldlines.bounds[0] on every axis (y: max 0 <= min 0)"},
+    {"output_field_h_without_magnet.toml", 12, 23, "output.fields[1]",
+     "\"H\" needs at least one [[magnet]]"},
 };
 
 TEST(Case, BadCaseCorpus) {
@@ -445,7 +541,12 @@ struct BadSet {
 
 const BadSet kBadOverrides[] = {
     {"time.endd=1", 1, "time.endd", "unknown key (did you mean 'end'?)"},
-    {"magnet[0].moment=[0,0,2]", 1, "magnet", "unknown key"},
+    {"magnet[0].moment=[0,0,2]", 1, "magnet[0]",
+     "index 0 out of range (the case has 0 magnet entries)"},
+    {"magnet=[{kind=\"dipole\", moment=[0,0,1], colour=1}]", 41, "magnet[0].colour", "unknown key"},
+    {"fieldlines.count=3", 1, "fieldlines", "needs at least one [[magnet]]"},
+    {"output.fields=[\"magnetic_force\"]", 16, "output.fields[0]",
+     "\"magnetic_force\" needs at least one [[magnet]]"},
     {"fluid.blok[0].min=[0,0,0]", 1, "fluid.blok", "unknown key"},
     {"fluid.block[0].colour=1", 1, "fluid.block[0].colour", "unknown key"},
     {"time.end=\"abc\"", 10, "time.end", "must be a number (got string \"abc\")"},
@@ -490,6 +591,516 @@ TEST(Case, OverrideErrorAgainstFileNode) {
   EXPECT_EQ(e.line, 9);  // block 0 max
   EXPECT_EQ(e.column, 7);
   EXPECT_EQ(e.key, "fluid.block[0].max");
+}
+
+// ---- Magnets, [magnetics], [fieldlines] ----
+
+}  // namespace
+
+namespace {
+
+using ferro::MagnetSpec;
+using ferro::Vec3d;
+
+std::string vec_text(const Vec3d& v) {
+  char buf[200];
+  std::snprintf(buf, sizeof buf, "[%.17g, %.17g, %.17g]", v[0], v[1], v[2]);
+  return buf;
+}
+
+TEST(Case, MagnetsFullCase) {
+  const Case c = load_case_text(R"(name = "mag"
+[output]
+fields = ["velocity", "H", "M", "magnetic_force"]
+[domain]
+min = [0, 0, 0]
+max = [1, 1, 1]
+[fluid]
+spacing = 0.1
+[[fluid.block]]
+min = [0, 0, 0]
+max = [1, 1, 0.3]
+
+[[magnet]]
+kind = "dipole"
+moment = [0, 0, 5]
+position = [0.5, 0.5, -0.2]
+
+[[magnet]]
+kind = "dipole"
+name = "ball"
+position = [0.5, 0.5, 0.8]
+moment = [1, 0, 0]
+radius = 0.05
+[[magnet.key]]
+t = 0
+[[magnet.key]]
+t = 0.5
+position = [0.5, 0.5, 0.7]
+[[magnet.key]]
+t = 2
+moment = [0, 1, 0]
+
+[[magnet]]
+kind = "bar"
+position = [0.2, 0.2, 0.6]
+size = [0.1, 0.2, 0.3]
+magnetization = [3e5, 0, 4e5]
+[[magnet.key]]
+t = 1
+magnetization = [0, 0, 5e5]
+position = [0.2, 0.3, 0.6]
+
+[[magnet]]
+kind = "bar"
+position = [0.8, 0.8, 0.6]
+size = [0.1, 0.1, 0.1]
+magnetization = [0, 0, 0]
+
+[[magnet]]
+kind = "bar"
+position = [0.8, 0.2, 0.6]
+size = [0.1, 0.1, 0.1]
+magnetization = [1e5, 0, 0]
+axis = [0, 0, -2]
+
+[[magnet]]
+kind = "uniform"
+field = [0, 0, 1000]
+[[magnet.key]]
+t = 3
+field = [0, 0, 2000]
+
+[magnetics]
+susceptibility = 2.5
+law = "langevin"
+saturation = 3e4
+solver = "gauss-seidel"
+tolerance = 1e-6
+max_iterations = 1e3
+update_every = 4
+field_method = "all_pairs"
+
+[fieldlines]
+seeds = [[0.5, 0.5, 0.5], [0.1, 0.2, 0.3]]
+count = 12
+length = 2.5
+bounds = [[-1, -1, -1], [2, 2, 2]]
+fps = 10
+grid = [8, 9, 10]
+)",
+                                "mag.toml");
+  EXPECT_EQ(c.output.fields, (std::vector<std::string>{"velocity", "H", "M", "magnetic_force"}));
+  ASSERT_EQ(c.magnets.size(), 6u);
+  const MagnetSpec d;  // struct defaults
+
+  const MagnetSpec& m0 = c.magnets[0];
+  EXPECT_EQ(m0.kind, MagnetSpec::Kind::Dipole);
+  EXPECT_EQ(m0.name, "");
+  EXPECT_EQ(m0.position, (Vec3d{0.5, 0.5, -0.2}));
+  EXPECT_EQ(m0.moment, (Vec3d{0, 0, 5}));
+  EXPECT_EQ(m0.radius, 0);  // a point dipole
+  EXPECT_TRUE(m0.keys.empty());
+
+  const MagnetSpec& m1 = c.magnets[1];
+  EXPECT_EQ(m1.name, "ball");
+  EXPECT_EQ(m1.radius, 0.05);
+  ASSERT_EQ(m1.keys.size(), 3u);
+  EXPECT_EQ(m1.keys[0].t, 0);
+  EXPECT_FALSE(m1.keys[0].position);  // values a key leaves out stay unset
+  EXPECT_FALSE(m1.keys[0].moment);
+  EXPECT_EQ(m1.keys[1].t, 0.5);
+  ASSERT_TRUE(m1.keys[1].position);
+  EXPECT_EQ(*m1.keys[1].position, (Vec3d{0.5, 0.5, 0.7}));
+  EXPECT_FALSE(m1.keys[1].moment);
+  EXPECT_EQ(m1.keys[2].t, 2);
+  EXPECT_FALSE(m1.keys[2].position);
+  ASSERT_TRUE(m1.keys[2].moment);
+  EXPECT_EQ(*m1.keys[2].moment, (Vec3d{0, 1, 0}));
+  EXPECT_FALSE(m1.keys[2].magnetization);
+  EXPECT_FALSE(m1.keys[2].field);
+
+  const MagnetSpec& m2 = c.magnets[2];
+  EXPECT_EQ(m2.kind, MagnetSpec::Kind::Bar);
+  EXPECT_EQ(m2.size, (Vec3d{0.1, 0.2, 0.3}));
+  EXPECT_EQ(m2.magnetization, (Vec3d{3e5, 0, 4e5}));
+  EXPECT_NEAR(m2.axis[0], 0.6, 1e-15);  // default axis: along the magnetization, normalised
+  EXPECT_EQ(m2.axis[1], 0);
+  EXPECT_NEAR(m2.axis[2], 0.8, 1e-15);
+  ASSERT_EQ(m2.keys.size(), 1u);
+  EXPECT_EQ(*m2.keys[0].magnetization, (Vec3d{0, 0, 5e5}));
+  EXPECT_EQ(*m2.keys[0].position, (Vec3d{0.2, 0.3, 0.6}));
+  EXPECT_FALSE(m2.keys[0].moment);
+
+  EXPECT_EQ(c.magnets[3].axis, (Vec3d{0, 0, 1}));   // zero magnetization: +z
+  EXPECT_EQ(c.magnets[4].axis, (Vec3d{0, 0, -1}));  // given axis, normalised
+  EXPECT_EQ(c.magnets[4].magnetization, (Vec3d{1e5, 0, 0}));
+
+  const MagnetSpec& m5 = c.magnets[5];
+  EXPECT_EQ(m5.kind, MagnetSpec::Kind::Uniform);
+  EXPECT_EQ(m5.field, (Vec3d{0, 0, 1000}));
+  EXPECT_EQ(m5.position, d.position);
+  ASSERT_EQ(m5.keys.size(), 1u);
+  EXPECT_EQ(*m5.keys[0].field, (Vec3d{0, 0, 2000}));
+
+  EXPECT_EQ(c.magnetics.susceptibility, 2.5);
+  EXPECT_EQ(c.magnetics.law, "langevin");
+  EXPECT_EQ(c.magnetics.saturation, 3e4);
+  EXPECT_EQ(c.magnetics.solver, "gauss-seidel");
+  EXPECT_EQ(c.magnetics.tolerance, 1e-6);
+  EXPECT_EQ(c.magnetics.max_iterations, 1000);  // 1e3: a float with an integral value
+  EXPECT_EQ(c.magnetics.update_every, 4);
+  EXPECT_EQ(c.magnetics.field_method, "all_pairs");
+
+  EXPECT_TRUE(c.fieldlines.enabled);
+  EXPECT_EQ(c.fieldlines.seeds, (std::vector<Vec3d>{{0.5, 0.5, 0.5}, {0.1, 0.2, 0.3}}));
+  EXPECT_EQ(c.fieldlines.count, 12);
+  EXPECT_EQ(c.fieldlines.length, 2.5);
+  ASSERT_TRUE(c.fieldlines.bounds);
+  EXPECT_EQ((*c.fieldlines.bounds)[0], (Vec3d{-1, -1, -1}));
+  EXPECT_EQ((*c.fieldlines.bounds)[1], (Vec3d{2, 2, 2}));
+  EXPECT_EQ(c.fieldlines.fps, 10);
+  EXPECT_EQ(c.fieldlines.grid, (std::array<int, 3>{8, 9, 10}));
+}
+
+TEST(Case, MagneticsAndFieldLinesDefaults) {
+  const Case none = load_case_text(kBase, "b.toml");
+  const Case d;
+  EXPECT_TRUE(none.magnets.empty());
+  EXPECT_FALSE(none.fieldlines.enabled);
+  EXPECT_EQ(none.magnetics.susceptibility, d.magnetics.susceptibility);
+  EXPECT_EQ(none.magnetics.law, d.magnetics.law);
+  EXPECT_EQ(none.magnetics.saturation, d.magnetics.saturation);
+  EXPECT_EQ(none.magnetics.solver, "cg");
+  EXPECT_EQ(none.magnetics.tolerance, d.magnetics.tolerance);
+  EXPECT_EQ(none.magnetics.max_iterations, d.magnetics.max_iterations);
+  EXPECT_EQ(none.magnetics.update_every, d.magnetics.update_every);
+  EXPECT_EQ(none.magnetics.field_method, d.magnetics.field_method);
+  // An empty [fieldlines] table enables field lines with every default.
+  const Case c = load_case_text(kMagnetBase + "[fieldlines]\n", "m.toml");
+  EXPECT_TRUE(c.fieldlines.enabled);
+  EXPECT_TRUE(c.fieldlines.seeds.empty());
+  EXPECT_EQ(c.fieldlines.count, d.fieldlines.count);
+  EXPECT_EQ(c.fieldlines.length, d.fieldlines.length);
+  EXPECT_FALSE(c.fieldlines.bounds);
+  EXPECT_EQ(c.fieldlines.fps, d.fieldlines.fps);
+  EXPECT_EQ(c.fieldlines.grid, d.fieldlines.grid);
+  // --set creates the table and so enables field lines too.
+  EXPECT_TRUE(load_case_text(kMagnetBase, "m.toml", {"fieldlines.count=0"}).fieldlines.enabled);
+  EXPECT_FALSE(load_case_text(kMagnetBase, "m.toml").fieldlines.enabled);
+}
+
+TEST(Case, MagnetOverrides) {
+  const Case c = load_case_text(
+      kMagnetBase, "m.toml",
+      {"magnet[0].key[0].t=2", "magnet[0].key[0].position=[0.5,0.5,-1]", "magnet[1].axis=[0,3,0]",
+       "magnet[2].key[0].field=[1,2,3]", "magnetics.solver=jacobi", "fieldlines.grid=[2,2,2]"});
+  EXPECT_EQ(c.magnets[0].keys[0].t, 2);
+  EXPECT_EQ(*c.magnets[0].keys[0].position, (Vec3d{0.5, 0.5, -1}));
+  EXPECT_EQ(c.magnets[1].axis, (Vec3d{0, 1, 0}));
+  EXPECT_EQ(*c.magnets[2].keys[0].field, (Vec3d{1, 2, 3}));
+  EXPECT_EQ(c.magnetics.solver, "jacobi");
+  EXPECT_EQ(c.fieldlines.grid, (std::array<int, 3>{2, 2, 2}));
+
+  // The second key of a magnet, through --set.
+  const std::string two_keys = kEmptyTank + R"(
+[[magnet]]
+kind = "dipole"
+moment = [0, 0, 1]
+position = [0.5, 0.5, -0.5]
+[[magnet.key]]
+t = 1
+[[magnet.key]]
+t = 1.5
+)";
+  const Case k = load_case_text(two_keys, "k.toml", {"magnet[0].key[1].t=2"});
+  ASSERT_EQ(k.magnets[0].keys.size(), 2u);
+  EXPECT_EQ(k.magnets[0].keys[1].t, 2);
+  // ... with the same validation: now out of order.
+  const CaseError e =
+      expect_error([&] { load_case_text(two_keys, "k.toml", {"magnet[0].key[1].t=0.5"}); });
+  EXPECT_EQ(e.file, "--set");
+  EXPECT_EQ(e.column, 20);
+  EXPECT_EQ(e.key, "magnet[0].key[1].t");
+  EXPECT_NE(e.message.find("strictly increasing"), std::string::npos) << e.what();
+  // A magnet added to a case without one.
+  const Case a = load_case_text(kBase, "b.toml", {"magnet=[{kind=\"uniform\", field=[0,0,5]}]"});
+  ASSERT_EQ(a.magnets.size(), 1u);
+  EXPECT_EQ(a.magnets[0].field, (Vec3d{0, 0, 5}));
+}
+
+const BadSet kBadMagnetOverrides[] = {
+    {"magnet[3].kind=bar", 1, "magnet[3]", "index 3 out of range (the case has 3 magnet entries)"},
+    {"magnet[0].key[1].t=2", 1, "magnet[0].key[1]", "index 1 out of range"},
+    {"magnet[0].key[0].tt=2", 1, "magnet[0].key[0].tt", "unknown key (did you mean 't'?)"},
+    {"magnet[0].kind=bars", 16, "magnet[0].kind", "(got \"bars\")"},
+    {"magnet[0].size=[1,1,1]", 16, "magnet[0].size", "not a key of kind = \"dipole\""},
+    {"magnet[2].position=[1,1,1]", 20, "magnet[2].position",
+     "not a key of kind = \"uniform\" (uniform: field, name, key)"},
+    {"magnet[1].key[0].moment=[1,1,1]", 25, "magnet[1].key[0].moment",
+     "not a key of a [[magnet.key]] of kind = \"bar\" (bar keys: t, position, magnetization)"},
+    {"magnet[2].key[0].position=[1,1,1]", 27, "magnet[2].key[0].position",
+     "(uniform keys: t, field)"},
+    {"magnet[0].key[0].field=[1,1,1]", 24, "magnet[0].key[0].field",
+     "(dipole keys: t, position, moment)"},
+    {"magnet[0].radius=-1", 18, "magnet[0].radius", "must be >= 0"},
+    {"magnet[1].axis=[0,0,0]", 16, "magnet[1].axis", "must be a nonzero vector"},
+    {"magnet[1].size=[0.1,0.1,-1]", 16, "magnet[1].size", "(z: -1 <= 0)"},
+    {"magnet[0].moment=1", 18, "magnet[0].moment", "must be an array of 3 numbers"},
+    {"magnet[0].name=1", 16, "magnet[0].name", "must be a string"},
+    {"magnet[0].key[0].t=-0.5", 20, "magnet[0].key[0].t", "must be >= 0 (got -0.5)"},
+    {"magnet={kind=\"dipole\"}", 8, "magnet", "must be an array of tables ([[magnet]])"},
+    {"magnet[0].key=1", 15, "magnet[0].key", "must be an array of tables ([[magnet.key]])"},
+    {"magnet[0]={kind=\"dipole\"}", 11, "magnet[0].moment", "missing required key"},
+    {"magnet[1]={kind=\"bar\", size=[1,1,1]}", 11, "magnet[1].magnetization",
+     "missing required key"},
+    {"magnet[2]={kind=\"uniform\"}", 11, "magnet[2].field", "missing required key"},
+    {"magnet[0]={moment=[0,0,1]}", 11, "magnet[0].kind", "missing required key"},
+    {"magnetics.susceptibility=0", 26, "magnetics.susceptibility", "must be in (0, 1000]"},
+    {"magnetics.susceptibility=1001", 26, "magnetics.susceptibility", "must be in (0, 1000]"},
+    {"magnetics.law=froehlich", 15, "magnetics.law", "must be one of \"linear\", \"langevin\""},
+    {"magnetics.law=langevin", 1, "magnetics.saturation", "missing required key"},
+    {"magnetics.saturation=0", 22, "magnetics.saturation", "must be > 0 (got 0)"},
+    {"magnetics.tolerance=0", 21, "magnetics.tolerance", "must be in (0, 0.5]"},
+    {"magnetics.tolerance=0.6", 21, "magnetics.tolerance", "must be in (0, 0.5]"},
+    {"magnetics.max_iterations=0", 26, "magnetics.max_iterations", "must be in [1, 100000]"},
+    {"magnetics.max_iterations=100001", 26, "magnetics.max_iterations", "(got 100001)"},
+    {"magnetics.max_iterations=\"10\"", 26, "magnetics.max_iterations",
+     "must be an integer (got string \"10\")"},
+    {"magnetics.max_iterations=1e30", 26, "magnetics.max_iterations", "magnitude <= 2^53"},
+    {"magnetics.update_every=0", 24, "magnetics.update_every", "must be >= 1 (got 0)"},
+    {"magnetics.update_every=1e10", 24, "magnetics.update_every", "must be <= 2147483647"},
+    {"magnetics.field_method=tree", 24, "magnetics.field_method", "must be one of \"all_pairs\""},
+    {"magnetics=1", 11, "magnetics", "must be a table"},
+    {"fieldlines=1", 12, "fieldlines", "must be a table"},
+    {"fieldlines.count=-1", 18, "fieldlines.count", "must be in [0, 10000] (got -1)"},
+    {"fieldlines.count=10001", 18, "fieldlines.count", "must be in [0, 10000]"},
+    {"fieldlines.count=2.5", 18, "fieldlines.count", "must be an integer (got float 2.5)"},
+    {"fieldlines.length=-1", 19, "fieldlines.length", "must be >= 0"},
+    {"fieldlines.fps=-1", 16, "fieldlines.fps", "must be >= 0"},
+    {"fieldlines.seeds=[1,2,3]", 19, "fieldlines.seeds[0]", "must be an array of 3 numbers"},
+    {"fieldlines.seeds=[[1,2,3],[1,2]]", 27, "fieldlines.seeds[1]",
+     "must be an array of 3 numbers"},
+    {"fieldlines.seeds=1", 18, "fieldlines.seeds", "must be an array of points"},
+    {"fieldlines.bounds=[[0,0,0]]", 19, "fieldlines.bounds", "must be an array of 2 points"},
+    {"fieldlines.bounds=[[0,0,0],[1,1,0]]", 28, "fieldlines.bounds[1]",
+     "must be > fieldlines.bounds[0] on every axis (z: max 0 <= min 0)"},
+    {"fieldlines.grid=[10,10]", 17, "fieldlines.grid", "must be an array of 3 integers"},
+    {"fieldlines.grid=[10,10,1.5]", 24, "fieldlines.grid[2]", "must be an integer"},
+    {"fieldlines.grid=[10,-1,10]", 21, "fieldlines.grid[1]", "must be >= 0 (got -1)"},
+    {"fieldlines.grid=[0,10,10]", 17, "fieldlines.grid",
+     "must be all 0 (no field grid) or all >= 2 points per axis (got [0, 10, 10])"},
+    {"fieldlines.grid=[1,1,1]", 17, "fieldlines.grid", "all >= 2"},
+    {"fieldlines.grid=[1000,1000,21]", 17, "fieldlines.grid",
+     "a grid of 21000000 points [1000, 1000, 21] is more than the limit of 20000000"},
+    {"output.fields=[\"H\",\"h\"]", 20, "output.fields[1]", "(got \"h\")"},
+    {"output.fields=[\"M\",\"M\"]", 20, "output.fields[1]", "\"M\" is listed twice"},
+};
+
+TEST(Case, MagnetOverrideErrors) {
+  for (const BadSet& b : kBadMagnetOverrides) {
+    SCOPED_TRACE(b.set);
+    const CaseError e = expect_error([&] { load_case_text(kMagnetBase, "m.toml", {b.set}); });
+    EXPECT_EQ(e.file, "--set") << e.what();
+    EXPECT_EQ(e.line, 1) << e.what();
+    EXPECT_EQ(e.column, b.col) << e.what();
+    EXPECT_EQ(e.key, b.key) << e.what();
+    EXPECT_NE(e.message.find(b.substring), std::string::npos) << e.what();
+  }
+}
+
+TEST(Case, MagneticOutputFieldsWithMagnets) {
+  const Case c = load_case_text(kMagnetBase, "m.toml",
+                                {"output.fields=[\"magnetic_force\", \"M\", \"H\", \"id\"]"});
+  EXPECT_EQ(c.output.fields, (std::vector<std::string>{"magnetic_force", "M", "H", "id"}));
+  // Without magnets the error names the first magnetic field, in the file.
+  const CaseError e = expect_error(
+      [&] { load_case_text(kBase + "[output]\nfields = [\"id\", \"M\", \"H\"]\n", "b.toml"); });
+  EXPECT_EQ(e.key, "output.fields[1]");
+  EXPECT_EQ(e.line, 15);
+  EXPECT_EQ(e.column, 17);
+  // Removing the magnets through --set makes the file's fields wrong.
+  const CaseError r = expect_error([&] {
+    load_case_text(kMagnetBase + "[output]\nfields = [\"H\"]\n", "m.toml", {"magnet=[]"});
+  });
+  EXPECT_EQ(r.key, "output.fields[0]");
+  EXPECT_EQ(r.file, "m.toml");
+}
+
+// The rule: ez = axis; ex = normalize(world_y x ez), or normalize(ez x world_x) when ez is
+// parallel to world y; ey = ez x ex.
+TEST(Case, BarLocalAxesRule) {
+  using ferro::bar_local_axes;
+  auto expect_vec = [](const Vec3d& a, const Vec3d& b) {
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(a[k], b[k], 1e-15) << k;
+  };
+  auto ax = bar_local_axes({0, 0, 1});  // the common case: local = world
+  expect_vec(ax[0], {1, 0, 0});
+  expect_vec(ax[1], {0, 1, 0});
+  expect_vec(ax[2], {0, 0, 1});
+  ax = bar_local_axes({0, 0, -3});
+  expect_vec(ax[0], {-1, 0, 0});
+  expect_vec(ax[1], {0, 1, 0});
+  expect_vec(ax[2], {0, 0, -1});
+  ax = bar_local_axes({2, 0, 0});
+  expect_vec(ax[0], {0, 0, -1});
+  expect_vec(ax[1], {0, 1, 0});
+  ax = bar_local_axes({0, 1, 0});  // parallel to world y: ex = ez x world_x
+  expect_vec(ax[0], {0, 0, -1});
+  expect_vec(ax[1], {-1, 0, 0});
+  ax = bar_local_axes({0, -1, 0});
+  expect_vec(ax[0], {0, 0, 1});
+  expect_vec(ax[1], {-1, 0, 0});
+  // Any axis: a right-handed orthonormal frame with ez along the axis and ex normal to world y.
+  for (const Vec3d& a : {Vec3d{1, 1, 0}, Vec3d{0.3, -0.2, 0.9}, Vec3d{-1, 2, 3}, Vec3d{1e-9, 1, 0},
+                         Vec3d{1e-300, 0, 1e-300}}) {
+    SCOPED_TRACE(vec_text(a));
+    ax = bar_local_axes(a);
+    auto dot = [](const Vec3d& u, const Vec3d& v) {
+      return u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    };
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) EXPECT_NEAR(dot(ax[i], ax[j]), i == j ? 1 : 0, 1e-14);
+    const Vec3d c{ax[0][1] * ax[1][2] - ax[0][2] * ax[1][1],
+                  ax[0][2] * ax[1][0] - ax[0][0] * ax[1][2],
+                  ax[0][0] * ax[1][1] - ax[0][1] * ax[1][0]};
+    expect_vec(c, ax[2]);  // ex x ey = ez
+    const double n = std::sqrt(dot(a, a));
+    if (n > 1e-100) {
+      EXPECT_NEAR(dot(ax[2], a) / n, 1, 1e-14);
+    }
+    EXPECT_NEAR(ax[0][1], 0, 1e-15);  // ex is normal to world y
+  }
+  // Through the loader: a bar along world x with size [0.4, 0.1, 0.2] reaches 0.2 along world
+  // z (its local x is -z), 0.05 along y and 0.1 along x.
+  const std::string bar = kEmptyTank + R"(
+[[magnet]]
+kind = "bar"
+position = [0.5, 0.5, 0.5]
+size = [0.4, 0.1, 0.2]
+magnetization = [1e5, 0, 0]
+)";
+  auto box = [&](const Vec3d& mn, const Vec3d& mx) {
+    return bar + "[[fluid.block]]\nmin = " + vec_text(mn) + "\nmax = " + vec_text(mx) + "\n";
+  };
+  EXPECT_NO_THROW(load_case_text(box({0, 0, 0.71}, {1, 1, 1}), "x.toml"));
+  EXPECT_THROW(load_case_text(box({0, 0, 0.69}, {1, 1, 1}), "x.toml"), CaseError);
+  EXPECT_NO_THROW(load_case_text(box({0, 0.56, 0}, {1, 1, 1}), "x.toml"));
+  EXPECT_THROW(load_case_text(box({0, 0.54, 0}, {1, 1, 1}), "x.toml"), CaseError);
+  EXPECT_NO_THROW(load_case_text(box({0.61, 0, 0}, {1, 1, 1}), "x.toml"));
+  EXPECT_THROW(load_case_text(box({0.59, 0, 0}, {1, 1, 1}), "x.toml"), CaseError);
+}
+
+// A block just outside a magnet body passes, just inside fails, for every pair of shapes.
+TEST(Case, MagnetBodyOverlap) {
+  const double a = 1 / std::sqrt(2.0);
+  // A bar rotated 45 degrees about z: ez = (a, a, 0), ex = -z, ey = (-a, a, 0); half edges
+  // 0.05 (ex), 0.05 (ey), 0.2 (ez); centre (0.5, 0.5, 0.5). Its world bounding box reaches
+  // x, y in 0.5 -+ 0.177.
+  const std::string bar = kEmptyTank + R"(
+[[magnet]]
+kind = "bar"
+name = "rotated"
+position = [0.5, 0.5, 0.5]
+size = [0.1, 0.1, 0.4]
+magnetization = [1e5, 1e5, 0]
+)";
+  const std::string dipole = kEmptyTank + R"(
+[[magnet]]
+kind = "dipole"
+position = [0.5, 0.5, 0.5]
+moment = [0, 0, 1]
+radius = 0.1
+)";
+  auto box = [](const std::string& base, const Vec3d& mn, const Vec3d& mx) {
+    return base + "[[fluid.block]]\nmin = " + vec_text(mn) + "\nmax = " + vec_text(mx) + "\n";
+  };
+  auto sphere = [](const std::string& base, const Vec3d& c, double r) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", r);
+    return base + "[[fluid.block]]\nshape = \"sphere\"\ncenter = " + vec_text(c) +
+           "\nradius = " + buf + "\n";
+  };
+  auto overlaps = [](const std::string& text) {
+    try {
+      load_case_text(text, "o.toml");
+    } catch (const CaseError& e) {
+      EXPECT_EQ(e.key, "fluid.block[0]") << e.what();
+      EXPECT_NE(e.message.find("overlaps magnet[0]"), std::string::npos) << e.what();
+      return true;
+    }
+    return false;
+  };
+  for (double f : {1.01, 0.99}) {
+    SCOPED_TRACE(f);
+    const bool inside = f < 1;
+    // Bar vs box: the box {x >= 0.5 + s, y <= 0.5 - s} is at distance sqrt(2) s - 0.05 from the
+    // bar's side face (along ey), inside the bar's world bounding box for any s < 0.177.
+    const double s = 0.05 / std::sqrt(2.0) * f;
+    EXPECT_EQ(overlaps(box(bar, {0.5 + s, 0.1, 0.3}, {0.9, 0.5 - s, 0.7})), inside);
+    // Bar vs box beyond its tip (the ez face at 0.2 from the centre).
+    // The box's corner is the nearest point; the bar's world bounding box contains it.
+    const double t = 0.5 + 0.2 * a * f;
+    EXPECT_EQ(overlaps(box(bar, {t, t, 0.3}, {0.95, 0.95, 0.7})), inside);
+    // Bar vs box over an edge: box above z = 0.55 (the ex face), over the bar's centre.
+    EXPECT_EQ(overlaps(box(bar, {0.4, 0.4, 0.5 + 0.05 * f}, {0.6, 0.6, 0.8})), inside);
+    // Bar vs sphere off the corner edge between the ez and ey faces: distance sqrt(2) d.
+    const double r = 0.1, d = r / std::sqrt(2.0) * f;
+    const Vec3d c{0.5 + (0.2 + d) * a + (0.05 + d) * -a, 0.5 + (0.2 + d) * a + (0.05 + d) * a, 0.5};
+    EXPECT_EQ(overlaps(sphere(bar, c, r)), inside);
+    // Bar vs box separated only by an edge-edge axis (world x cross the bar's ey): a bar along
+    // axis [1, 1, 1] (ex = (1, 0, -1)/sqrt(2), ey = (-1, 2, -1)/sqrt(6)), long along ey, and a
+    // box long along x, centres apart along (0, 1, 2)/sqrt(5). The face axes separate them only
+    // beyond 0.2646; the axis x cross ey beyond 0.13743.
+    {
+      const double dist = 0.1374346493887517 * f;
+      const Vec3d c{0.5, 0.5 + dist / std::sqrt(5.0), 0.5 + 2 * dist / std::sqrt(5.0)};
+      const std::string tilted = kEmptyTank +
+                                 "[[magnet]]\nkind = \"bar\"\nposition = " + vec_text(c) +
+                                 "\nsize = [0.1, 0.6, 0.1]\nmagnetization = [0, 0, 1e5]\n"
+                                 "axis = [1, 1, 1]\n";
+      EXPECT_EQ(overlaps(box(tilted, {0.2, 0.45, 0.45}, {0.8, 0.55, 0.55})), inside);
+    }
+    // Dipole sphere vs box at its corner direction: distance sqrt(3) e.
+    const double e = 0.1 / std::sqrt(3.0) * f;
+    EXPECT_EQ(overlaps(box(dipole, {0.5 + e, 0.5 + e, 0.5 + e}, {1, 1, 1})), inside);
+    // Dipole sphere vs sphere: centres 0.3 apart, radii 0.1 and 0.2 / f.
+    EXPECT_EQ(overlaps(sphere(dipole, {0.5 + 0.3 * a, 0.5 + 0.3 * a, 0.5}, 0.2 / f)), inside);
+  }
+  // The error names both and points at the block.
+  const CaseError err = expect_error([&] {
+    load_case_text(box(bar, {0.4, 0.4, 0.4}, {0.6, 0.6, 0.6}), "o.toml");
+  });
+  EXPECT_EQ(err.line, 14);
+  EXPECT_EQ(err.column, 1);
+  EXPECT_EQ(err.message,
+            "overlaps magnet[0] (bar \"rotated\") body; the fluid must start outside every magnet");
+  // No body, no overlap: a point dipole and a uniform field inside the fluid are fine.
+  const std::string full = kEmptyTank + "[[fluid.block]]\nmin = [0,0,0]\nmax = [1,1,1]\n" + R"(
+[[magnet]]
+kind = "dipole"
+position = [0.5, 0.5, 0.5]
+moment = [0, 0, 1]
+[[magnet]]
+kind = "uniform"
+field = [0, 0, 1]
+)";
+  EXPECT_NO_THROW(load_case_text(full, "f.toml"));
+  // Only t = 0 counts: a key at t = 0 moves the body, later keys do not matter.
+  const std::string moving = dipole + "[[magnet.key]]\nt = 0\nposition = [0.5, 0.5, 0.05]\n" +
+                             "[[fluid.block]]\nmin = [0.3, 0.3, 0.3]\nmax = [0.7, 0.7, 0.7]\n";
+  EXPECT_TRUE(overlaps(box(dipole, {0.3, 0.3, 0.3}, {0.7, 0.7, 0.7})));
+  EXPECT_FALSE(overlaps(moving));
+  EXPECT_FALSE(overlaps(box(dipole + "[[magnet.key]]\nt = 0.5\nposition = [0.5, 0.5, 0.85]\n",
+                            {0, 0, 0.7}, {1, 1, 1})));
+  EXPECT_TRUE(overlaps(box(dipole + "[[magnet.key]]\nt = 0.5\nposition = [0.5, 0.5, 0.05]\n",
+                           {0.3, 0.3, 0.3}, {0.7, 0.7, 0.7})));
+  // Through --set: moving the magnet into a block of the file.
+  const CaseError s = expect_error([&] {
+    load_case_text(box(dipole, {0, 0, 0.7}, {1, 1, 1}), "o.toml",
+                   {"magnet[0].position=[0.5,0.5,0.65]"});
+  });
+  EXPECT_EQ(s.key, "fluid.block[0]");
 }
 
 // ---- Particle estimate ----

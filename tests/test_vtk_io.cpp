@@ -1,14 +1,17 @@
-// Output writers: VTU/VTP round trips (VTK and built-in writers), PVD series, run JSON.
+// Output writers: VTU/VTP (points, polylines) and VTI round trips (VTK and built-in writers), PVD
+// series, run JSON.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <limits>
 #include <random>
 #include <regex>
@@ -84,14 +87,11 @@ PointCloud random_cloud(size_t n, unsigned seed) {
   return c;
 }
 
-void expect_same(const PointCloud& want, const PointCloud& got) {
+void expect_same_arrays(const std::vector<PointArray>& want, const std::vector<PointArray>& got) {
   ASSERT_EQ(want.size(), got.size());
-  ASSERT_EQ(want.xyz.size(), got.xyz.size());
-  for (size_t i = 0; i < want.xyz.size(); ++i) ASSERT_EQ(want.xyz[i], got.xyz[i]) << "xyz " << i;
-  ASSERT_EQ(want.arrays.size(), got.arrays.size());
-  for (const PointArray& w : want.arrays) {
+  for (const PointArray& w : want) {
     const PointArray* g = nullptr;
-    for (const PointArray& a : got.arrays)
+    for (const PointArray& a : got)
       if (a.name == w.name) g = &a;
     ASSERT_NE(g, nullptr) << "array " << w.name << " missing";
     EXPECT_EQ(w.components, g->components) << w.name;
@@ -103,6 +103,75 @@ void expect_same(const PointCloud& want, const PointCloud& got) {
       ASSERT_EQ(w.f32.size(), g->f32.size()) << w.name;
       for (size_t i = 0; i < w.f32.size(); ++i) ASSERT_EQ(w.f32[i], g->f32[i]) << w.name << i;
     }
+  }
+}
+
+void expect_same(const PointCloud& want, const PointCloud& got) {
+  ASSERT_EQ(want.size(), got.size());
+  ASSERT_EQ(want.xyz.size(), got.xyz.size());
+  for (size_t i = 0; i < want.xyz.size(); ++i) ASSERT_EQ(want.xyz[i], got.xyz[i]) << "xyz " << i;
+  EXPECT_EQ(want.line_offsets, got.line_offsets);
+  expect_same_arrays(want.arrays, got.arrays);
+}
+
+// Polylines of the given lengths (0: an empty line) over random_cloud() points and arrays.
+PointCloud line_cloud(const std::vector<int>& lengths, unsigned seed) {
+  std::vector<int64_t> offsets{0};
+  for (int len : lengths) offsets.push_back(offsets.back() + len);
+  PointCloud c = random_cloud(static_cast<size_t>(offsets.back()), seed);
+  c.line_offsets = offsets;
+  return c;
+}
+
+// Lines of every awkward length: long, 1 point, empty (also first and last), 2 points.
+const std::vector<int> kLineLengths = {0, 7, 1, 0, 12, 2, 18, 0};
+
+// A field on a dims grid: "B" (vector), "B_magnitude" (scalar), "index" (int) and "position",
+// the coordinates of each point (x fastest), so a reader can check the layout.
+ImageGrid sample_image(std::array<int, 3> dims, unsigned seed) {
+  ImageGrid g;
+  g.dims = dims;
+  g.origin = {-0.1, 0.25, 1.0 / 3.0};
+  g.spacing = {0.01, 0.02, 0.1 / 3.0};
+  std::mt19937 rng(seed);
+  std::normal_distribution<float> val(0.f, 1e-3f);
+  PointArray b{"B", 3, {}, {}, false};
+  PointArray mag{"B_magnitude", 1, {}, {}, false};
+  PointArray index{"index", 1, {}, {}, true};
+  PointArray pos{"position", 3, {}, {}, false};
+  for (int k = 0; k < dims[2]; ++k)
+    for (int j = 0; j < dims[1]; ++j)
+      for (int i = 0; i < dims[0]; ++i) {
+        float m = 0.f;
+        for (int c = 0; c < 3; ++c) {
+          b.f32.push_back(val(rng));
+          m += b.f32.back() * b.f32.back();
+        }
+        mag.f32.push_back(std::sqrt(m));
+        index.i32.push_back(static_cast<int32_t>(index.i32.size()));
+        const int ijk[3] = {i, j, k};
+        for (int c = 0; c < 3; ++c)
+          pos.f32.push_back(static_cast<float>(g.origin[c] + ijk[c] * g.spacing[c]));
+      }
+  g.arrays = {b, mag, index, pos};
+  return g;
+}
+
+void expect_same(const ImageGrid& want, const ImageGrid& got) {
+  EXPECT_EQ(want.dims, got.dims);
+  EXPECT_EQ(want.origin, got.origin);  // doubles written round-trip exactly
+  EXPECT_EQ(want.spacing, got.spacing);
+  expect_same_arrays(want.arrays, got.arrays);
+}
+
+// Expects f() to throw std::runtime_error whose message contains `part`.
+template <typename F>
+void expect_error(F f, const std::string& part) {
+  try {
+    f();
+    ADD_FAILURE() << "no exception; expected one mentioning '" << part << "'";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(part), std::string::npos) << e.what();
   }
 }
 
@@ -209,6 +278,245 @@ TEST_P(PointsRoundTrip, BuiltinXmlStructure) {  // runs without VTK too (GPU bui
 
 INSTANTIATE_TEST_SUITE_P(Formats, PointsRoundTrip, ::testing::Values("vtu", "vtp"));
 
+// ---- polylines (PointCloud::line_offsets) ----
+
+class LinesRoundTrip : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(LinesRoundTrip, VtkWriter) {
+  SKIP_WITHOUT_VTK();
+  const fs::path d = test_dir();
+  const PointCloud c = line_cloud(kLineLengths, 17);
+  const std::string path = (d / ("l." + GetParam())).string();
+  write_points(path, c, GetParam());
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  expect_same(c, read_points(path));  // read_points() throws if a vtp also has Verts
+}
+
+TEST_P(LinesRoundTrip, BuiltinWriter) {
+  SKIP_WITHOUT_VTK();
+  const fs::path d = test_dir();
+  const PointCloud c = line_cloud(kLineLengths, 19);
+  const std::string path = (d / ("l." + GetParam())).string();
+  write_points_builtin(path, c, GetParam());
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  expect_same(c, read_points(path));
+}
+
+TEST_P(LinesRoundTrip, EdgeCases) {
+  SKIP_WITHOUT_VTK();
+  const fs::path d = test_dir();
+  const std::vector<std::vector<int>> cases = {
+      {333},           // one line of all points
+      {1, 1, 1, 1},    // 1-point lines only
+      {0},             // one empty line, no points
+      {0, 0, 0},       // empty lines only
+      {5, 0, 0, 0, 1}  // a run of empty lines
+  };
+  int i = 0;
+  for (const std::vector<int>& lengths : cases) {
+    const PointCloud c = line_cloud(lengths, 30 + i);
+    const std::string a = (d / ("vtk" + std::to_string(i) + "." + GetParam())).string();
+    const std::string b = (d / ("builtin" + std::to_string(i) + "." + GetParam())).string();
+    write_points(a, c, GetParam());
+    write_points_builtin(b, c, GetParam());
+    SCOPED_TRACE("case " + std::to_string(i));
+    expect_same(c, read_points(a));
+    expect_same(c, read_points(b));
+    ++i;
+  }
+  // No lines at all ({0}, 0 points) is a file without cells: reads back as a vertex cloud.
+  PointCloud none;
+  none.line_offsets = {0};
+  const std::string path = (d / ("none." + GetParam())).string();
+  write_points(path, none, GetParam());
+  EXPECT_EQ(read_points(path).size(), 0u);
+  EXPECT_TRUE(read_points(path).line_offsets.empty());
+  write_points_builtin(path, none, GetParam());
+  EXPECT_EQ(read_points(path).size(), 0u);
+}
+
+TEST_P(LinesRoundTrip, BuiltinXmlStructure) {  // runs without VTK too (GPU build machine)
+  const fs::path d = test_dir();
+  const PointCloud c = line_cloud({2, 0, 3}, 3);
+  const std::string path = (d / ("l." + GetParam())).string();
+  write_points_builtin(path, c, GetParam());
+  const std::string text = slurp(path);
+  // offsets [2, 2, 5]: 12 header bytes + 3 Int32.
+  EXPECT_NE(text.find("DAAAAAIAAAACAAAABQAAAA=="), std::string::npos);
+  if (GetParam() == "vtu") {
+    EXPECT_NE(text.find("NumberOfPoints=\"5\" NumberOfCells=\"3\""), std::string::npos);
+    // "types": 4 header bytes + 3 bytes of VTK_POLY_LINE (4).
+    EXPECT_NE(text.find("AwAAAAQEBA=="), std::string::npos);
+  } else {
+    EXPECT_NE(text.find("NumberOfVerts=\"0\" NumberOfLines=\"3\""), std::string::npos);
+    EXPECT_NE(text.find("<Lines>"), std::string::npos);
+    EXPECT_EQ(text.find("<Verts>"), std::string::npos);
+  }
+}
+
+TEST_P(LinesRoundTrip, Series) {
+  const fs::path d = test_dir();
+  PvdSeries s(d.string(), "lines", GetParam());
+  std::vector<PointCloud> clouds = {line_cloud(kLineLengths, 1), line_cloud({3, 4}, 2)};
+  for (size_t i = 0; i < clouds.size(); ++i) s.add(0.5 * i, clouds[i]);
+  const std::vector<Frame> frames = parse_pvd(d / "lines.pvd");
+  ASSERT_EQ(frames.size(), 2u);
+  for (size_t i = 0; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].file, "lines/lines_00000" + std::to_string(i) + "." + GetParam());
+    if (kHaveVtk) expect_same(clouds[i], read_points((d / frames[i].file).string()));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Formats, LinesRoundTrip, ::testing::Values("vtu", "vtp"));
+
+TEST(WritePoints, RejectsBadLineOffsets) {
+  const fs::path d = test_dir();
+  const PointCloud good = line_cloud({3, 4, 5}, 1);  // 12 points
+  const std::vector<std::pair<std::vector<int64_t>, std::string>> cases = {
+      {{1, 12}, "line_offsets[0] is 1, must be 0"},
+      {{-1, 12}, "line_offsets[0] is -1"},
+      {{0, 5, 3, 12}, "line_offsets decrease at index 2 (5 then 3)"},
+      {{0, -2, 12}, "line_offsets decrease at index 1"},
+      {{0, 11}, "line_offsets end at 11, must end at the number of points (12)"},
+      {{0, 13}, "line_offsets end at 13"},
+      {{0, 6, 13, 12}, "decrease at index 3"},
+      {{0}, "line_offsets end at 0"},
+  };
+  for (const std::string fmt : {"vtu", "vtp"}) {
+    const std::string path = (d / ("bad." + fmt)).string();
+    for (const auto& [offsets, message] : cases) {
+      PointCloud c = good;
+      c.line_offsets = offsets;
+      SCOPED_TRACE(fmt + ": " + message);
+      expect_error([&] { write_points(path, c, fmt); }, message);
+      expect_error([&] { write_points_builtin(path, c, fmt); }, message);
+      expect_error([&] { PvdSeries(d.string(), "s", fmt).add(0.0, c); }, message);
+    }
+    EXPECT_FALSE(fs::exists(path));
+    EXPECT_FALSE(fs::exists(path + ".tmp"));
+  }
+}
+
+// ---- write_image / read_image ----
+
+TEST(ImageRoundTrip, VtkWriter) {
+  SKIP_WITHOUT_VTK();
+  const fs::path d = test_dir();
+  const ImageGrid g = sample_image({5, 4, 3}, 1);
+  const std::string path = (d / "f.vti").string();
+  write_image(path, g);
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  const std::string text = slurp(path);
+  EXPECT_NE(text.find("<VTKFile type=\"ImageData\""), std::string::npos);
+  EXPECT_NE(text.find("compressor=\"vtkZLibDataCompressor\""), std::string::npos);
+  expect_same(g, read_image(path));
+}
+
+TEST(ImageRoundTrip, BuiltinWriter) {
+  SKIP_WITHOUT_VTK();
+  const fs::path d = test_dir();
+  const ImageGrid g = sample_image({5, 4, 3}, 2);
+  const std::string path = (d / "f.vti").string();
+  write_image_builtin(path, g);
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  expect_same(g, read_image(path));
+}
+
+TEST(ImageRoundTrip, FlatAndSinglePoint) {
+  SKIP_WITHOUT_VTK();
+  const fs::path d = test_dir();
+  int i = 0;
+  for (std::array<int, 3> dims : {std::array<int, 3>{7, 9, 1}, std::array<int, 3>{1, 1, 1},
+                                  std::array<int, 3>{1, 6, 1}, std::array<int, 3>{33, 17, 11}}) {
+    ImageGrid g = sample_image(dims, 10 + i);
+    g.origin = {1e-9, -123.456, 6.02214076e23};
+    g.spacing = {1e-7, 0.1, 3.0};
+    SCOPED_TRACE("dims " + std::to_string(dims[0]) + "x" + std::to_string(dims[1]) + "x" +
+                 std::to_string(dims[2]));
+    const std::string a = (d / ("vtk" + std::to_string(i) + ".vti")).string();
+    const std::string b = (d / ("builtin" + std::to_string(i) + ".vti")).string();
+    write_image(a, g);
+    write_image_builtin(b, g);
+    expect_same(g, read_image(a));
+    expect_same(g, read_image(b));
+    ++i;
+  }
+}
+
+TEST(ImageRoundTrip, BuiltinXmlStructure) {  // runs without VTK too
+  const fs::path d = test_dir();
+  const std::string path = (d / "f.vti").string();
+  write_image_builtin(path, sample_image({5, 4, 3}, 3));
+  const std::string text = slurp(path);
+  EXPECT_NE(text.find("<VTKFile type=\"ImageData\" version=\"1.0\""), std::string::npos);
+  EXPECT_NE(text.find("header_type=\"UInt32\""), std::string::npos);
+  EXPECT_NE(text.find("<ImageData WholeExtent=\"0 4 0 3 0 2\" Origin=\"-0.1 0.25 "
+                      "0.3333333333333333\" Spacing=\"0.01 0.02 0.03333333333333333\""),
+            std::string::npos);
+  EXPECT_NE(text.find("<Piece Extent=\"0 4 0 3 0 2\">"), std::string::npos);
+  EXPECT_NE(text.find("<DataArray type=\"Float32\" Name=\"B\" NumberOfComponents=\"3\""),
+            std::string::npos);
+  EXPECT_NE(text.find("<DataArray type=\"Int32\" Name=\"index\" format=\"binary\">"),
+            std::string::npos);
+  EXPECT_EQ(text.find("appended"), std::string::npos);
+}
+
+TEST(WriteImage, RejectsBadInput) {
+  const fs::path d = test_dir();
+  const std::string path = (d / "bad.vti").string();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  struct Case {
+    std::function<void(ImageGrid&)> spoil;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {[](ImageGrid& g) { g.dims[1] = 0; }, "dims[y] is 0, must be >= 1"},
+      {[](ImageGrid& g) { g.dims[2] = -3; }, "dims[z] is -3"},
+      {[](ImageGrid& g) { g.spacing[0] = 0; }, "spacing[x] is 0, must be finite and > 0"},
+      {[](ImageGrid& g) { g.spacing[2] = -0.5; }, "spacing[z] is -0.5"},
+      {[&](ImageGrid& g) { g.spacing[1] = nan; }, "spacing[y]"},
+      {[&](ImageGrid& g) { g.origin[0] = inf; }, "origin[x] is inf, must be finite"},
+      {[&](ImageGrid& g) { g.origin[2] = nan; }, "origin[z]"},
+      {[](ImageGrid& g) { g.arrays[0].f32.pop_back(); }, "array 'B' has 179 values, expected 180"},
+      {[](ImageGrid& g) { g.arrays[2].i32.push_back(1); }, "array 'index' has 61 values"},
+      {[](ImageGrid& g) { g.arrays[1].name.clear(); }, "an array has no name"},
+      {[](ImageGrid& g) {
+         g.dims = {100000, 100000, 100000};
+       },
+       "too many points"},
+  };
+  for (const Case& c : cases) {
+    ImageGrid g = sample_image({5, 4, 3}, 4);
+    c.spoil(g);
+    SCOPED_TRACE(c.message);
+    expect_error([&] { write_image(path, g); }, c.message);
+    expect_error([&] { write_image_builtin(path, g); }, c.message);
+  }
+  EXPECT_FALSE(fs::exists(path));
+  EXPECT_FALSE(fs::exists(path + ".tmp"));
+  expect_error(
+      [&] {
+        write_image((d / "no/such/dir/x.vti").string(), sample_image({2, 2, 2}, 1));
+      },
+      "cannot open");
+  expect_error(
+      [&] {
+        write_image_builtin((d / "no/such/dir/x.vti").string(), sample_image({2, 2, 2}, 1));
+      },
+      "cannot open");
+}
+
+TEST(ReadImage, ThrowsOnMissingOrBadFile) {
+  SKIP_WITHOUT_VTK();
+  const fs::path d = test_dir();
+  EXPECT_THROW(read_image((d / "missing.vti").string()), std::runtime_error);
+  std::ofstream((d / "junk.vti").string()) << "not xml";
+  EXPECT_THROW(read_image((d / "junk.vti").string()), std::runtime_error);
+  write_points((d / "p.vtu").string(), random_cloud(10, 1), "vtu");
+  EXPECT_THROW(read_image((d / "p.vtu").string()), std::runtime_error);
+}
+
 TEST(WritePoints, RejectsBadInput) {
   const fs::path d = test_dir();
   PointCloud c = random_cloud(10, 1);
@@ -297,6 +605,77 @@ TEST(PvdSeries, TruncateAndResume) {
   EXPECT_EQ(frames[0].time, 0.0);
   EXPECT_EQ(frames[1].time, 0.75);
   EXPECT_EQ(PvdSeries::resume(d.string(), "nothing", "vtu").frames(), 0);
+}
+
+TEST(PvdSeries, ImageFrames) {
+  const fs::path d = test_dir();
+  PvdSeries s(d.string(), "field", "vti");
+  std::vector<ImageGrid> grids;
+  for (int i = 0; i < 3; ++i) {
+    grids.push_back(sample_image({4 + i, 3, 2}, 40 + i));
+    const std::string f = s.add(0.25 * i, grids.back());
+    EXPECT_EQ(fs::path(f), d / "field" / ("field_00000" + std::to_string(i) + ".vti"));
+    EXPECT_EQ(s.frames(), i + 1);
+  }
+  const std::vector<Frame> frames = parse_pvd(d / "field.pvd");
+  ASSERT_EQ(frames.size(), 3u);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_EQ(frames[i].time, 0.25 * i);
+    EXPECT_EQ(frames[i].file, "field/field_00000" + std::to_string(i) + ".vti");
+    EXPECT_TRUE(fs::exists(d / frames[i].file));
+    if (kHaveVtk) expect_same(grids[i], read_image((d / frames[i].file).string()));
+  }
+  // Frames of the other kind are refused, and nothing is added.
+  expect_error([&] { s.add(1.0, random_cloud(5, 1)); }, "takes ImageGrid frames");
+  PvdSeries points(d.string(), "particles", "vtu");
+  expect_error([&] { points.add(0.0, grids[0]); }, "takes PointCloud frames");
+  EXPECT_EQ(s.frames(), 3);
+  EXPECT_EQ(points.frames(), 0);
+  EXPECT_FALSE(fs::exists(d / "particles.pvd"));
+  // write_points() still takes only vtu/vtp; a series only vtu/vtp/vti.
+  EXPECT_THROW(write_points((d / "x.vti").string(), random_cloud(5, 1), "vti"), std::runtime_error);
+  EXPECT_THROW(PvdSeries(d.string(), "x", "vtk"), std::runtime_error);
+  // Resume and truncate work as for point series.
+  PvdSeries r = PvdSeries::resume(d.string(), "field", "vti");
+  EXPECT_EQ(r.frames(), 3);
+  r.truncate(2);
+  EXPECT_FALSE(fs::exists(d / "field/field_000002.vti"));
+  EXPECT_EQ(fs::path(r.add(0.6, grids[0])), d / "field" / "field_000002.vti");
+  EXPECT_EQ(parse_pvd(d / "field.pvd").size(), 3u);
+}
+
+// Input of the CTest paraview_loads_lines (tests/cli/CMakeLists.txt, which states the line
+// lengths and grid dims below to pv_load_lines.py: change them together). With
+// FERRO_PV_LINES_DIR set, writes into that directory (removed first) and keeps the files.
+TEST(ParaViewInputs, LinesAndImages) {
+  const char* env = std::getenv("FERRO_PV_LINES_DIR");
+  fs::path d;
+  if (env && *env) {
+    d = env;
+    fs::remove_all(d);
+    fs::create_directories(d);
+  } else {
+    d = test_dir();
+  }
+  const PointCloud lines = line_cloud(kLineLengths, 5);  // 8 lines, 40 points
+  const ImageGrid image = sample_image({6, 5, 4}, 5);
+  write_points((d / "lines_vtk.vtp").string(), lines, "vtp");
+  write_points((d / "lines_vtk.vtu").string(), lines, "vtu");
+  write_points_builtin((d / "lines_builtin.vtp").string(), lines, "vtp");
+  write_points_builtin((d / "lines_builtin.vtu").string(), lines, "vtu");
+  write_image((d / "image_vtk.vti").string(), image);
+  write_image_builtin((d / "image_builtin.vti").string(), image);
+  PvdSeries series(d.string(), "field", "vti");
+  series.add(0.0, image);
+  series.add(0.5, image);
+  EXPECT_EQ(parse_pvd(series.pvd_path()).size(), 2u);
+  if (kHaveVtk) {
+    for (const char* f :
+         {"lines_vtk.vtp", "lines_vtk.vtu", "lines_builtin.vtp", "lines_builtin.vtu"})
+      expect_same(lines, read_points((d / f).string()));
+    for (const char* f : {"image_vtk.vti", "image_builtin.vti"})
+      expect_same(image, read_image((d / f).string()));
+  }
 }
 
 // ParaView itself opens built-in writer output (the GPU machine's format). Needs pvbatch.

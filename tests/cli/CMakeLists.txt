@@ -15,3 +15,45 @@ else()
     COMMAND sh -c "echo 'pvbatch or xvfb-run not found at configure time: skipped'; exit 77")
   set_tests_properties(paraview_loads_output PROPERTIES LABELS "unit" SKIP_RETURN_CODE 77)
 endif()
+
+# Polyline (.vtp, .vtu) and image (.vti, .pvd of .vti) output opened by ParaView. The gtest
+# ParaViewInputs.LinesAndImages (tests/test_vtk_io.cpp) writes the files (fixture); pvbatch runs
+# tests/cli/pv_load_lines.py on them. The line lengths, dims and arrays below are that test's:
+# change them together.
+set(FERRO_PV_LINES_DIR ${CMAKE_CURRENT_BINARY_DIR}/paraview_loads_lines)
+add_test(NAME paraview_lines_inputs
+  COMMAND ${CMAKE_COMMAND} -E env FERRO_PV_LINES_DIR=${FERRO_PV_LINES_DIR}
+    $<TARGET_FILE:ferro_tests> --gtest_filter=ParaViewInputs.LinesAndImages)
+set_tests_properties(paraview_lines_inputs PROPERTIES LABELS "unit" TIMEOUT 120
+  FIXTURES_SETUP ferro_pv_lines)
+if(FERRO_PVBATCH AND FERRO_XVFB_RUN)
+  # One X server for all files; random start display, -noreset and one retry after a crash (not
+  # after a failed check, exit 1): see paraview_loads.sh.
+  add_test(NAME paraview_loads_lines
+    COMMAND bash -c [=[
+      xvfb_run=$1 pvbatch=$2 script=$3 dir=$4
+      run() {
+        "$xvfb_run" -a -n $((100 + RANDOM % 800)) -s "-screen 0 1280x720x24 -noreset" \
+          "$pvbatch" "$script" "$dir"/lines_vtk.vtp "$dir"/lines_vtk.vtu \
+          "$dir"/lines_builtin.vtp "$dir"/lines_builtin.vtu "$dir"/image_vtk.vti \
+          "$dir"/image_builtin.vti "$dir"/field.pvd --line-lengths 0,7,1,0,12,2,18,0 \
+          --line-arrays density,velocity,id --dims 6,5,4 --image-arrays B,B_magnitude,index,position \
+          --coords-array position
+      }
+      rc=0
+      run || rc=$?
+      if ((rc > 1)); then
+        echo "paraview_loads_lines: pvbatch crashed (exit $rc), retrying once"
+        rc=0
+        run || rc=$?
+      fi
+      exit $rc
+    ]=] paraview_loads_lines ${FERRO_XVFB_RUN} ${FERRO_PVBATCH}
+      ${CMAKE_CURRENT_SOURCE_DIR}/pv_load_lines.py ${FERRO_PV_LINES_DIR})
+  set_tests_properties(paraview_loads_lines PROPERTIES LABELS "unit" TIMEOUT 300
+    FIXTURES_REQUIRED ferro_pv_lines)
+else()
+  add_test(NAME paraview_loads_lines
+    COMMAND sh -c "echo 'pvbatch or xvfb-run not found at configure time: skipped'; exit 77")
+  set_tests_properties(paraview_loads_lines PROPERTIES LABELS "unit" SKIP_RETURN_CODE 77)
+endif()

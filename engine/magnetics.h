@@ -1,0 +1,117 @@
+// Induced magnetization (paper Eq. A4) and the magnetic force (Eq. A5) of the fluid
+// particles, on either backend. Physics: kernels/dipole_interaction.h.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "engine/magnets.h"
+#include "kernels/buffer.h"
+#include "kernels/dipole_interaction.h"
+#include "kernels/exec.h"
+#include "kernels/grid.h"
+#include "kernels/magnetization.h"
+
+namespace ferro {
+
+enum class MagSolver { None, Jacobi, CG, GaussSeidel };
+MagSolver mag_solver_from_name(const std::string& s);
+const char* mag_solver_stage_name(MagSolver s);
+
+struct MagneticsParams {
+  MagnetizationLaw law;
+  MagSolver solver = MagSolver::CG;
+  float tolerance = 1e-4f;  // relative residual |H_ext - A m| / |H_ext|
+  int max_iterations = 200;
+  int update_every = 1;
+  float volume = 0;  // m^3, magnetized volume of one particle (m / rho0)
+  DipoleKernel kernel;
+};
+
+struct SolveResult {
+  int iterations = 0;   // applications of the interaction matrix
+  double residual = 0;  // final relative residual (recomputed, not the recursive one)
+  bool converged = true;
+};
+
+// The O(N^2) part behind one interface, so a tree or multipole method can replace it
+// (issue 6): point-dipole field and force sums over all other particles.
+class DipoleFieldMethod {
+ public:
+  virtual ~DipoleFieldMethod() = default;
+  virtual const char* name() const = 0;
+  // H_far[i] = sum_{j != i} point-dipole field of m[j] at x[i] (A/m).
+  virtual void field(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* H_far) = 0;
+  // F[i] = sum_{j != i} force of point dipole m[j] on point dipole m[i] (N).
+  virtual void force(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* F) = 0;
+};
+
+// Direct summation, tiled on the GPU (Nyland, Harris & Prins 2007, GPU Gems 3 ch. 31):
+// [magnetics] field_method = "all_pairs".
+class DipoleField_AllPairs final : public DipoleFieldMethod {
+ public:
+  const char* name() const override { return "DipoleField_AllPairs"; }
+  void field(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* H_far) override;
+  void force(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* F) override;
+};
+
+std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name);
+
+// Solves (1/(chi V) - K) m = H_ext for the particles' moments m (A m^2), K the smoothed
+// dipole interaction (SPD system, see dipole_interaction.h), warm-started from m.
+// Positions must be sorted by the grid (neighbours within the kernel support).
+class MagnetizationSolver {
+ public:
+  MagnetizationSolver(const MagneticsParams& P, const std::string& field_method);
+  const MagneticsParams& params() const { return P_; }
+  // m: in/out moments (warm start); H: out, total field at each particle (A/m).
+  SolveResult solve(const Exec& ex, const Vec3* x, const GridView& g, int n, const MagnetSet& mags,
+                    Vec3* m, Vec3* H);
+  // F: out, magnetic force (N) on each particle: mu0 (m . grad) H_ext plus, unless the solver
+  // is "none", the smoothed dipole forces of all other particles.
+  void force(const Exec& ex, const Vec3* x, const GridView& g, int n, const MagnetSet& mags,
+             const Vec3* m, Vec3* F);
+  // out = K m: the field of all particles' smoothed dipoles at each particle, self included.
+  void apply_K(const Exec& ex, const Vec3* x, const GridView& g, int n, const Vec3* m, Vec3* out);
+  const DipoleFieldMethod& field_method() const { return *field_; }
+
+ private:
+  void ensure(Backend b, int n);
+  SolveResult linear_solve(const Exec& ex, const Vec3* x, const GridView& g, int n, Vec3* m,
+                           Vec3* H);
+  double residual(const Exec& ex, const Vec3* x, const GridView& g, int n, const Vec3* m, Vec3* H);
+  MagneticsParams P_;
+  std::unique_ptr<DipoleFieldMethod> field_;
+  int n_ = -1;
+  Backend b_ = Backend::Cpu;
+  Buffer<Vec3> h_, r_, z_, p_, q_;
+  Buffer<float> cv_;  // chi_i V per particle (secant chi for the Langevin law)
+  Buffer<float> s1_;  // reduction scratch
+  double hnorm_ = 0;
+};
+
+// Per-run magnetics state owned by the Simulation.
+struct SolveRecord {
+  long long step = 0;
+  int iterations = 0;
+  double residual = 0;
+  bool converged = true;
+};
+
+struct MagneticsState {
+  MagneticsState(const std::vector<MagnetSpec>& specs, const MagneticsParams& P,
+                 const std::string& field_method)
+      : system(specs), solver(P, field_method) {}
+  MagnetSystem system;
+  MagnetSet now;  // magnets at the current time
+  MagnetizationSolver solver;
+  Buffer<Vec3> m;      // moments, A m^2, in particle (sorted) order; follows the particles
+  Buffer<Vec3> H;      // total field at the particles, A/m
+  Buffer<Vec3> force;  // magnetic force, N
+  long long solves = 0, unconverged = 0, total_iterations = 0;
+  double max_residual = 0;
+  std::vector<SolveRecord> history;  // one per solve
+  int steps_since_solve = 1 << 30;
+};
+
+}  // namespace ferro

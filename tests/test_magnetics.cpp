@@ -1,0 +1,276 @@
+// Magnetization and magnetic force against analytic magnetostatics.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "kernels/fieldline.h"
+#include "tests/mag_helpers.h"
+
+using namespace ferro;
+
+namespace {
+constexpr double kPi = 3.14159265358979;
+
+// Mean M (A/m) of the particles within r_in of c.
+Vec3 mean_inner_M(const SortedCloud& cloud, const std::vector<Vec3>& m, Vec3 c, float r_in,
+                  float V) {
+  const std::vector<Vec3> x = cloud.host_x();
+  double s[3] = {0, 0, 0};
+  int cnt = 0;
+  for (int i = 0; i < cloud.n; ++i)
+    if (norm(x[i] - c) < r_in) {
+      s[0] += m[i].x / V, s[1] += m[i].y / V, s[2] += m[i].z / V;
+      ++cnt;
+    }
+  return make_vec3(float(s[0] / cnt), float(s[1] / cnt), float(s[2] / cnt));
+}
+
+struct SphereRun {
+  double err_inner;  // |<M_in> - M_analytic| / M_analytic
+  double err_total;  // |sum m - V_sphere M_analytic| / (V_sphere M_analytic)
+  SolveResult res;
+};
+
+SphereRun magnetized_sphere(float chi, float R_over_s, MagSolver solver) {
+  const float R = 0.01f, s = R / R_over_s;
+  const std::vector<Vec3> pts = sphere_lattice({0, 0, 0}, R, s);
+  SortedCloud cloud(Backend::Cpu, pts, 2.0f * s);
+  MagnetizationSolver sol(mag_params(chi, s, solver), "all_pairs");
+  Buffer<Vec3> m(Backend::Cpu, cloud.n), H(Backend::Cpu, cloud.n);
+  m.zero();
+  const Vec3 H0{0, 0, 1000};
+  SphereRun out;
+  out.res = sol.solve(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, uniform_field(H0), m.data(),
+                      H.data());
+  const std::vector<Vec3> hm = m.to_host();
+  // Analytic (Jackson 5.10 / Stratton): inside a sphere in a uniform field,
+  // M = 3 chi / (chi + 3) H0, uniform.
+  const double Ma = 3.0 * chi / (chi + 3.0) * H0.z;
+  const Vec3 Mi = mean_inner_M(cloud, hm, {0, 0, 0}, 0.5f * R, s * s * s);
+  out.err_inner = std::abs(Mi.z - Ma) / Ma;
+  double mz = 0;
+  for (const Vec3& v : hm) mz += v.z;
+  const double Va = 4.0 / 3.0 * kPi * R * R * R;
+  out.err_total = std::abs(mz - Va * Ma) / (Va * Ma);
+  return out;
+}
+}  // namespace
+
+TEST(SmoothedDipole, MatchesPointDipoleBeyondSupportAndIsFiniteInside) {
+  const DipoleKernel k = DipoleKernel::make(0.02f);
+  const Vec3 m{0.3f, -0.2f, 1.0f};
+  for (float r : {0.02f, 0.025f, 0.05f}) {
+    const Vec3 d = r * Vec3{0.48f, 0.6f, 0.64f};
+    const Vec3 hs = smoothed_dipole_field(k, d, m);
+    const DipoleMagnet pd{{0, 0, 0}, m, 0};
+    const Vec3 hp = dipole_field(pd, d);
+    EXPECT_LT(norm(hs - hp), 1e-4f * norm(hp)) << r;
+  }
+  // Continuous at the support radius, and -W(0)/3 m at the centre.
+  const Vec3 u{0, 0.6f, 0.8f};
+  const Vec3 in = smoothed_dipole_field(k, 0.019999f * u, m),
+             out = smoothed_dipole_field(k, 0.020001f * u, m);
+  EXPECT_LT(norm(in - out), 1e-3f * norm(out));
+  const Vec3 h0 = smoothed_dipole_field(k, {0, 0, 0}, m);
+  const float w0 = 21.0f / (2.0f * float(kPi) * 0.02f * 0.02f * 0.02f);
+  EXPECT_NEAR(h0.z, -w0 / 3.0f * m.z, 1e-5f * w0);
+  // Curl-free everywhere (a gradient field): the Jacobian by central differences is symmetric.
+  const Vec3 x0{0.004f, -0.003f, 0.006f};
+  const float e = 1e-5f;
+  float J[3][3];
+  for (int j = 0; j < 3; ++j) {
+    Vec3 dp{0, 0, 0};
+    (&dp.x)[j] = e;
+    const Vec3 a = smoothed_dipole_field(k, x0 + dp, m), b = smoothed_dipole_field(k, x0 - dp, m);
+    for (int i = 0; i < 3; ++i) J[i][j] = ((&a.x)[i] - (&b.x)[i]) / (2 * e);
+  }
+  const float scale = std::fabs(J[0][0]) + std::fabs(J[1][1]) + std::fabs(J[2][2]);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < i; ++j) EXPECT_NEAR(J[i][j], J[j][i], 2e-3f * scale);
+}
+
+TEST(SmoothedDipole, PairForceIsTheGradientOfTheInteraction) {
+  // F = mu0 grad_d (mi . H_j(d)); checked by central differences at r < H and r > H.
+  const DipoleKernel k = DipoleKernel::make(0.02f);
+  const Vec3 mi{0.2f, 0.1f, 1.0f}, mj{-0.3f, 0.5f, 0.7f};
+  for (float r : {0.004f, 0.012f, 0.03f}) {
+    const Vec3 d = r * Vec3{0.36f, 0.48f, 0.8f};
+    const Vec3 F = smoothed_pair_force(k, d, mi, mj);
+    const float e = 1e-3f * r;
+    for (int a = 0; a < 3; ++a) {
+      Vec3 dp{0, 0, 0};
+      (&dp.x)[a] = e;
+      const double up = dot(mi, smoothed_dipole_field(k, d + dp, mj));
+      const double dn = dot(mi, smoothed_dipole_field(k, d - dp, mj));
+      const double fd = kMu0 * (up - dn) / (2 * e);
+      EXPECT_NEAR((&F.x)[a], fd, 2e-3 * norm(F)) << "r = " << r << " axis " << a;
+    }
+  }
+}
+
+TEST(Magnetization, SphereInUniformFieldConvergesToAnalytic) {
+  // Reference: M = 3 chi/(chi+3) H0 inside a linear sphere (Jackson, Classical
+  // Electrodynamics, 3rd ed., Sec. 5.11). The error must shrink with resolution.
+  const float chi = 1.0f;
+  double last = 1e9;
+  for (float Rs : {3.0f, 5.0f, 8.0f}) {
+    const SphereRun r = magnetized_sphere(chi, Rs, MagSolver::CG);
+    std::printf(
+        "R/s = %.0f: inner M error %.4f, total moment error %.4f, %d iterations, "
+        "residual %.2e\n",
+        Rs, r.err_inner, r.err_total, r.res.iterations, r.res.residual);
+    EXPECT_TRUE(r.res.converged);
+    EXPECT_LT(r.err_inner, last);
+    last = r.err_inner;
+  }
+  EXPECT_LT(last, 0.02);
+}
+
+TEST(Magnetization, SolversConvergeForSusceptibility0p1To10) {
+  for (float chi : {0.1f, 1.0f, 3.0f, 10.0f}) {
+    const SphereRun cg = magnetized_sphere(chi, 4.0f, MagSolver::CG);
+    const SphereRun ja = magnetized_sphere(chi, 4.0f, MagSolver::Jacobi);
+    const SphereRun gs = magnetized_sphere(chi, 4.0f, MagSolver::GaussSeidel);
+    std::printf("chi %5.1f: iterations cg %d, jacobi %d, gauss-seidel %d; inner M error %.4f\n",
+                chi, cg.res.iterations, ja.res.iterations, gs.res.iterations, cg.err_inner);
+    EXPECT_TRUE(cg.res.converged) << chi;
+    EXPECT_TRUE(ja.res.converged) << chi;
+    EXPECT_TRUE(gs.res.converged) << chi;
+    // The three solve the same system.
+    EXPECT_NEAR(ja.err_inner, cg.err_inner, 1e-3);
+    EXPECT_NEAR(gs.err_inner, cg.err_inner, 1e-3);
+    EXPECT_LT(cg.err_inner, 0.1);
+  }
+}
+
+TEST(Magnetization, NonConvergenceIsReported) {
+  const float s = 0.001f;
+  const std::vector<Vec3> pts = sphere_lattice({0, 0, 0}, 0.005f, s);
+  SortedCloud cloud(Backend::Cpu, pts, 2 * s);
+  MagneticsParams P = mag_params(10.0f, s, MagSolver::Jacobi, 1e-6f);
+  P.max_iterations = 3;
+  MagnetizationSolver sol(P, "all_pairs");
+  Buffer<Vec3> m(Backend::Cpu, cloud.n), H(Backend::Cpu, cloud.n);
+  m.zero();
+  const SolveResult r = sol.solve(cloud.ex, cloud.x.data(), cloud.view(), cloud.n,
+                                  uniform_field({0, 0, 1000}), m.data(), H.data());
+  EXPECT_FALSE(r.converged);
+  EXPECT_GT(r.residual, 1e-6);
+  EXPECT_LE(r.iterations, 3);
+}
+
+TEST(MagneticForce, SmallSphereNearDipoleMatchesAnalytic) {
+  // A sphere of radius a at height d above a dipole m0 z: F = mu0 (m . grad) H0 with the
+  // induced moment m = V 3 chi/(chi+3) H0 (Clausius-Mossotti), H0 = 2 m0 / (4 pi d^3) on the
+  // axis, so F_z = -3 mu0 V (3 chi/(chi+3)) H0^2 / d (toward the magnet), to O((a/d)^2).
+  // V is the particles' volume N s^3 (a lattice sphere is a few % off 4/3 pi a^3). The error
+  // must shrink with resolution.
+  const float a = 0.001f, d = 0.02f, chi = 2.0f;
+  const MagnetSet mags = one_dipole({0, 0, 0}, {0, 0, 1.0f});
+  const double H0 = 2.0 / (4 * kPi * d * d * d);
+  double last_cg = 1e9;
+  for (float as : {4.0f, 8.0f}) {
+    const float s = a / as;
+    const std::vector<Vec3> pts = sphere_lattice({0, 0, d}, a, s);
+    SortedCloud cloud(Backend::Cpu, pts, 2 * s);
+    const double V = double(pts.size()) * s * s * s;
+    for (MagSolver solver : {MagSolver::CG, MagSolver::None}) {
+      MagnetizationSolver sol(mag_params(chi, s, solver), "all_pairs");
+      Buffer<Vec3> m(Backend::Cpu, cloud.n), H(Backend::Cpu, cloud.n), F(Backend::Cpu, cloud.n);
+      m.zero();
+      sol.solve(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), H.data());
+      sol.force(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), F.data());
+      double fz = 0, fx = 0;
+      for (const Vec3& f : F.to_host()) fz += f.z, fx += f.x;
+      // "none" has no demagnetization: the point-particle law M = chi H.
+      const double factor = solver == MagSolver::CG ? 3.0 * chi / (chi + 3.0) : chi;
+      const double Fa = -3.0 * kMu0 * V * factor * H0 * H0 / d;
+      const double err = std::abs(fz / Fa - 1);
+      std::printf("a/s = %.0f, %s: F_z = %.4e N, analytic %.4e N (%+.2f%%)\n", as,
+                  solver == MagSolver::CG ? "cg" : "none", fz, Fa, 100 * (fz / Fa - 1));
+      EXPECT_LT(fz, 0.0) << "the force must pull the fluid toward the magnet";
+      EXPECT_LT(std::abs(fx), 1e-3 * std::abs(fz));
+      if (solver == MagSolver::CG) {
+        EXPECT_LT(err, last_cg);
+        last_cg = err;
+      } else {
+        EXPECT_LT(err, 0.02);
+      }
+    }
+  }
+  EXPECT_LT(last_cg, 0.035);
+}
+
+TEST(MagneticForce, InternalForcesCancel) {
+  // Pair forces are odd in the offset, so in a uniform field (no external gradient) the
+  // total force on a magnetized body vanishes (Newton's third law).
+  const float s = 0.001f;
+  const std::vector<Vec3> pts = sphere_lattice({0, 0, 0}, 0.004f, s);
+  SortedCloud cloud(Backend::Cpu, pts, 2 * s);
+  MagnetizationSolver sol(mag_params(3.0f, s, MagSolver::CG), "all_pairs");
+  Buffer<Vec3> m(Backend::Cpu, cloud.n), H(Backend::Cpu, cloud.n), F(Backend::Cpu, cloud.n);
+  m.zero();
+  const MagnetSet mags = uniform_field({1000, 0, 3000});
+  sol.solve(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), H.data());
+  sol.force(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), F.data());
+  double sum[3] = {0, 0, 0}, mag = 0;
+  for (const Vec3& f : F.to_host()) sum[0] += f.x, sum[1] += f.y, sum[2] += f.z, mag += norm(f);
+  EXPECT_GT(mag, 0);
+  for (double v : sum) EXPECT_LT(std::abs(v), 1e-4 * mag);
+}
+
+TEST(Magnetization, LangevinSaturates) {
+  // Rosensweig (1985) Eq. 2.38: M -> Ms for strong fields, chi H for weak ones.
+  MagnetizationLaw law{2.0f, 3e4f};
+  EXPECT_NEAR(secant_susceptibility(law, 1.0f), 2.0f, 1e-4f);
+  const float h = 1e7f;
+  EXPECT_LT(secant_susceptibility(law, h) * h, law.Ms);
+  EXPECT_GT(secant_susceptibility(law, h) * h, 0.99f * law.Ms);
+  // Solved with a strong uniform field, every particle's |M| stays below Ms.
+  const float s = 0.001f;
+  const std::vector<Vec3> pts = sphere_lattice({0, 0, 0}, 0.003f, s);
+  SortedCloud cloud(Backend::Cpu, pts, 2 * s);
+  MagneticsParams P = mag_params(2.0f, s, MagSolver::CG, 1e-4f);
+  P.law.Ms = 3e4f;
+  MagnetizationSolver sol(P, "all_pairs");
+  Buffer<Vec3> m(Backend::Cpu, cloud.n), H(Backend::Cpu, cloud.n);
+  m.zero();
+  const SolveResult r = sol.solve(cloud.ex, cloud.x.data(), cloud.view(), cloud.n,
+                                  uniform_field({0, 0, 2e5f}), m.data(), H.data());
+  EXPECT_TRUE(r.converged);
+  for (const Vec3& v : m.to_host()) EXPECT_LT(norm(v) / P.volume, P.law.Ms);
+}
+
+TEST(FieldLines, DipoleLineKeepsItsInvariant) {
+  // A line of a pure dipole obeys r / sin^2(theta) = const (Jackson 5.56 integrated).
+  const MagnetSet mags = one_dipole({0, 0, 0}, {0, 0, 1.0f}, 0.005f);
+  TraceParams P;
+  P.lo = {-0.2f, -0.2f, -0.2f};
+  P.hi = {0.2f, 0.2f, 0.2f};
+  P.max_length = 1.0f;
+  P.tol = 1e-7f;
+  P.h_init = 1e-4f;
+  P.h_max = 5e-4f;
+  P.max_points = 4000;
+  const float th = 1.0f;
+  const Vec3 seed{0.03f * std::sin(th), 0, 0.03f * std::cos(th)};
+  std::vector<Vec3> pts(P.max_points), hv(P.max_points);
+  const double c0 = 0.03 / (std::sin(th) * std::sin(th));
+  for (float sign : {1.0f, -1.0f}) {
+    TraceStop why;
+    const int n = trace_field_line(mags, FluidDipoles{}, P, seed, sign, pts.data(), hv.data(), why);
+    ASSERT_GT(n, 50);
+    EXPECT_EQ(int(why), int(TraceStop::Body)) << "both halves end on the magnet's body";
+    double worst = 0;
+    for (int i = 0; i < n; ++i) {
+      const double r = norm(pts[i]);
+      if (r < 0.01) continue;  // near the singular centre the float field loses digits
+      const double st2 = (pts[i].x * pts[i].x + pts[i].y * pts[i].y) / (r * r);
+      worst = std::max(worst, std::abs(r / st2 / c0 - 1.0));
+    }
+    std::printf("sign %+.0f: %d points, stop %d, max |r/sin^2 - c|/c = %.2e\n", sign, n, int(why),
+                worst);
+    EXPECT_LT(worst, 1e-4);
+  }
+}
