@@ -163,8 +163,9 @@ SimParams derive_params(const Case& c) {
     MagnetSystem sys(c.magnets);
     P.magnets_move = sys.moves();
     // Contact is built when a body, at any of its keyed positions, reaches the container.
+    // (within a particle radius s/2 of the container interior, where the penalty acts).
     for (const MagnetSpec& m : c.magnets)
-      P.body_contact = P.body_contact || body_reaches_domain(m, c, P.kernel.H);
+      P.body_contact = P.body_contact || body_reaches_domain(m, c, 0.5 * s);
   }
   return P;
 }
@@ -273,13 +274,18 @@ void Simulation::init_particles(const Case& c) {
       const BodySample bs = sample_body(spec, s, layers);
       const Vec3d p0 = mag_->system.track(k).position(0.0);
       const Vec3 pos = make_vec3(float(p0[0]), float(p0[1]), float(p0[2]));
+      const bool moves = mag_->system.track(k).moves();
       for (size_t i = 0; i < bs.offset.size(); ++i) {
+        // Outside the container the walls are the solid already: a static body keeps only
+        // its samples inside; a moving one keeps all and switches them on inside (psi > 0).
+        if (!moves && !inside_domain(pos + bs.offset[i])) continue;
         wall.x.push_back(pos + bs.offset[i]);
         wall.volume.push_back(bs.volume[i]);
         body_owner_.push_back(k);
         body_offset_.push_back(bs.offset[i]);
+        body_volume_.push_back(bs.volume[i]);
       }
-      bodies_move_ = bodies_move_ || mag_->system.track(k).moves();
+      bodies_move_ = bodies_move_ || moves;
     }
   }
   boundary_.n = static_cast<int>(wall.x.size());
@@ -291,7 +297,10 @@ void Simulation::init_particles(const Case& c) {
   for (int i = 0; i < boundary_.n; ++i)
     boundary_host_psi_[i] = float(m_per_volume * wall.volume[i]);
   boundary_host_x_ = wall.x;
-  sort_boundary();
+  if (bodies_move_)
+    move_bodies(0.0);
+  else
+    sort_boundary();
   if (!bodies_move_) {  // the boundary's sort scratch is not needed after this
     boundary_.grid.key.release();
     boundary_.grid.rank.release();
@@ -301,6 +310,11 @@ void Simulation::init_particles(const Case& c) {
     boundary_host_psi_.clear();
   }
   synchronize(b);
+}
+
+bool Simulation::inside_domain(Vec3 x) const {
+  const Vec3 lo = params_.domain_min, hi = params_.domain_max;
+  return x.x >= lo.x && x.y >= lo.y && x.z >= lo.z && x.x <= hi.x && x.y <= hi.y && x.z <= hi.z;
 }
 
 void Simulation::sort_boundary() {
@@ -325,8 +339,13 @@ void Simulation::move_bodies(double t) {
     const Vec3d p = mag_->system.track(k).position(t);
     pos[k] = make_vec3(float(p[0]), float(p[1]), float(p[2]));
   }
-  for (size_t i = 0; i < body_owner_.size(); ++i)
-    boundary_host_x_[n_wall_ + i] = pos[body_owner_[i]] + body_offset_[i];
+  const double m_per_volume =
+      params_.mass / (double(params_.spacing) * params_.spacing * params_.spacing);
+  for (size_t i = 0; i < body_owner_.size(); ++i) {
+    const Vec3 x = pos[body_owner_[i]] + body_offset_[i];
+    boundary_host_x_[n_wall_ + i] = x;
+    boundary_host_psi_[n_wall_ + i] = inside_domain(x) ? float(m_per_volume * body_volume_[i]) : 0;
+  }
   sort_boundary();
 }
 

@@ -131,9 +131,11 @@ class Simulation {
   std::vector<float> boundary_host_psi_;
   std::vector<int> body_owner_;  // magnet index of each body sample
   std::vector<Vec3> body_offset_;
+  std::vector<float> body_volume_;
   int n_wall_ = 0;
   bool bodies_move_ = false;
   void sort_boundary();
+  bool inside_domain(Vec3 x) const;
   std::vector<std::unique_ptr<Stage>> stages_;
   std::vector<StageTiming> timing_;
   double t_ = 0, dt_ = 0, dt_limit_ = 0, t_limit_ = 0;

@@ -16,3 +16,23 @@ build-dev/ferro run --backend cuda --out /tmp/ferro-default --overwrite --quiet 
 echo "== bench"
 build-dev/ferro bench --backend cuda --particles ${BENCH_N:-100000 1000000} --support 2 3.5 \
   --steps ${BENCH_STEPS:-50} 2>&1 | tee "$out/bench_cuda.log"
+echo "== magnetics bench (all-pairs sweeps, CG solve)"
+build-dev/ferro bench --magnetics --backend cuda --particles ${MAG_N:-20000 100000} \
+  --steps ${MAG_STEPS:-10} 2>&1 | tee "$out/bench_magnetics.log"
+if [ -n "${MAG_SHAPES:-}" ]; then  # tile shapes of the all-pairs kernel, BxT
+  for s in $MAG_SHAPES; do
+    echo "-- FERRO_ALLPAIRS=$s"
+    FERRO_ALLPAIRS=$s build-dev/ferro bench --magnetics --backend cuda --particles 100000 \
+      --steps 5 2>&1 | grep '^{' | tee -a "$out/bench_magnetics_shapes.log"
+  done
+fi
+if [ -n "${MAG_CASE:-}" ]; then  # a magnet case end to end on cuda
+  echo "== $MAG_CASE on cuda"
+  build-dev/ferro run "$MAG_CASE" --backend cuda --out /tmp/ferro-mag --overwrite --quiet \
+    ${MAG_SET:-} && python3 -c "
+import json; j=json.load(open('/tmp/ferro-mag/run.json'))
+print(j['status'], j['backend'], j['device'], j['steps'], 'steps', round(j['wall_s'],2), 's')
+print({s['name']: round(1e3*s['seconds']/max(1,s['calls']),3) for s in j['stages']})
+m=j['magnetics']; print({k: m[k] for k in ['solves','total_iterations','unconverged_solves','max_residual']})"
+  mkdir -p "$out/mag_run" && cp /tmp/ferro-mag/run.json "$out/mag_run/" 2>/dev/null
+fi
