@@ -47,12 +47,14 @@ def main():
     disp.SetRepresentationType("Points")
     disp.PointSize = 4
     disp.RenderPointsAsSpheres = 1
-    pv.ColorBy(disp, ("POINTS", args.color, "Magnitude") if args.color == "velocity"
-               else ("POINTS", args.color))
+    vector = args.color in ("velocity", "H", "M", "magnetic_force")
+    pv.ColorBy(disp, ("POINTS", args.color, "Magnitude") if vector else ("POINTS", args.color))
     lut = pv.GetColorTransferFunction(args.color)
     lut.ApplyPreset("Viridis (matplotlib)", True)
     bar = pv.GetScalarBar(lut, view)
-    bar.Title = args.color + (" [m/s]" if args.color == "velocity" else "")
+    units = {"velocity": " [m/s]", "H": " [A/m]", "M": " [A/m]", "magnetic_force": " [N]",
+             "pressure": " [Pa]", "density": " [kg/m^3]"}
+    bar.Title = ("|%s|" % args.color if vector else args.color) + units.get(args.color, "")
     bar.ComponentTitle = ""
     bar.TitleColor = bar.LabelColor = [0, 0, 0]
     disp.SetScalarBarVisibility(view, True)
@@ -64,6 +66,31 @@ def main():
             wd = pv.Show(pv.Outline(Input=walls), view)
             wd.DiffuseColor = wd.AmbientColor = [0.4, 0.4, 0.4]
             break
+
+    # Field lines (fieldlines.pvd) as tubes coloured by |H| on a log scale.
+    lines_pvd = os.path.join(run, "fieldlines.pvd")
+    lines = None
+    if os.path.isfile(lines_pvd):
+        lines = pv.PVDReader(FileName=lines_pvd)
+        lines.UpdatePipeline(times[0])
+        lb = lines.GetDataInformation().GetBounds()
+        tube = pv.Tube(Input=lines)
+        tube.Radius = 0.002 * max(lb[1] - lb[0], lb[3] - lb[2], lb[5] - lb[4])
+        td = pv.Show(tube, view)
+        pv.ColorBy(td, ("POINTS", "|H|"))
+        hl = pv.GetColorTransferFunction("|H|")
+        hl.ApplyPreset("Inferno (matplotlib)", True)
+        try:
+            hl.UseLogScale = 1
+        except AttributeError:
+            pass
+        hb = pv.GetScalarBar(hl, view)
+        hb.Title = "field line |H| [A/m]"
+        hb.ComponentTitle = ""
+        hb.TitleColor = hb.LabelColor = [0, 0, 0]
+        hb.WindowLocation = "Any Location"
+        hb.Position = [0.02, 0.1]
+        td.SetScalarBarVisibility(view, True)
 
     # z is up in ferro (gravity -z): look from the front-left, slightly above.
     parts.UpdatePipeline(times[0])
@@ -89,7 +116,10 @@ def main():
     for k in pick:
         t = times[k]
         view.ViewTime = t
-        lut.RescaleTransferFunction(0.0, 1.5) if args.color == "velocity" else None
+        if args.color == "velocity":
+            lut.RescaleTransferFunction(0.0, 1.5)
+        else:
+            disp.RescaleTransferFunctionToDataRange(False, True)
         path = os.path.join(out, "frame_%04d.png" % k)
         pv.SaveScreenshot(path, view, ImageResolution=[w, h])
         print("render.py: %s (t = %.3f s)" % (path, t), flush=True)

@@ -4,8 +4,11 @@
 #include <cmath>
 #include <cstdio>
 
+#include "engine/magnets.h"
+#include "engine/simulation.h"
 #include "kernels/fieldline.h"
 #include "tests/mag_helpers.h"
+#include "tests/sim_helpers.h"
 
 using namespace ferro;
 
@@ -273,4 +276,67 @@ TEST(FieldLines, DipoleLineKeepsItsInvariant) {
                 worst);
     EXPECT_LT(worst, 1e-4);
   }
+}
+
+TEST(MagnetMotion, KeyframesInterpolateWithContinuousVelocity) {
+  MagnetSpec m;
+  m.kind = MagnetSpec::Kind::Dipole;
+  m.position = {0, 0, -0.1};
+  m.moment = {0, 0, 1};
+  m.keys.push_back(MagnetKey{1.0, Vec3d{0, 0, -0.05}, Vec3d{1, 0, 0}, {}, {}});
+  m.keys.push_back(MagnetKey{2.0, Vec3d{0.02, 0, -0.02}, {}, {}, {}});
+  const MagnetTrack tr(m);
+  EXPECT_TRUE(tr.moves());
+  // An implicit key at t = 0 holds the magnet's own values; the keys are met exactly.
+  EXPECT_NEAR(tr.position(0.0)[2], -0.1, 1e-12);
+  EXPECT_NEAR(tr.position(1.0)[2], -0.05, 1e-12);
+  EXPECT_NEAR(tr.position(2.0)[0], 0.02, 1e-12);
+  EXPECT_NEAR(tr.position(5.0)[0], 0.02, 1e-12);  // holds after the last key
+  // Velocity is continuous across the key at t = 1 (finite differences on both sides).
+  const double e = 1e-6;
+  for (int a = 0; a < 3; ++a) {
+    const double left = (tr.position(1.0)[a] - tr.position(1.0 - e)[a]) / e;
+    const double right = (tr.position(1.0 + e)[a] - tr.position(1.0)[a]) / e;
+    EXPECT_NEAR(left, right, 1e-4) << a;
+    EXPECT_NEAR(tr.velocity(0.5)[a], (tr.position(0.5 + e)[a] - tr.position(0.5 - e)[a]) / (2 * e),
+                1e-6);
+  }
+  // The moment turns from +z to +x by slerp: unit length all the way, 45 degrees halfway.
+  // The second key leaves the moment out, so it holds the magnet's own (+z) again.
+  const Magnet half = tr.at(0.5);
+  EXPECT_NEAR(norm(half.dipole.moment), 1.0f, 1e-5f);
+  EXPECT_NEAR(half.dipole.moment.x, half.dipole.moment.z, 1e-5f);
+  EXPECT_NEAR(tr.at(2.0).dipole.moment.z, 1.0f, 1e-6f);
+}
+
+TEST(MagneticForce, FluidIsPulledTowardTheMagnet) {
+  // A shallow pool over a dipole off to one side: the Kelvin force (correct sign) draws the
+  // fluid toward the magnet, so its centre of mass moves that way and piles up over it. (The
+  // paper's printed A5 would push it away.)
+  Case c = water_case({0, 0, 0}, {0.06, 0.02, 0.02}, 0.002);
+  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.06, 0.02, 0.006}));
+  MagnetSpec m;
+  m.kind = MagnetSpec::Kind::Dipole;
+  m.position = {0.045, 0.01, -0.01};
+  m.moment = {0, 0, 0.5};
+  m.radius = 0.004;
+  c.magnets.push_back(m);
+  c.magnetics.susceptibility = 1.0;
+  c.magnetics.solver = "none";
+  Simulation sim(c, Backend::Cpu);
+  auto com_x = [&] {
+    double s = 0;
+    for (const Vec3& p : sim.positions()) s += p.x;
+    return s / sim.fluid_count();
+  };
+  const double x0 = com_x();
+  run_until(sim, 0.05);
+  const double x1 = com_x();
+  std::printf("centre of mass x: %.5f -> %.5f m (magnet at x = 0.045 m)\n", x0, x1);
+  EXPECT_GT(x1 - x0, 5e-4);
+  // The fluid over the magnet rose: the highest particle is near it.
+  float zmax = 0, xz = 0;
+  for (const Vec3& p : sim.positions())
+    if (p.z > zmax) zmax = p.z, xz = p.x;
+  EXPECT_NEAR(xz, 0.045f, 0.012f);
 }

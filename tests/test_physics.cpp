@@ -134,6 +134,24 @@ TEST(Physics, StagesFollowTheCase) {
   const auto names1 = Simulation(c, Backend::Cpu).stage_names();
   EXPECT_EQ(std::count(names1.begin(), names1.end(), "SurfaceTension_Akinci2013"), 1);
   EXPECT_EQ(std::count(names1.begin(), names1.end(), "SurfaceNormals_Akinci2013"), 1);
+  // No magnets: no magnetic stage at all.
+  for (const auto& n : names1) EXPECT_EQ(n.find("Magnet"), std::string::npos) << n;
+  // A static magnet: magnetization and force, no motion stage; keyframes add the motion.
+  MagnetSpec m;
+  m.kind = MagnetSpec::Kind::Dipole;
+  m.position = {0.05, 0.05, -0.02};
+  m.moment = {0, 0, 0.1};
+  c.magnets.push_back(m);
+  const auto names2 = Simulation(c, Backend::Cpu).stage_names();
+  EXPECT_EQ(std::count(names2.begin(), names2.end(), "Magnetization_ConjugateGradient"), 1);
+  EXPECT_EQ(std::count(names2.begin(), names2.end(), "MagneticForce_Kelvin"), 1);
+  EXPECT_EQ(std::count(names2.begin(), names2.end(), "MagnetMotion_Keyframes"), 0);
+  EXPECT_EQ(std::count(names2.begin(), names2.end(), "MagnetBodies_Contact"), 0);  // point dipole
+  c.magnets[0].keys.push_back(MagnetKey{0.5, Vec3d{0.05, 0.05, -0.01}, {}, {}, {}});
+  c.magnetics.solver = "none";
+  const auto names3 = Simulation(c, Backend::Cpu).stage_names();
+  EXPECT_EQ(std::count(names3.begin(), names3.end(), "MagnetMotion_Keyframes"), 1);
+  EXPECT_EQ(std::count(names3.begin(), names3.end(), "Magnetization_ExternalField"), 1);
 }
 
 // Edge cases: an empty fluid and a single particle run without trouble.

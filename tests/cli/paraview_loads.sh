@@ -2,7 +2,9 @@
 # CTest paraview_loads_output: runs the ferro CLI on cases/dam_break.toml for a short time, then
 # checks with pvbatch (tests/cli/pv_load.py) that ParaView opens particles.pvd and boundary.vtu.
 #   paraview_loads.sh FERRO SOURCE_DIR WORK_DIR [PVBATCH] [XVFB_RUN]
-# Optional environment: FERRO_PV_ARRAYS (comma-separated point arrays particles.pvd must have).
+# Optional environment: FERRO_PV_ARRAYS (comma-separated point arrays particles.pvd must have),
+# FERRO_PV_CASE (case file instead of cases/dam_break.toml), FERRO_PV_SET (extra --set
+# arguments, space-separated), FERRO_PV_LINES=1 (also check fieldlines.pvd: |H|, direction).
 # Exit codes: 0 pass, 1 fail, 77 skipped (pvbatch or xvfb-run missing).
 set -euo pipefail
 
@@ -24,10 +26,15 @@ out=$work/out
 rm -rf "$work"
 mkdir -p "$work"
 
-echo "paraview_loads: $ferro run $src/cases/dam_break.toml --out $out ..."
-"$ferro" run "$src/cases/dam_break.toml" --out "$out" --overwrite --quiet --set time.end=0.02
+case_file=${FERRO_PV_CASE:-$src/cases/dam_break.toml}
+sets=(--set time.end=0.02)
+for kv in ${FERRO_PV_SET:-}; do sets+=(--set "$kv"); done
+echo "paraview_loads: $ferro run $case_file --out $out ${sets[*]} ..."
+"$ferro" run "$case_file" --out "$out" --overwrite --quiet "${sets[@]}"
 
-for f in particles.pvd boundary.vtu; do
+files=(particles.pvd boundary.vtu)
+if [[ -n ${FERRO_PV_LINES:-} ]]; then files+=(fieldlines.pvd); fi
+for f in "${files[@]}"; do
   if [[ ! -s $out/$f ]]; then
     echo "paraview_loads: FAIL: the run wrote no $out/$f" >&2
     ls -la "$out" >&2 || true
@@ -50,6 +57,9 @@ pv_load_all() {
     shift 4
     "$pvbatch" "$script" "$out/particles.pvd" "$@" --png "$work/particles.png"
     "$pvbatch" "$script" "$out/boundary.vtu" --png "$work/boundary.png"
+    if [[ -f $out/fieldlines.pvd ]]; then
+      "$pvbatch" "$script" "$out/fieldlines.pvd" --arrays "|H|,direction" --png "$work/lines.png"
+    fi
   ' pv_load_all "$pvbatch" "$src/tests/cli/pv_load.py" "$work" "$out" "${arrays[@]}"
 }
 rc=0
