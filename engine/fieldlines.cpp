@@ -175,6 +175,41 @@ FieldLineSet FieldLineTracer::trace(const Exec& ex, const MagnetSet& mags,
   return out;
 }
 
+void fieldgrid_sample(const Exec& ex, MagnetSet mags, FluidDipoles fluid, Vec3 lo, Vec3 step,
+                      int nx, int ny, int n, Vec3* out) {
+  parallel_for(ex, "sample_field_grid", n, [=] FERRO_HD(int t) {
+    const int i = t % nx, j = (t / nx) % ny, k = t / (nx * ny);
+    const Vec3 p{lo.x + i * step.x, lo.y + j * step.y, lo.z + k * step.z};
+    out[t] = total_field(mags, fluid, p);
+  });
+}
+
+ImageGrid sample_field_grid(const Exec& ex, const MagnetSet& mags, const FluidDipoles& fluid,
+                            Vec3 lo, Vec3 hi, std::array<int, 3> dims) {
+  ImageGrid g;
+  g.dims = dims;
+  const int n = dims[0] * dims[1] * dims[2];
+  const Vec3 step{(hi.x - lo.x) / std::max(1, dims[0] - 1),
+                  (hi.y - lo.y) / std::max(1, dims[1] - 1),
+                  (hi.z - lo.z) / std::max(1, dims[2] - 1)};
+  g.origin = {lo.x, lo.y, lo.z};
+  g.spacing = {step.x, step.y, step.z};
+  Buffer<Vec3> out(ex.backend, n);
+  fieldgrid_sample(ex, mags, fluid, lo, step, dims[0], dims[1], n, out.data());
+  const std::vector<Vec3> h = out.to_host();
+  PointArray H{"H", 3, {}, {}, false}, mag{"|H|", 1, {}, {}, false};
+  H.f32.resize(3 * size_t(n));
+  mag.f32.resize(n);
+  for (int i = 0; i < n; ++i) {
+    H.f32[3 * i] = h[i].x;
+    H.f32[3 * i + 1] = h[i].y;
+    H.f32[3 * i + 2] = h[i].z;
+    mag.f32[i] = norm(h[i]);
+  }
+  g.arrays = {H, mag};
+  return g;
+}
+
 PointCloud fieldline_cloud(const FieldLineSet& s) {
   PointCloud pc;
   const size_t n = s.points.size();

@@ -36,6 +36,10 @@ class FieldLineTracer {
   int count_ = 24;
 };
 
+// H sampled at the points of a regular grid over [lo, hi] (x fastest), arrays "H" and "|H|".
+ImageGrid sample_field_grid(const Exec& ex, const MagnetSet& mags, const FluidDipoles& fluid,
+                            Vec3 lo, Vec3 hi, std::array<int, 3> dims);
+
 // Polylines with arrays "H" (A/m), "|H|" (A/m) and "direction" (unit tangent along H).
 PointCloud fieldline_cloud(const FieldLineSet& s);
 

@@ -179,18 +179,24 @@ int run_case(const Case& c, const RunOptions& opt) {
   series.add(0.0, sim->fluid_cloud(c.output.fields));
   // Field lines (and the sampled field grid) at their own rate, by default every frame.
   std::unique_ptr<FieldLineTracer> tracer;
-  std::unique_ptr<PvdSeries> lines;
+  std::unique_ptr<PvdSeries> lines, field_grid;
   double lines_dt = 0, next_lines = 0;
   auto write_lines = [&]() {
     if (!tracer || sim->time() + 1e-12 < next_lines) return;
     const MagneticsState& g = *sim->magnetics();
     lines->add(sim->time(),
                fieldline_cloud(tracer->trace(sim->exec(), g.now, sim->fluid_dipoles())));
+    if (field_grid)
+      field_grid->add(sim->time(), sample_field_grid(sim->exec(), g.now, sim->fluid_dipoles(),
+                                                     tracer->params().lo, tracer->params().hi,
+                                                     c.fieldlines.grid));
     next_lines += lines_dt;
   };
   if (c.fieldlines.enabled && sim->magnetics()) {
     tracer = std::make_unique<FieldLineTracer>(c, sim->magnetics()->now);
     lines = std::make_unique<PvdSeries>(dir.string(), "fieldlines", "vtp");
+    if (c.fieldlines.grid[0] > 0)
+      field_grid = std::make_unique<PvdSeries>(dir.string(), "field", "vti");
     lines_dt = 1.0 / (c.fieldlines.fps > 0 ? c.fieldlines.fps : c.output.fps);
     write_lines();
   }

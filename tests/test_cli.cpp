@@ -144,3 +144,29 @@ TEST(Cli, RunJsonListsStagesAndCounts) {
   // dam_break.toml has no surface tension: no surface-tension stage was built.
   EXPECT_EQ(json.find("SurfaceTension"), std::string::npos);
 }
+
+// A magnet case end to end: field lines and the sampled field next to the particles, and
+// every magnetization solve recorded in run.json.
+TEST(Cli, MagnetCaseWritesFieldLinesFieldGridAndSolves) {
+  const fs::path out = scratch("magnet");
+  const Result r = ferro("run " + kSrc +
+                         "/cases/magnet_below.toml --quiet --backend cpu --set fluid.spacing=0.004 "
+                         "--set time.end=0.004 --set output.fps=500 --set fieldlines.count=4 "
+                         "--set 'fieldlines.grid=[4,3,2]' --out " +
+                         out.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  for (const char* f : {"particles.pvd", "fieldlines.pvd", "field.pvd", "run.json"})
+    EXPECT_TRUE(fs::exists(out / f)) << f;
+  int vtp = 0, vti = 0;
+  for (const auto& e : fs::directory_iterator(out / "fieldlines"))
+    vtp += e.path().extension() == ".vtp";
+  for (const auto& e : fs::directory_iterator(out / "field")) vti += e.path().extension() == ".vti";
+  EXPECT_EQ(vtp, 3);  // t = 0, 0.002, 0.004
+  EXPECT_EQ(vti, 3);
+  std::ifstream js(out / "run.json");
+  const std::string json((std::istreambuf_iterator<char>(js)), std::istreambuf_iterator<char>());
+  for (const char* k : {"\"magnetics\"", "\"solve_iterations\"", "\"solve_residual\"",
+                        "\"Magnetization_ConjugateGradient\"", "\"MagneticForce_Kelvin\"",
+                        "\"DipoleField_AllPairs\"", "\"unconverged_solves\": 0"})
+    EXPECT_NE(json.find(k), std::string::npos) << k << "\n" << json;
+}
