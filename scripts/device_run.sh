@@ -34,5 +34,7 @@ import json; j=json.load(open('/tmp/ferro-mag/run.json'))
 print(j['status'], j['backend'], j['device'], j['steps'], 'steps', round(j['wall_s'],2), 's')
 print({s['name']: round(1e3*s['seconds']/max(1,s['calls']),3) for s in j['stages']})
 m=j['magnetics']; print({k: m[k] for k in ['solves','total_iterations','unconverged_solves','max_residual']})"
-  mkdir -p "$out/mag_run" && cp /tmp/ferro-mag/run.json "$out/mag_run/" 2>/dev/null
+  # The whole run comes back when small (for pictures rendered on the CPU machine).
+  if [ "$(du -sm /tmp/ferro-mag | cut -f1)" -lt 40 ]; then cp -r /tmp/ferro-mag "$out/mag_run"
+  else mkdir -p "$out/mag_run" && cp /tmp/ferro-mag/run.json "$out/mag_run/"; fi
 fi
