@@ -85,7 +85,7 @@ endfunction()
 
 # The revision is read at every build (scripts/git_rev.cmake writes git_rev.h only when it
 # changes). Where the tree has no .git (the GPU machine's copy), pass -DFERRO_GIT_REV=...
-set(FERRO_GIT_REV "" CACHE STRING "Revision to report when the source tree has no git")
+set(FERRO_GIT_REV "" CACHE STRING "Revision to report (overrides git; for copies of the tree)")
 add_custom_target(ferro_git_rev
   COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_CURRENT_SOURCE_DIR} -DOUT=${CMAKE_BINARY_DIR}/git_rev.h
           -DFALLBACK=${FERRO_GIT_REV} -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/git_rev.cmake

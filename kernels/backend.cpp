@@ -58,6 +58,10 @@ DeviceScratch& scratch() {
   static DeviceScratch s;
   return s;
 }
+DeviceScratch& pair_scratch() {  // partial sums of split all-pairs sweeps
+  static DeviceScratch s;
+  return s;
+}
 #endif
 }  // namespace
 
@@ -77,7 +81,7 @@ int cuda_block_size() {
 
 void all_pairs_shape(int& block, int& targets_per_thread) {
   static const std::pair<int, int> shape = [] {
-    std::pair<int, int> d{128, 4};
+    std::pair<int, int> d{128, 2};  // fastest field sweep on an H100 (docs/benchmarks.md)
     if (const char* e = std::getenv("FERRO_ALLPAIRS")) {
       int b = 0, t = 0;
       if (std::sscanf(e, "%dx%d", &b, &t) == 2) d = {b, t};
@@ -86,6 +90,30 @@ void all_pairs_shape(int& block, int& targets_per_thread) {
   }();
   block = shape.first;
   targets_per_thread = shape.second;
+}
+
+void* all_pairs_scratch(size_t bytes) {
+#if defined(FERRO_HAVE_CUDA)
+  return pair_scratch().reserve(bytes);
+#else
+  (void)bytes;
+  return nullptr;
+#endif
+}
+
+int cuda_sm_count() {
+#if defined(FERRO_HAVE_CUDA)
+  static const int n = [] {
+    int dev = 0, v = 0;
+    if (cudaGetDevice(&dev) != cudaSuccess ||
+        cudaDeviceGetAttribute(&v, cudaDevAttrMultiProcessorCount, dev) != cudaSuccess)
+      return 1;
+    return v;
+  }();
+  return n;
+#else
+  return 1;
+#endif
 }
 
 void check_cuda_launch(const char* name) {

@@ -9,7 +9,8 @@ mkdir -p "$out"
 nvidia-smi --query-gpu=name,memory.total,clocks.max.sm --format=csv | tee "$out/gpu.txt"
 bash scripts/device_build.sh --build-only > "$out/build.log" 2>&1 || { tail -40 "$out/build.log"; exit 1; }
 echo "== gpu tests"
-ctest --test-dir build-dev -L gpu --output-on-failure 2>&1 | tee "$out/gpu_tests.log" | tail -15
+ctest --test-dir build-dev -L gpu --output-on-failure 2>&1 | tee "$out/gpu_tests.log" | tail -4
+build-dev/tests/ferro_gpu_tests 2>&1 | grep -E "cpu vs cuda|max relative|OK|FAIL" | tee -a "$out/gpu_tests.log"
 echo "== default case on cuda"
 build-dev/ferro run --backend cuda --out /tmp/ferro-default --overwrite --quiet --set time.end=0.2 \
   && python3 -c "import json; j=json.load(open('/tmp/ferro-default/run.json')); print(j['backend'], j['device'], j['steps'], 'steps', round(j['wall_s'],2), 's')"
@@ -34,7 +35,7 @@ import json; j=json.load(open('/tmp/ferro-mag/run.json'))
 print(j['status'], j['backend'], j['device'], j['steps'], 'steps', round(j['wall_s'],2), 's')
 print({s['name']: round(1e3*s['seconds']/max(1,s['calls']),3) for s in j['stages']})
 m=j['magnetics']; print({k: m[k] for k in ['solves','total_iterations','unconverged_solves','max_residual']})"
-  # The whole run comes back when small (for pictures rendered on the CPU machine).
-  if [ "$(du -sm /tmp/ferro-mag | cut -f1)" -lt 40 ]; then cp -r /tmp/ferro-mag "$out/mag_run"
-  else mkdir -p "$out/mag_run" && cp /tmp/ferro-mag/run.json "$out/mag_run/"; fi
+  # The whole run comes back as one tarball when small (pictures are rendered on the CPU side).
+  cp /tmp/ferro-mag/run.json "$out/mag_run.json"
+  if [ "$(du -sm /tmp/ferro-mag | cut -f1)" -lt 60 ]; then tar -C /tmp -czf "$out/mag_run.tgz" ferro-mag; fi
 fi

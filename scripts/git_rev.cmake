@@ -1,6 +1,11 @@
 # Writes OUT (git_rev.h) with the source tree's revision, touching it only when it changes.
-execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${SRC}
-  OUTPUT_VARIABLE rev OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE rc)
+# An explicit FALLBACK (-DFERRO_GIT_REV=..., the GPU machine's copy) wins: that copy's .git, if
+# any, need not match the files it holds.
+set(rc 1)
+if(NOT FALLBACK)
+  execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${SRC}
+    OUTPUT_VARIABLE rev OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET RESULT_VARIABLE rc)
+endif()
 if(NOT rc EQUAL 0 OR NOT rev)
   set(rev "${FALLBACK}")
 else()
