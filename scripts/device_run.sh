@@ -15,7 +15,7 @@ echo "== default case on cuda"
 build-dev/ferro run --backend cuda --out /tmp/ferro-default --overwrite --quiet --set time.end=0.2 \
   && python3 -c "import json; j=json.load(open('/tmp/ferro-default/run.json')); print(j['backend'], j['device'], j['steps'], 'steps', round(j['wall_s'],2), 's')"
 echo "== bench"
-build-dev/ferro bench --backend cuda --particles ${BENCH_N:-100000 1000000} --support 2 3.5 \
+[ -n "${SKIP_SPH_BENCH:-}" ] || build-dev/ferro bench --backend cuda --particles ${BENCH_N:-100000 1000000} --support 2 3.5 \
   --steps ${BENCH_STEPS:-50} 2>&1 | tee "$out/bench_cuda.log"
 echo "== magnetics bench (all-pairs sweeps, CG solve)"
 build-dev/ferro bench --magnetics --backend cuda --particles ${MAG_N:-20000 100000} \
@@ -23,7 +23,7 @@ build-dev/ferro bench --magnetics --backend cuda --particles ${MAG_N:-20000 1000
 if [ -n "${MAG_SHAPES:-}" ]; then  # tile shapes of the all-pairs kernel, BxT
   for s in $MAG_SHAPES; do
     echo "-- FERRO_ALLPAIRS=$s"
-    FERRO_ALLPAIRS=$s build-dev/ferro bench --magnetics --backend cuda --particles 100000 \
+    FERRO_ALLPAIRS=$s build-dev/ferro bench --magnetics --backend cuda --particles ${MAG_SHAPE_N:-100000} \
       --steps 5 2>&1 | grep '^{' | tee -a "$out/bench_magnetics_shapes.log"
   done
 fi
