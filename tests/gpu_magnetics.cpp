@@ -54,13 +54,13 @@ TEST(GpuMagnetics, SweepsSolveAndForceAgreeWithCpu) {
     m.zero();
     sr[k] = sol.solve(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), H.data());
     sol.force(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), F.data());
+    res[k][0] = H.to_host();
+    res[k][1] = m.to_host();
+    res[k][2] = F.to_host();
     // The raw far-field sweep of the CPU's solution (same input on both backends).
     if (k == 1) m.from_host(b, res[0][1]);
     DipoleField_AllPairs ap;
     ap.field(cloud.ex, cloud.x.data(), m.data(), cloud.n, Hf.data());
-    res[k][0] = H.to_host();
-    res[k][1] = m.to_host();
-    res[k][2] = F.to_host();
     res[k][3] = Hf.to_host();
   }
   const double dH = max_rel(res[0][0], res[1][0]), dM = max_rel(res[0][1], res[1][1]);
