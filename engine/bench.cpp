@@ -36,14 +36,15 @@ Case dam_break_bench_case(long particles, double support, const std::string& ker
   return c;
 }
 
+std::vector<Backend> bench_backends(const std::string& name) {
+  if (!name.empty()) return {resolve_backend(name)};
+  std::vector<Backend> b{Backend::Cpu};
+  if (cuda_available()) b.push_back(Backend::Cuda);
+  return b;
+}
+
 int run_bench(const BenchOptions& o) {
-  std::vector<Backend> backends;
-  if (o.backend.empty()) {
-    backends.push_back(Backend::Cpu);
-    if (cuda_available()) backends.push_back(Backend::Cuda);
-  } else {
-    backends.push_back(resolve_backend(o.backend));
-  }
+  const std::vector<Backend> backends = bench_backends(o.backend);
   std::printf("%-6s %-28s %-8s %10s %8s %10s %12s %14s %10s\n", "backend", "device", "support",
               "particles", "nbrs", "ms/step", "p-steps/s", "bytes/particle", "commit");
   for (Backend b : backends)

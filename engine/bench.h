@@ -3,6 +3,8 @@
 #include <string>
 #include <vector>
 
+#include "kernels/exec.h"
+
 namespace ferro {
 
 struct BenchOptions {
@@ -16,6 +18,8 @@ struct BenchOptions {
 };
 
 int run_bench(const BenchOptions& o);
+// The backends a bench runs on: the named one, or the CPU and (when present) CUDA.
+std::vector<Backend> bench_backends(const std::string& name);
 int run_bench_magnetics(const BenchOptions& o);
 
 }  // namespace ferro

@@ -32,13 +32,7 @@ double median_ms(Backend b, int reps, F&& f) {
 }  // namespace
 
 int run_bench_magnetics(const BenchOptions& o) {
-  std::vector<Backend> backends;
-  if (o.backend.empty()) {
-    backends.push_back(Backend::Cpu);
-    if (cuda_available()) backends.push_back(Backend::Cuda);
-  } else {
-    backends.push_back(resolve_backend(o.backend));
-  }
+  const std::vector<Backend> backends = bench_backends(o.backend);
   std::printf("%-6s %-28s %10s %12s %12s %12s %12s %6s %10s %10s\n", "backend", "device",
               "particles", "field ms", "field pairs/s", "force ms", "force pairs/s", "iters",
               "solve ms", "commit");

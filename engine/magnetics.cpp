@@ -34,6 +34,14 @@ const char* mag_solver_stage_name(MagSolver s) {
 
 // ---- All-pairs sweeps ----
 
+FERRO_HD inline DipoleSource dipole_source(const Vec3* x, const Vec3* m, int j) {
+  const Vec3 p = ldg(x + j), q = ldg(m + j);
+  return {p.x, p.y, p.z, 0.0f, q.x, q.y, q.z, 0.0f};
+}
+FERRO_HD inline DipoleSource null_dipole_source() {  // far away, zero moment: adds nothing
+  return {1e15f, 1e15f, 1e15f, 0, 0, 0, 0, 0};
+}
+
 struct FieldSweepOp {
   struct Target {
     float x, y, z;
@@ -47,11 +55,8 @@ struct FieldSweepOp {
     const Vec3 p = x[i];
     return {p.x, p.y, p.z};
   }
-  FERRO_HD Source source(int j) const {
-    const Vec3 p = ldg(x + j), q = ldg(m + j);
-    return {p.x, p.y, p.z, 0.0f, q.x, q.y, q.z, 0.0f};
-  }
-  FERRO_HD static Source null_source() { return {1e15f, 1e15f, 1e15f, 0, 0, 0, 0, 0}; }
+  FERRO_HD Source source(int j) const { return dipole_source(x, m, j); }
+  FERRO_HD static Source null_source() { return null_dipole_source(); }
   template <bool Safe>
   FERRO_HD FERRO_INLINE void pair(const Target& t, const Source& s, Acc& a) const {
     field_pair<Safe>(t.x, t.y, t.z, s, a);
@@ -72,11 +77,8 @@ struct ForceSweepOp {
     const Vec3 p = x[i], q = m[i];
     return {p.x, p.y, p.z, q.x, q.y, q.z};
   }
-  FERRO_HD Source source(int j) const {
-    const Vec3 p = ldg(x + j), q = ldg(m + j);
-    return {p.x, p.y, p.z, 0.0f, q.x, q.y, q.z, 0.0f};
-  }
-  FERRO_HD static Source null_source() { return {1e15f, 1e15f, 1e15f, 0, 0, 0, 0, 0}; }
+  FERRO_HD Source source(int j) const { return dipole_source(x, m, j); }
+  FERRO_HD static Source null_source() { return null_dipole_source(); }
   template <bool Safe>
   FERRO_HD FERRO_INLINE void pair(const Target& t, const Source& s, Acc& a) const {
     force_pair<Safe>(t.x, t.y, t.z, t.mx, t.my, t.mz, s, a);
