@@ -39,6 +39,11 @@ int main(int argc, char** argv) {
   run->add_option("--set", sets, "override a key: key=value (repeatable)");
   run->add_flag("--overwrite", ro.overwrite, "replace an earlier run's output directory");
   run->add_flag("--quiet", ro.quiet, "no progress output");
+  std::string resume_dir;
+  run->add_option("--resume", resume_dir,
+                  "continue the run in DIR from its newest valid checkpoint");
+  run->add_option("--stop-after-steps", ro.stop_after_steps,
+                  "testing: stop abruptly after N steps, as a killed run would");
 
   BenchOptions bo;
   CLI::App* bench =
@@ -68,7 +73,17 @@ int main(int argc, char** argv) {
                 << " boundary particles)\n";
       return kExitOk;
     }
-    if (*run) return run_case(load(case_path, sets), ro);
+    if (*run) {
+      if (!resume_dir.empty()) {
+        if (!case_path.empty() || !sets.empty()) {
+          std::cerr << "ferro: --resume takes the case from the checkpoint: give no case file "
+                       "or --set\n";
+          return kExitBadInput;
+        }
+        return resume_run(resume_dir, ro);
+      }
+      return run_case(load(case_path, sets), ro);
+    }
     if (*bench) return bo.magnetics ? run_bench_magnetics(bo) : run_bench(bo);
   } catch (const CaseError& e) {
     std::cerr << e.what() << "\n";

@@ -2,8 +2,11 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -13,6 +16,7 @@
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
 #include "git_rev.h"  // FERRO_GIT_REV, written at build time
+#include "io/checkpoint.h"
 #include "io/run_json.h"
 #include "io/vtk_writer.h"
 
@@ -137,6 +141,318 @@ void prepare_output_dir(const fs::path& dir, bool overwrite) {
 
 }  // namespace
 
+namespace {
+
+std::atomic<int> g_signal{0};
+extern "C" void ferro_on_signal(int sig) { g_signal.store(sig); }
+
+std::string join_lines(const std::vector<std::string>& v) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) s += (i ? "\n" : "") + v[i];
+  return s;
+}
+std::vector<std::string> split_lines(const std::string& s) {
+  std::vector<std::string> v;
+  size_t a = 0;
+  while (!s.empty() && a <= s.size()) {
+    const size_t b = s.find('\n', a);
+    v.push_back(s.substr(a, b == std::string::npos ? std::string::npos : b - a));
+    if (b == std::string::npos) break;
+    a = b + 1;
+  }
+  return v;
+}
+
+// Checkpoint files DIR/checkpoints/ckpt_NNNNNN.h5, newest last.
+std::vector<fs::path> list_checkpoints(const fs::path& dir) {
+  std::vector<fs::path> v;
+  const fs::path d = dir / "checkpoints";
+  if (!fs::is_directory(d)) return v;
+  for (const auto& e : fs::directory_iterator(d)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("ckpt_", 0) == 0 && e.path().extension() == ".h5") v.push_back(e.path());
+  }
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+// One run from its first (or restored) step to its end, with everything that writes output.
+class Session {
+ public:
+  Session(const Case& c, const fs::path& dir, const RunOptions& opt, Backend backend)
+      : c_(c), dir_(dir), opt_(opt), backend_(backend) {}
+
+  // Builds the simulation; nullptr + exit code on failure.
+  int create() {
+    try {
+      sim_ = std::make_unique<Simulation>(c_, backend_);
+    } catch (const std::bad_alloc&) {
+      std::cerr << "ferro: out of memory while creating the particles\n";
+      return kExitError;
+    } catch (const std::runtime_error& e) {  // a setting this backend cannot run
+      std::cerr << "ferro: " << e.what() << "\n";
+      return kExitBadInput;
+    }
+    const bool auto_every = !c_.output.checkpoint_every.has_value();
+    ckpt_every_ = auto_every ? c_.time.end / 10 : *c_.output.checkpoint_every;
+    if (ckpt_every_ > 0 && !checkpoints_available()) {
+      if (!auto_every) {
+        std::cerr << "ferro: output.checkpoint_every: this build has no HDF5, so it cannot write "
+                     "checkpoints (set output.checkpoint_every = 0)\n";
+        return kExitBadInput;
+      }
+      ckpt_every_ = 0;  // the automatic default quietly needs HDF5
+    }
+    return kExitOk;
+  }
+
+  void start_fresh() {
+    fs::create_directories(dir_);
+    const std::string fmt = c_.output.format;
+    write_json("running");
+    write_points((dir_ / ("boundary." + fmt)).string(), sim_->boundary_cloud(), fmt);
+    series_ = std::make_unique<PvdSeries>(dir_.string(), "particles", fmt);
+    open_lines(false);
+    series_->add(0.0, sim_->fluid_cloud(c_.output.fields));
+    write_lines();
+    next_ckpt_ = 0;
+    checkpoint_if_due(true);
+  }
+
+  // Continues from a checkpoint: the series are cut back to its frame.
+  void start_from(const CheckpointData& d) {
+    sim_->restore(d);
+    apply_run_state(d);
+    const std::string fmt = c_.output.format;
+    series_ = std::make_unique<PvdSeries>(PvdSeries::resume(dir_.string(), "particles", fmt));
+    series_->truncate(frames_at(d, "particles_frames"));
+    open_lines(true);
+    if (lines_) lines_->truncate(frames_at(d, "lines_frames"));
+    if (grid_) grid_->truncate(frames_at(d, "grid_frames"));
+    last_ = d;
+    have_last_ = true;
+    write_json("running");
+  }
+
+  int loop() {
+    const bool tty = isatty(STDERR_FILENO);
+    double last_report = -1;
+    const double frame_dt = 1.0 / c_.output.fps;
+    int code = kExitOk;
+    std::string status = "completed";
+    std::signal(SIGINT, ferro_on_signal);
+    std::signal(SIGTERM, ferro_on_signal);
+    while (sim_->time() < c_.time.end) {
+      try {
+        const double t_frame = std::min(c_.time.end, frame_ * frame_dt);
+        sim_->step(t_frame);
+        if (sim_->time() >= t_frame) {
+          series_->add(sim_->time(), sim_->fluid_cloud(c_.output.fields));
+          write_lines();
+          ++frame_;
+          checkpoint_if_due(false);
+          write_json("running");
+        }
+        retries_in_a_row_ = sim_->time() > failed_at_ ? 0 : retries_in_a_row_;
+      } catch (const NumericalError& e) {
+        std::cerr << (tty ? "\n" : "") << "ferro: numerical blow-up: " << e.what() << "\n";
+        if (c_.solver.on_instability == "retry" && have_last_ &&
+            retries_in_a_row_ < c_.solver.max_retries) {
+          ++retries_in_a_row_;
+          ++retries_;
+          failed_at_ = std::max(failed_at_, sim_->time());
+          const double scale = sim_->dt_scale() * 0.5;
+          start_from(last_);
+          sim_->set_dt_scale(scale);
+          std::cerr << "ferro: retry " << retries_in_a_row_ << " of " << c_.solver.max_retries
+                    << ": back to the checkpoint at t = " << sim_->time()
+                    << " s with the time step scaled by " << scale << "\n";
+          continue;
+        }
+        status = std::string("failed: ") + e.what();
+        code = kExitNumerical;
+        break;
+      }
+      if (opt_.stop_after_steps > 0 && sim_->steps() >= opt_.stop_after_steps) {
+        // Testing aid: stop abruptly, as a killed process would (no checkpoint, no status).
+        return kExitError;
+      }
+      if (const int sig = g_signal.load()) {
+        checkpoint_now();
+        status = "interrupted";
+        code = kExitInterrupted;
+        std::cerr << (tty ? "\n" : "") << "ferro: " << (sig == SIGINT ? "SIGINT" : "SIGTERM")
+                  << ": stopped at t = " << sim_->time() << " s, step " << sim_->steps()
+                  << "; checkpoint written; continue with: ferro run --resume " << dir_.string()
+                  << "\n";
+        break;
+      }
+      const double w = wall();
+      if (!opt_.quiet && (w - last_report >= 1.0 || sim_->time() >= c_.time.end)) {
+        last_report = w;
+        const double rate = w > 0 ? double(steps_here()) * sim_->fluid_count() / w : 0;
+        const double done = sim_->time() - t_start_;
+        const double eta = done > 0 ? (c_.time.end - sim_->time()) * w / done : NAN;
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "t = %.4f / %.4f s  step %lld  dt %.2e s  %.3g particle-steps/s  "
+                      "elapsed %s  ETA %s",
+                      sim_->time(), c_.time.end, sim_->steps(), sim_->last_dt(), rate,
+                      format_hms(w).c_str(), format_hms(eta).c_str());
+        std::cerr << (tty ? "\r" : "") << line << (tty ? "   " : "\n") << std::flush;
+      }
+    }
+    std::signal(SIGINT, SIG_DFL);
+    std::signal(SIGTERM, SIG_DFL);
+    if (!opt_.quiet && tty) std::cerr << "\n";
+    write_json(status);
+    if (code == kExitOk && !opt_.quiet) {
+      const std::string fmt = c_.output.format;
+      std::cerr << "ferro: " << sim_->fluid_count() << " fluid particles, " << sim_->steps()
+                << " steps in " << format_hms(wall()) << " on " << device_name(backend_) << "\n";
+      std::cout << "output: " << fs::absolute(dir_).string() << "\n"
+                << "open in ParaView:  paraview " << (dir_ / "particles.pvd").string()
+                << "  (walls: " << (dir_ / ("boundary." + fmt)).string() << ")\n";
+    }
+    return code;
+  }
+
+ private:
+  double wall() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
+  }
+  long long steps_here() const { return sim_->steps() - steps_start_; }
+
+  void write_json(const std::string& status) {
+    Json j = run_record(c_, *sim_, status, wall(), dir_.string());
+    Json ck = Json::object();
+    ck.set("every_s", ckpt_every_);
+    ck.set("written", static_cast<long long>(ckpt_index_));
+    ck.set("retries", static_cast<long long>(retries_));
+    ck.set("resumed_from_t_s", resumed_from_);
+    j.set("checkpoints", ck);
+    write_json_file((dir_ / "run.json").string(), j);
+  }
+
+  void open_lines(bool resume) {
+    if (!c_.fieldlines.enabled || !sim_->magnetics()) return;
+    tracer_ = std::make_unique<FieldLineTracer>(c_, sim_->magnetics()->now);
+    auto open = [&](const char* base, const char* fmt) {
+      return std::make_unique<PvdSeries>(resume ? PvdSeries::resume(dir_.string(), base, fmt)
+                                                : PvdSeries(dir_.string(), base, fmt));
+    };
+    lines_ = open("fieldlines", "vtp");
+    if (c_.fieldlines.grid[0] > 0) grid_ = open("field", "vti");
+    lines_dt_ = 1.0 / (c_.fieldlines.fps > 0 ? c_.fieldlines.fps : c_.output.fps);
+  }
+
+  // Field lines (and the sampled field grid) at their own rate, by default every frame.
+  void write_lines() {
+    if (!tracer_ || sim_->time() + 1e-12 < next_lines_) return;
+    const MagneticsState& g = *sim_->magnetics();
+    lines_->add(sim_->time(),
+                fieldline_cloud(tracer_->trace(sim_->exec(), g.now, sim_->fluid_dipoles())));
+    if (grid_)
+      grid_->add(sim_->time(),
+                 sample_field_grid(sim_->exec(), g.now, sim_->fluid_dipoles(), tracer_->params().lo,
+                                   tracer_->params().hi, c_.fieldlines.grid));
+    next_lines_ += lines_dt_;
+  }
+
+  CheckpointData snapshot() const {
+    CheckpointData d = sim_->checkpoint();
+    d.scalars["frame"] = frame_;
+    d.scalars["particles_frames"] = series_->frames();
+    d.scalars["lines_frames"] = lines_ ? lines_->frames() : 0;
+    d.scalars["grid_frames"] = grid_ ? grid_->frames() : 0;
+    d.scalars["next_lines"] = next_lines_;
+    d.scalars["next_ckpt"] = next_ckpt_;
+    d.scalars["ckpt_index"] = ckpt_index_;
+    d.strings["case_text"] = c_.source_text;
+    d.strings["case_path"] = c_.source_path;
+    d.strings["overrides"] = join_lines(c_.overrides);
+    d.strings["backend"] = backend_name(backend_);
+    return d;
+  }
+
+  void apply_run_state(const CheckpointData& d) {
+    auto get = [&](const char* k) {
+      auto it = d.scalars.find(k);
+      if (it == d.scalars.end())
+        throw CheckpointError(std::string("run value '") + k + "' missing");
+      return it->second;
+    };
+    frame_ = static_cast<int>(get("frame"));
+    next_lines_ = get("next_lines");
+    next_ckpt_ = get("next_ckpt");
+    ckpt_index_ = static_cast<int>(get("ckpt_index"));
+    resumed_from_ = sim_->time();
+    t_start_ = sim_->time();
+    steps_start_ = sim_->steps();
+  }
+  static int frames_at(const CheckpointData& d, const char* k) {
+    auto it = d.scalars.find(k);
+    return it == d.scalars.end() ? 0 : static_cast<int>(it->second);
+  }
+
+  void checkpoint_if_due(bool force_memory) {
+    if (ckpt_every_ <= 0) {
+      if (force_memory) {  // retry still needs a state to go back to
+        last_ = snapshot();
+        have_last_ = true;
+      }
+      return;
+    }
+    if (sim_->time() + 1e-12 < next_ckpt_) return;
+    checkpoint_now();
+    while (next_ckpt_ <= sim_->time() + 1e-12) next_ckpt_ += ckpt_every_;
+  }
+
+  void checkpoint_now() {
+    last_ = snapshot();
+    have_last_ = true;
+    if (ckpt_every_ <= 0 && !checkpoints_available()) return;
+    const fs::path d = dir_ / "checkpoints";
+    fs::create_directories(d);
+    char name[64];
+    std::snprintf(name, sizeof name, "ckpt_%06d.h5", ckpt_index_);
+    last_.scalars["ckpt_index"] = ckpt_index_ + 1;  // the index the next one takes
+    try {
+      write_checkpoint((d / name).string(), last_);
+      ++ckpt_index_;
+    } catch (const CheckpointError& e) {
+      std::cerr << "ferro: warning: checkpoint not written: " << e.what() << "\n";
+      return;
+    }
+    std::vector<fs::path> all = list_checkpoints(dir_);
+    while (static_cast<int>(all.size()) > c_.output.checkpoint_keep) {
+      std::error_code ec;
+      fs::remove(all.front(), ec);
+      all.erase(all.begin());
+    }
+  }
+
+  const Case& c_;
+  fs::path dir_;
+  RunOptions opt_;
+  Backend backend_;
+  std::unique_ptr<Simulation> sim_;
+  std::unique_ptr<PvdSeries> series_, lines_, grid_;
+  std::unique_ptr<FieldLineTracer> tracer_;
+  std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
+  int frame_ = 1;
+  double lines_dt_ = 0, next_lines_ = 0;
+  double ckpt_every_ = 0, next_ckpt_ = 0;
+  int ckpt_index_ = 0;
+  CheckpointData last_;
+  bool have_last_ = false;
+  int retries_ = 0, retries_in_a_row_ = 0;
+  double failed_at_ = -1, resumed_from_ = -1, t_start_ = 0;
+  long long steps_start_ = 0;
+};
+
+}  // namespace
+
 int run_case(const Case& c, const RunOptions& opt) {
   Backend backend;
   try {
@@ -154,98 +470,60 @@ int run_case(const Case& c, const RunOptions& opt) {
     std::cerr << "ferro: " << e.what() << "\n";
     return kExitBadInput;
   }
+  Session s(c, dir, opt, backend);
+  if (const int rc = s.create()) return rc;
+  s.start_fresh();
+  return s.loop();
+}
 
-  const auto wall0 = std::chrono::steady_clock::now();
-  auto wall = [&] {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-  };
-  std::unique_ptr<Simulation> sim;
+int resume_run(const std::string& dir_name, const RunOptions& opt) {
+  const fs::path dir(dir_name);
+  const std::vector<fs::path> all = list_checkpoints(dir);
+  if (all.empty()) {
+    std::cerr << "ferro: --resume " << dir_name << ": no checkpoints in "
+              << (dir / "checkpoints").string() << "\n";
+    return kExitBadInput;
+  }
+  CheckpointData d;
+  bool found = false;
+  for (auto it = all.rbegin(); it != all.rend() && !found; ++it) {
+    try {
+      d = read_checkpoint(it->string());
+      found = true;
+      std::cerr << "ferro: resuming from " << it->string() << "\n";
+    } catch (const CheckpointError& e) {
+      std::cerr << "ferro: skipping checkpoint: " << e.what() << "\n";
+    }
+  }
+  if (!found) {
+    std::cerr << "ferro: --resume " << dir_name << ": no readable checkpoint\n";
+    return kExitBadInput;
+  }
+  // The case as the run saw it: its text and overrides are in the checkpoint.
+  Case c;
   try {
-    sim = std::make_unique<Simulation>(c, backend);
-  } catch (const std::bad_alloc&) {
-    std::cerr << "ferro: out of memory while creating the particles\n";
-    return kExitError;
-  } catch (const std::runtime_error& e) {  // a setting this backend cannot run
+    c = load_case_text(d.strings["case_text"], d.strings["case_path"],
+                       split_lines(d.strings["overrides"]));
+  } catch (const CaseError& e) {
+    std::cerr << e.what() << "\n";
+    return kExitBadInput;
+  }
+  Backend backend;
+  try {
+    backend = resolve_backend(opt.backend.empty() ? d.strings["backend"] : opt.backend);
+  } catch (const std::invalid_argument& e) {
     std::cerr << "ferro: " << e.what() << "\n";
     return kExitBadInput;
   }
-
-  fs::create_directories(dir);
-  const std::string fmt = c.output.format;
-  const std::string json_path = (dir / "run.json").string();
-  write_json_file(json_path, run_record(c, *sim, "running", 0.0, dir.string()));
-  write_points((dir / ("boundary." + fmt)).string(), sim->boundary_cloud(), fmt);
-  PvdSeries series(dir.string(), "particles", fmt);
-  series.add(0.0, sim->fluid_cloud(c.output.fields));
-  // Field lines (and the sampled field grid) at their own rate, by default every frame.
-  std::unique_ptr<FieldLineTracer> tracer;
-  std::unique_ptr<PvdSeries> lines, field_grid;
-  double lines_dt = 0, next_lines = 0;
-  auto write_lines = [&]() {
-    if (!tracer || sim->time() + 1e-12 < next_lines) return;
-    const MagneticsState& g = *sim->magnetics();
-    lines->add(sim->time(),
-               fieldline_cloud(tracer->trace(sim->exec(), g.now, sim->fluid_dipoles())));
-    if (field_grid)
-      field_grid->add(sim->time(), sample_field_grid(sim->exec(), g.now, sim->fluid_dipoles(),
-                                                     tracer->params().lo, tracer->params().hi,
-                                                     c.fieldlines.grid));
-    next_lines += lines_dt;
-  };
-  if (c.fieldlines.enabled && sim->magnetics()) {
-    tracer = std::make_unique<FieldLineTracer>(c, sim->magnetics()->now);
-    lines = std::make_unique<PvdSeries>(dir.string(), "fieldlines", "vtp");
-    if (c.fieldlines.grid[0] > 0)
-      field_grid = std::make_unique<PvdSeries>(dir.string(), "field", "vti");
-    lines_dt = 1.0 / (c.fieldlines.fps > 0 ? c.fieldlines.fps : c.output.fps);
-    write_lines();
-  }
-
-  const bool tty = isatty(STDERR_FILENO);
-  double last_report = -1;
-  int frame = 1;
-  const double frame_dt = 1.0 / c.output.fps;
-  int code = kExitOk;
-  std::string status = "completed";
+  Session s(c, dir, opt, backend);
+  if (const int rc = s.create()) return rc;
   try {
-    while (sim->time() < c.time.end) {
-      const double t_frame = std::min(c.time.end, frame * frame_dt);
-      sim->step(t_frame);
-      if (sim->time() >= t_frame) {
-        series.add(sim->time(), sim->fluid_cloud(c.output.fields));
-        write_lines();
-        write_json_file(json_path, run_record(c, *sim, "running", wall(), dir.string()));
-        ++frame;
-      }
-      const double w = wall();
-      if (!opt.quiet && (w - last_report >= 1.0 || sim->time() >= c.time.end)) {
-        last_report = w;
-        const double rate = w > 0 ? double(sim->steps()) * sim->fluid_count() / w : 0;
-        const double eta = sim->time() > 0 ? (c.time.end - sim->time()) * w / sim->time() : NAN;
-        char line[256];
-        std::snprintf(line, sizeof line,
-                      "t = %.4f / %.4f s  step %lld  dt %.2e s  %.3g particle-steps/s  "
-                      "elapsed %s  ETA %s",
-                      sim->time(), c.time.end, sim->steps(), sim->last_dt(), rate,
-                      format_hms(w).c_str(), format_hms(eta).c_str());
-        std::cerr << (tty ? "\r" : "") << line << (tty ? "   " : "\n") << std::flush;
-      }
-    }
-  } catch (const NumericalError& e) {
-    std::cerr << (tty ? "\n" : "") << "ferro: numerical blow-up: " << e.what() << "\n";
-    status = std::string("failed: ") + e.what();
-    code = kExitNumerical;
+    s.start_from(d);
+  } catch (const std::exception& e) {
+    std::cerr << "ferro: --resume " << dir_name << ": " << e.what() << "\n";
+    return kExitBadInput;
   }
-  if (!opt.quiet && tty) std::cerr << "\n";
-  write_json_file(json_path, run_record(c, *sim, status, wall(), dir.string()));
-  if (code == kExitOk && !opt.quiet) {
-    std::cerr << "ferro: " << sim->fluid_count() << " fluid particles, " << sim->steps()
-              << " steps in " << format_hms(wall()) << " on " << device_name(backend) << "\n";
-    std::cout << "output: " << fs::absolute(dir).string() << "\n"
-              << "open in ParaView:  paraview " << (dir / "particles.pvd").string()
-              << "  (walls: " << (dir / ("boundary." + fmt)).string() << ")\n";
-  }
-  return code;
+  return s.loop();
 }
 
 }  // namespace ferro

@@ -149,6 +149,8 @@ SimParams derive_params(const Case& c) {
 
   P.cfl = float(c.time.cfl);
   P.dt_max = float(c.time.dt_max);
+  P.max_speed = float(c.solver.max_speed) * P.c;
+  P.max_compression = float(c.solver.max_compression);
 
   if (!c.magnets.empty()) {
     P.magnetics = true;

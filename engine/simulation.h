@@ -8,6 +8,7 @@
 #include "engine/magnetics.h"
 #include "engine/state.h"
 #include "io/case.h"
+#include "io/checkpoint.h"
 #include "io/point_data.h"
 #include "kernels/eos_tait.h"
 #include "kernels/exec.h"
@@ -37,6 +38,8 @@ struct SimParams {
   float cfl = 0.4f;
   float dt_max = 1e-3f;
   Vec3 domain_min{0, 0, 0}, domain_max{1, 1, 1};
+  float max_speed = 0;           // m/s: a faster particle is a blow-up ([solver] max_speed c)
+  float max_compression = 0.2f;  // rho/rho0 - 1 above this is a blow-up
   // Magnetics: only when the case has [[magnet]]s.
   bool magnetics = false;
   MagneticsParams mag;
@@ -111,6 +114,14 @@ class Simulation {
   // The fluid as smoothed dipoles for field evaluation away from the particles (field lines,
   // field grids); empty unless the solver is mutual (not "none").
   FluidDipoles fluid_dipoles() const;
+  // Everything the next step reads (particles in their current order, magnetization, time,
+  // counters), and its inverse on a Simulation built from the same case. On the CPU a restored
+  // run continues bit for bit.
+  CheckpointData checkpoint() const;
+  void restore(const CheckpointData& d);
+  // Factor on every time step (the retry after an instability halves it).
+  double dt_scale() const { return dt_scale_; }
+  void set_dt_scale(double s) { dt_scale_ = s; }
   // Moves the boundary particles of moving magnet bodies to time t and re-sorts the boundary.
   void move_bodies(double t);
   bool bodies_move() const { return bodies_move_; }
@@ -138,7 +149,7 @@ class Simulation {
   bool inside_domain(Vec3 x) const;
   std::vector<std::unique_ptr<Stage>> stages_;
   std::vector<StageTiming> timing_;
-  double t_ = 0, dt_ = 0, dt_limit_ = 0, t_limit_ = 0;
+  double t_ = 0, dt_ = 0, dt_limit_ = 0, t_limit_ = 0, dt_scale_ = 1;
   long long steps_ = 0;
 };
 

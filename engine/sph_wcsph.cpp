@@ -2,6 +2,7 @@
 // Every lambda here runs unchanged as a CUDA kernel or an OpenMP loop (kernels/exec.h);
 // the physics itself lives in kernels/*.h.
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -165,10 +166,32 @@ void stage_timestep(Simulation& sim) {
                                std::isfinite(hv[i]) ? "acceleration" : "velocity",
                                "non-finite value");
     }
+    // Blow-up guard: a particle faster than max_speed (a multiple of c: WCSPH assumes speeds
+    // far below c) or compressed past max_compression has left the model's validity.
+    const double rmax = reduce_max(sim.exec(), f.rho.data(), f.n);
+    if (vmax > P.max_speed || rmax > P.rho0 * (1.0 + P.max_compression)) {
+      const bool speed = vmax > P.max_speed;
+      const std::vector<float> hv = f.scratch1.to_host(), hr = f.rho.to_host();
+      const std::vector<int32_t> id = f.id.to_host();
+      int worst = 0;
+      for (int i = 1; i < f.n; ++i)
+        if (speed ? hv[i] > hv[worst] : hr[i] > hr[worst]) worst = i;
+      char msg[200];
+      if (speed)
+        std::snprintf(msg, sizeof msg, "speed %.4g m/s exceeds solver.max_speed (%.4g m/s = %g c)",
+                      hv[worst], P.max_speed, P.max_speed / P.c);
+      else
+        std::snprintf(msg, sizeof msg,
+                      "density %.6g kg/m^3 is %.3g%% above rho0, past solver.max_compression "
+                      "(%g%%)",
+                      hr[worst], 100.0 * (hr[worst] / P.rho0 - 1.0), 100.0 * P.max_compression);
+      throw NumericalError(sim.steps(), sim.time(), id[worst], speed ? "velocity" : "density", msg);
+    }
     const double h = 0.5 * P.kernel.H;  // smoothing length
     dt = std::min(dt, P.cfl * h / (P.c + vmax));
     if (amax > 0) dt = std::min(dt, 0.25 * std::sqrt(h / amax));
   }
+  dt *= sim.dt_scale();
   // Land exactly on t_limit, spreading the shortening over the remaining steps.
   const double remaining = sim.t_limit() - sim.time();
   const double nsteps = std::ceil(remaining / dt - 1e-9);

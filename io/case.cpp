@@ -62,7 +62,15 @@ const Spec& schema() {
            {{"dir", Kind::Value, {}},
             {"fps", Kind::Value, {}},
             {"fields", Kind::Value, {}},
-            {"format", Kind::Value, {}}}},
+            {"format", Kind::Value, {}},
+            {"checkpoint_every", Kind::Value, {}},
+            {"checkpoint_keep", Kind::Value, {}}}},
+          {"solver",
+           Kind::Table,
+           {{"on_instability", Kind::Value, {}},
+            {"max_retries", Kind::Value, {}},
+            {"max_speed", Kind::Value, {}},
+            {"max_compression", Kind::Value, {}}}},
           {"domain", Kind::Table, {{"min", Kind::Value, {}}, {"max", Kind::Value, {}}}},
           {"fluid",
            Kind::Table,
@@ -912,6 +920,36 @@ Case Loader::build(const toml::table& root) {
     }
     n = opt_string(t, "format", "output", c.output.format);
     one_of(n, "output.format", c.output.format, {"vtu", "vtp"});
+    double every = -1;
+    n = opt_number(t, "checkpoint_every", "output", every);
+    if (n) {
+      FERRO_CHECK(every >= 0, n, "output.checkpoint_every",
+                  "must be >= 0 s (0 = no checkpoints) (got " + fmt(every) + ")");
+      c.output.checkpoint_every = every;
+    }
+    long long keep = c.output.checkpoint_keep;
+    n = opt_integer(t, "checkpoint_keep", "output", keep);
+    FERRO_CHECK(keep >= 1 && keep <= 1000, n, "output.checkpoint_keep",
+                "must be in [1, 1000] (got " + std::to_string(keep) + ")");
+    c.output.checkpoint_keep = static_cast<int>(keep);
+  }
+
+  // [solver]
+  {
+    const toml::table* t = table(&root, "solver", "solver");
+    const toml::node* n = opt_string(t, "on_instability", "solver", c.solver.on_instability);
+    one_of(n, "solver.on_instability", c.solver.on_instability, {"abort", "retry"});
+    long long retries = c.solver.max_retries;
+    n = opt_integer(t, "max_retries", "solver", retries);
+    FERRO_CHECK(retries >= 0 && retries <= 20, n, "solver.max_retries",
+                "must be in [0, 20] (got " + std::to_string(retries) + ")");
+    c.solver.max_retries = static_cast<int>(retries);
+    n = opt_number(t, "max_speed", "solver", c.solver.max_speed);
+    FERRO_CHECK(c.solver.max_speed > 0, n, "solver.max_speed",
+                "must be > 0 speeds of sound (got " + fmt(c.solver.max_speed) + ")");
+    n = opt_number(t, "max_compression", "solver", c.solver.max_compression);
+    FERRO_CHECK(c.solver.max_compression > 0, n, "solver.max_compression",
+                "must be > 0 (got " + fmt(c.solver.max_compression) + ")");
   }
 
   // [domain] (required)

@@ -68,7 +68,19 @@ struct Case {
     double fps = 30;  // frames per simulated second
     std::vector<std::string> fields{"velocity", "density", "pressure"};
     std::string format = "vtu";  // "vtu" | "vtp"
+    // Simulated seconds between checkpoints (DIR/checkpoints/*.h5); absent = a tenth of
+    // time.end, 0 = none. Checkpoints land on output frames.
+    std::optional<double> checkpoint_every;
+    int checkpoint_keep = 3;  // newest checkpoints kept
   } output;
+
+  // What a run does when a step goes unstable, and what counts as unstable.
+  struct Solver {
+    std::string on_instability = "abort";  // "abort" (exit 3) | "retry" (halve dt, go back)
+    int max_retries = 3;                   // retries in a row before giving up
+    double max_speed = 1.0;                // a particle faster than this many speeds of sound
+    double max_compression = 0.2;          // rho/rho0 - 1 above this at any particle
+  } solver;
 
   struct Domain {
     Vec3d min{0, 0, 0}, max{1, 1, 1};  // container interior, metres

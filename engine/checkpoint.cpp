@@ -1,0 +1,115 @@
+// Simulation state to and from a checkpoint (io/checkpoint.h stores it in HDF5).
+#include <cstring>
+
+#include "engine/simulation.h"
+
+namespace ferro {
+
+namespace {
+std::vector<float> flat(const std::vector<Vec3>& v) {
+  std::vector<float> f(3 * v.size());
+  if (!v.empty()) std::memcpy(f.data(), v.data(), f.size() * sizeof(float));
+  return f;
+}
+std::vector<Vec3> unflat(const std::vector<float>& f) {
+  std::vector<Vec3> v(f.size() / 3);
+  if (!v.empty()) std::memcpy(v.data(), f.data(), v.size() * sizeof(Vec3));
+  return v;
+}
+const std::vector<float>& need(const CheckpointData& d, const char* k, size_t n) {
+  auto it = d.f32.find(k);
+  if (it == d.f32.end() || it->second.size() != n)
+    throw CheckpointError(std::string("checkpoint array '") + k +
+                          "' is missing or has the wrong size");
+  return it->second;
+}
+double scalar(const CheckpointData& d, const char* k) {
+  auto it = d.scalars.find(k);
+  if (it == d.scalars.end())
+    throw CheckpointError(std::string("checkpoint value '") + k + "' missing");
+  return it->second;
+}
+}  // namespace
+
+CheckpointData Simulation::checkpoint() const {
+  CheckpointData d;
+  d.scalars["format_version"] = 1;
+  d.scalars["t"] = t_;
+  d.scalars["dt"] = dt_;
+  d.scalars["steps"] = double(steps_);
+  d.scalars["dt_scale"] = dt_scale_;
+  d.scalars["fluid_n"] = fluid_.n;
+  d.f32["x"] = flat(fluid_.x.to_host());
+  d.f32["v"] = flat(fluid_.v.to_host());
+  d.i32["id"] = fluid_.id.to_host();
+  std::vector<double> secs, calls;
+  for (const StageTiming& s : timing_) secs.push_back(s.seconds), calls.push_back(double(s.calls));
+  d.f64["stage_seconds"] = secs;
+  d.f64["stage_calls"] = calls;
+  if (mag_) {
+    d.f32["mag_m"] = flat(mag_->m.to_host());
+    d.f32["mag_H"] = flat(mag_->H.to_host());
+    d.scalars["mag_solves"] = double(mag_->solves);
+    d.scalars["mag_unconverged"] = double(mag_->unconverged);
+    d.scalars["mag_total_iterations"] = double(mag_->total_iterations);
+    d.scalars["mag_max_residual"] = mag_->max_residual;
+    d.scalars["mag_steps_since_solve"] = mag_->steps_since_solve;
+    std::vector<double> st, it, res, conv;
+    for (const SolveRecord& r : mag_->history) {
+      st.push_back(double(r.step));
+      it.push_back(r.iterations);
+      res.push_back(r.residual);
+      conv.push_back(r.converged);
+    }
+    d.f64["solve_step"] = st;
+    d.f64["solve_iterations"] = it;
+    d.f64["solve_residual"] = res;
+    d.f64["solve_converged"] = conv;
+  }
+  return d;
+}
+
+void Simulation::restore(const CheckpointData& d) {
+  const Backend b = exec_.backend;
+  if (int(scalar(d, "fluid_n")) != fluid_.n)
+    throw CheckpointError("checkpoint holds " + std::to_string(int(scalar(d, "fluid_n"))) +
+                          " fluid particles, the case creates " + std::to_string(fluid_.n));
+  const size_t n3 = 3 * size_t(fluid_.n);
+  fluid_.x.from_host(b, unflat(need(d, "x", n3)));
+  fluid_.v.from_host(b, unflat(need(d, "v", n3)));
+  auto id = d.i32.find("id");
+  if (id == d.i32.end() || id->second.size() != size_t(fluid_.n))
+    throw CheckpointError("checkpoint array 'id' is missing or has the wrong size");
+  fluid_.id.from_host(b, id->second);
+  t_ = scalar(d, "t");
+  dt_ = scalar(d, "dt");
+  steps_ = static_cast<long long>(scalar(d, "steps"));
+  dt_scale_ = scalar(d, "dt_scale");
+  auto secs = d.f64.find("stage_seconds"), calls = d.f64.find("stage_calls");
+  if (secs != d.f64.end() && calls != d.f64.end() && secs->second.size() == timing_.size())
+    for (size_t k = 0; k < timing_.size(); ++k) {
+      timing_[k].seconds = secs->second[k];
+      timing_[k].calls = static_cast<long long>(calls->second[k]);
+    }
+  if (mag_) {
+    mag_->m.from_host(b, unflat(need(d, "mag_m", n3)));
+    mag_->H.from_host(b, unflat(need(d, "mag_H", n3)));
+    mag_->solves = static_cast<long long>(scalar(d, "mag_solves"));
+    mag_->unconverged = static_cast<long long>(scalar(d, "mag_unconverged"));
+    mag_->total_iterations = static_cast<long long>(scalar(d, "mag_total_iterations"));
+    mag_->max_residual = scalar(d, "mag_max_residual");
+    mag_->steps_since_solve = static_cast<int>(scalar(d, "mag_steps_since_solve"));
+    mag_->history.clear();
+    const auto& st = d.f64.at("solve_step");
+    const auto& it = d.f64.at("solve_iterations");
+    const auto& res = d.f64.at("solve_residual");
+    const auto& conv = d.f64.at("solve_converged");
+    for (size_t k = 0; k < st.size(); ++k)
+      mag_->history.push_back(
+          {static_cast<long long>(st[k]), static_cast<int>(it[k]), res[k], conv[k] != 0});
+    mag_->now = mag_->system.at(t_);
+    move_bodies(t_);
+  }
+}
+
+}  // namespace ferro

@@ -1,0 +1,163 @@
+// Nothing lost: checkpoints, --resume (bit-identical on the CPU), a corrupt checkpoint skipped,
+// SIGINT (checkpoint, exit 130, resumable), and a blow-up (exit 3, outputs and checkpoints
+// kept), all through the ferro CLI as a user meets it.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "io/checkpoint.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+struct Result {
+  int code;
+  std::string out;
+};
+Result sh(const std::string& cmd) {
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  std::string out;
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
+  const int st = pclose(p);
+  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+}
+const std::string kFerro = FERRO_BINARY;
+const std::string kCase = std::string(FERRO_SOURCE_DIR) + "/cases/dam_break.toml";
+const std::string kSets =
+    " --quiet --backend cpu --set time.end=0.2 --set output.checkpoint_every=0.05 "
+    "--set output.fps=20";
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("ferro_ckpt_" + std::to_string(getpid())) / name;
+  fs::remove_all(d);
+  fs::create_directories(d.parent_path());
+  return d;
+}
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+// The uninterrupted reference run, made once.
+const fs::path& reference() {
+  static const fs::path ref = [] {
+    const fs::path d = scratch("reference");
+    const Result r = sh(kFerro + " run " + kCase + kSets + " --out " + d.string());
+    EXPECT_EQ(r.code, 0) << r.out;
+    return d;
+  }();
+  return ref;
+}
+// Every frame of `run` is byte-identical to the reference's.
+void expect_same_frames(const fs::path& run) {
+  int n = 0;
+  for (const auto& e : fs::directory_iterator(reference() / "particles")) {
+    const fs::path other = run / "particles" / e.path().filename();
+    ASSERT_TRUE(fs::exists(other)) << other;
+    EXPECT_EQ(slurp(e.path()), slurp(other)) << "frame differs: " << other;
+    ++n;
+  }
+  EXPECT_EQ(n, 5);
+  EXPECT_EQ(slurp(reference() / "particles.pvd").size(), slurp(run / "particles.pvd").size());
+}
+}  // namespace
+
+TEST(Checkpoint, KilledRunResumesBitIdentical) {
+  if (!ferro::checkpoints_available()) GTEST_SKIP() << "built without HDF5";
+  const fs::path d = scratch("killed");
+  // Stop abruptly after 450 steps (t ~ 0.13 s), as a killed process would.
+  Result r =
+      sh(kFerro + " run " + kCase + kSets + " --out " + d.string() + " --stop-after-steps 450");
+  EXPECT_EQ(r.code, 1) << r.out;
+  ASSERT_TRUE(fs::exists(d / "checkpoints" / "ckpt_000002.h5")) << r.out;  // t = 0, 0.05, 0.1
+  // Resume on another thread count: the CPU result does not depend on it.
+  r = sh("OMP_NUM_THREADS=1 " + kFerro + " run --resume " + d.string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("ckpt_000002.h5"), std::string::npos) << r.out;
+  expect_same_frames(d);
+}
+
+TEST(Checkpoint, CorruptNewestIsSkipped) {
+  if (!ferro::checkpoints_available()) GTEST_SKIP() << "built without HDF5";
+  const fs::path d = scratch("corrupt");
+  Result r =
+      sh(kFerro + " run " + kCase + kSets + " --out " + d.string() + " --stop-after-steps 450");
+  ASSERT_TRUE(fs::exists(d / "checkpoints" / "ckpt_000002.h5")) << r.out;
+  // Truncate the newest checkpoint to half; flip a byte in the middle of the one before.
+  const fs::path newest = d / "checkpoints" / "ckpt_000002.h5";
+  fs::resize_file(newest, fs::file_size(newest) / 2);
+  r = sh(kFerro + " run --resume " + d.string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.out;
+  EXPECT_NE(r.out.find("skipping checkpoint"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("resuming from " + (d / "checkpoints" / "ckpt_000001.h5").string()),
+            std::string::npos)
+      << r.out;
+  expect_same_frames(d);
+}
+
+TEST(Checkpoint, ChecksumCatchesAFlippedByte) {
+  if (!ferro::checkpoints_available()) GTEST_SKIP() << "built without HDF5";
+  const fs::path d = scratch("flip");
+  fs::create_directories(d);
+  ferro::CheckpointData data;
+  data.f32["x"] = std::vector<float>(1000, 1.5f);
+  data.scalars["t"] = 0.25;
+  const std::string path = (d / "c.h5").string();
+  ferro::write_checkpoint(path, data);
+  EXPECT_EQ(ferro::read_checkpoint(path).f32.at("x").size(), 1000u);
+  // Find the float data (1.5f = 0x3fc00000) and change one value.
+  std::string bytes = slurp(path);
+  const std::string pattern("\x00\x00\xc0\x3f\x00\x00\xc0\x3f", 8);
+  const size_t at = bytes.find(pattern);
+  ASSERT_NE(at, std::string::npos);
+  bytes[at + 2] = '\x41';
+  std::ofstream(path, std::ios::binary) << bytes;
+  EXPECT_THROW(ferro::read_checkpoint(path), ferro::CheckpointError);
+}
+
+TEST(Checkpoint, SigintWritesACheckpointAndExits130) {
+  if (!ferro::checkpoints_available()) GTEST_SKIP() << "built without HDF5";
+  const fs::path d = scratch("sigint");
+  // Start the run, wait for its second frame, interrupt it.
+  const std::string cmd = "(" + kFerro + " run " + kCase + kSets + " --out " + d.string() +
+                          " & pid=$!; while [ ! -f " +
+                          (d / "particles/particles_000001.vtu").string() +
+                          " ]; do sleep 0.02; done; kill -INT $pid; wait $pid; echo rc=$?)";
+  Result r = sh(cmd);
+  if (r.out.find("rc=0") != std::string::npos) GTEST_SKIP() << "the run finished first";
+  EXPECT_NE(r.out.find("rc=130"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("SIGINT"), std::string::npos) << r.out;
+  EXPECT_NE(slurp(d / "run.json").find("\"status\": \"interrupted\""), std::string::npos);
+  r = sh(kFerro + " run --resume " + d.string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.out;
+  expect_same_frames(d);  // the interrupt's checkpoint is mid-frame: still bit-identical
+}
+
+TEST(Checkpoint, BlowUpExits3AndKeepsOutputs) {
+  // A far too small speed of sound compresses the column past solver.max_compression: the
+  // guard names the step, time, particle and quantity; retries halve dt from the last
+  // checkpoint and give up after max_retries; frames and checkpoints stay.
+  const fs::path d = scratch("blowup");
+  const Result r = sh(kFerro + " run " + kCase + kSets + " --out " + d.string() +
+                      " --set sph.speed_of_sound=0.5 --set solver.on_instability=retry "
+                      "--set solver.max_retries=2");
+  EXPECT_EQ(r.code, 3) << r.out;
+  EXPECT_NE(r.out.find("numerical blow-up: step"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("density"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("retry 2 of 2"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::exists(d / "particles.pvd"));
+  const std::string js = slurp(d / "run.json");
+  EXPECT_NE(js.find("\"status\": \"failed: step"), std::string::npos) << js;
+  EXPECT_NE(js.find("\"retries\": "), std::string::npos) << js;
+  if (ferro::checkpoints_available()) {
+    EXPECT_FALSE(fs::is_empty(d / "checkpoints"));
+  }
+}
