@@ -12,6 +12,7 @@ set(FERRO_CUDA AUTO CACHE STRING "CUDA backend: AUTO (on when nvcc is found), ON
 set_property(CACHE FERRO_CUDA PROPERTY STRINGS AUTO ON OFF)
 option(FERRO_VTK "Write output with the VTK library (built-in XML writer otherwise)" ON)
 option(FERRO_HDF5 "HDF5 checkpoints" ON)
+option(FERRO_FUZZ "libFuzzer target for the case parser (clang; io only)" OFF)
 option(FERRO_TESTS "Build the tests" ON)
 # Fast math on the GPU (approximate division and sqrt): 1.43x on the support-3.5 dam break,
 # CPU-vs-CUDA agreement unchanged (docs/benchmarks.md). The CPU build is unaffected.
@@ -91,6 +92,15 @@ add_custom_target(ferro_git_rev
           -DFALLBACK=${FERRO_GIT_REV} -P ${CMAKE_CURRENT_SOURCE_DIR}/scripts/git_rev.cmake
   BYPRODUCTS ${CMAKE_BINARY_DIR}/git_rev.h)
 
+if(FERRO_FUZZ)
+  # Only the parser is fuzzed: build io (and what it needs) with the sanitizers, nothing else.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -g)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(kernels)
+  add_subdirectory(io)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(kernels)
 add_subdirectory(io)
 add_subdirectory(engine)

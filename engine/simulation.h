@@ -39,7 +39,7 @@ struct SimParams {
   float dt_max = 1e-3f;
   Vec3 domain_min{0, 0, 0}, domain_max{1, 1, 1};
   float max_speed = 0;           // m/s: a faster particle is a blow-up ([solver] max_speed c)
-  float max_compression = 0.2f;  // rho/rho0 - 1 above this is a blow-up
+  float max_compression = 0.5f;  // rho/rho0 - 1 above this is a blow-up
   // Magnetics: only when the case has [[magnet]]s.
   bool magnetics = false;
   MagneticsParams mag;

@@ -364,11 +364,82 @@ struct Pos {
   int line = 1, col = 1;
 };
 
+// toml++ 3.3.0 reaches __builtin_unreachable (undefined behaviour) on some non-ASCII code
+// points outside strings: found by fuzzing (U+0499 in a table header, in its whitespace
+// classifier). TOML 1.0 allows non-ASCII only inside strings and comments, so such input is
+// rejected here, before toml++ sees it. Returns the 1-based line and column (code points) of
+// the first offending byte, or line 0 if there is none.
+std::pair<int, int> non_ascii_outside_strings(const std::string& text) {
+  enum { Code, Comment, Basic, Literal, MlBasic, MlLiteral } st = Code;
+  int line = 1, col = 1;
+  bool escaped = false;
+  for (size_t i = 0; i < text.size(); ++i) {
+    const unsigned char ch = static_cast<unsigned char>(text[i]);
+    const auto at = [&](const char* q) { return text.compare(i, 3, q) == 0; };
+    size_t skip = 0;  // extra bytes of a three-quote delimiter
+    switch (st) {
+      case Code:
+        if (ch == '#')
+          st = Comment;
+        else if (at("\"\"\""))
+          st = MlBasic, skip = 2;
+        else if (at("'''"))
+          st = MlLiteral, skip = 2;
+        else if (ch == '"')
+          st = Basic;
+        else if (ch == '\'')
+          st = Literal;
+        else if (ch >= 0x80)
+          return {line, col};
+        break;
+      case Comment:
+        if (ch == '\n') st = Code;
+        break;
+      case Basic:
+        if (escaped)
+          escaped = false;
+        else if (ch == '\\')
+          escaped = true;
+        else if (ch == '"' || ch == '\n')
+          st = Code;
+        break;
+      case Literal:
+        if (ch == '\'' || ch == '\n') st = Code;
+        break;
+      case MlBasic:
+        if (escaped)
+          escaped = false;
+        else if (ch == '\\')
+          escaped = true;
+        else if (at("\"\"\""))
+          st = Code, skip = 2;
+        break;
+      case MlLiteral:
+        if (at("'''")) st = Code, skip = 2;
+        break;
+    }
+    for (size_t k = 0; k <= skip && i < text.size(); ++k, ++i) {
+      const unsigned char c = static_cast<unsigned char>(text[i]);
+      if (c == '\n')
+        ++line, col = 1;
+      else if ((c & 0xC0) != 0x80)
+        ++col;
+    }
+    --i;
+  }
+  return {0, 0};
+}
+
 class Loader {
  public:
   explicit Loader(std::string file) : file_(std::move(file)) {}
 
   toml::table parse(const std::string& text) {
+    const auto [bad_line, bad_col] = non_ascii_outside_strings(text);
+    if (bad_line)
+      throw CaseError(file_, bad_line, bad_col, "<syntax>",
+                      "non-ASCII character outside a string or comment (TOML allows them only "
+                      "inside quotes and after #)");
     try {
       return toml::parse(text, std::string_view(file_));
     } catch (const toml::parse_error& e) {
@@ -1250,6 +1321,11 @@ void Loader::apply_override(toml::table& root, const std::string& ov) {
   const size_t pad = eq + 1;  // characters before the value
   toml::table doc;
   try {
+    // Non-ASCII outside quotes never reaches toml++ (see non_ascii_outside_strings): such a
+    // value can only be a bare word, taken as a string below.
+    if (non_ascii_outside_strings(value).first)
+      throw toml::parse_error("non-ASCII character outside a string",
+                              toml::source_position{1, static_cast<toml::source_index>(col)});
     doc =
         toml::parse((pad >= 3 ? "v" + std::string(pad - 3, ' ') + "= " : std::string("v=")) + value,
                     std::string_view(kSetSource));

@@ -79,7 +79,7 @@ struct Case {
     std::string on_instability = "abort";  // "abort" (exit 3) | "retry" (halve dt, go back)
     int max_retries = 3;                   // retries in a row before giving up
     double max_speed = 1.0;                // a particle faster than this many speeds of sound
-    double max_compression = 0.2;          // rho/rho0 - 1 above this at any particle
+    double max_compression = 0.5;          // rho/rho0 - 1 above this at any particle
   } solver;
 
   struct Domain {

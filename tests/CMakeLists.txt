@@ -1,4 +1,5 @@
-# Test executables by label: test_*.cpp (default, CI), gpu_*.cpp (label gpu), slow_*.cpp (label slow).
+# Test executables by label: test_*.cpp (unit), gpu_*.cpp (gpu), slow_*.cpp (slow),
+# stability_*.cpp (stability; CI runs every label but gpu and slow).
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -19,6 +20,7 @@ endfunction()
 ferro_test_exe(ferro_tests "unit" test_*.cpp)
 ferro_test_exe(ferro_gpu_tests "gpu" gpu_*.cpp)
 ferro_test_exe(ferro_slow_tests "slow" slow_*.cpp)
+ferro_test_exe(ferro_stability_tests "stability" stability_*.cpp)
 
 # Script-driven tests (CLI behaviour, ParaView loading) are added by tests/cli/CMakeLists.txt.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)

@@ -437,6 +437,7 @@ const Bad kBadCases[] = {
     {"missing_name.toml", 1, 1, "name", "missing required key"},
     {"missing_domain_max.toml", 4, 1, "domain.max", "missing required key"},
     {"missing_spacing.toml", 8, 1, "fluid.spacing", "missing required key"},
+    {"non_ascii_outside_strings.toml", 20, 9, "<syntax>", "non-ASCII character outside a string"},
     {"magnet_unknown_kind.toml", 12, 8, "magnet[0].kind",
      "must be one of \"dipole\", \"bar\", \"uniform\" (got \"horseshoe\")"},
     {"magnet_key_of_other_kind.toml", 15, 1, "magnet[0].size",

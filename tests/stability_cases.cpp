@@ -1,0 +1,181 @@
+// Hard cases that must stay numerically stable (CTest label `stability`): each runs long
+// enough to matter and asserts finite values (the step's guard throws otherwise), bounded
+// kinetic energy, no particle outside the container, no particle inside a magnet body, and a
+// bounded density error.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "engine/numerical_error.h"
+#include "tests/sim_helpers.h"
+
+using namespace ferro;
+
+namespace {
+struct Bounds {
+  double ke_max = 0;           // J
+  double compression_max = 0.05;  // rho/rho0 - 1
+};
+
+// Runs to t_end, checking every `every` steps. Returns the largest kinetic energy seen.
+double run_checked(Simulation& sim, const Case& c, double t_end, const Bounds& b,
+                   int every = 20) {
+  const float s = float(c.fluid.spacing);
+  double ke_seen = 0, comp_seen = 0;
+  const auto check = [&] {
+    const double ke = sim.kinetic_energy();
+    ke_seen = std::max(ke_seen, ke);
+    EXPECT_TRUE(std::isfinite(ke));
+    EXPECT_LE(ke, b.ke_max) << "t = " << sim.time();
+    const auto x = sim.positions();
+    const auto rho = sim.densities();
+    int outside = 0, in_body = 0, compressed = 0;
+    const MagneticsState* g = sim.magnetics();
+    for (size_t i = 0; i < x.size(); ++i) {
+      const Vec3 p = x[i];
+      for (int a = 0; a < 3; ++a) {
+        const float v = (&p.x)[a];
+        if (v < float(c.domain.min[a]) - 0.5f * s || v > float(c.domain.max[a]) + 0.5f * s)
+          ++outside;
+      }
+      if (g)
+        for (int k = 0; k < g->now.n; ++k)
+          if (body_distance(g->now.m[k], p) < -0.5f * s) ++in_body;
+      if (rho[i] > c.fluid.density * (1 + b.compression_max)) ++compressed;
+      comp_seen = std::max(comp_seen, rho[i] / c.fluid.density - 1.0);
+    }
+    EXPECT_EQ(outside, 0) << "t = " << sim.time();
+    EXPECT_EQ(in_body, 0) << "t = " << sim.time();
+    EXPECT_EQ(compressed, 0) << "t = " << sim.time();
+  };
+  try {
+    while (sim.time() < t_end) {
+      sim.step(t_end);
+      if (sim.steps() % every == 0) check();
+    }
+  } catch (const NumericalError& e) {
+    ADD_FAILURE() << "blow-up: " << e.what();
+  }
+  check();
+  std::printf("  %d particles, %lld steps to t = %.3f s: max KE %.3e J, max rho/rho0 - 1 = %.3f\n",
+              sim.fluid_count(), sim.steps(), sim.time(), ke_seen, comp_seen);
+  return ke_seen;
+}
+
+double potential_energy_scale(const Simulation& sim, const Case& c) {
+  // Everything the fluid could gain by falling across the whole container (an upper bound
+  // on kinetic energy without magnets).
+  return sim.fluid_count() * double(sim.params().mass) * 9.81 * (c.domain.max[2] - c.domain.min[2]);
+}
+}  // namespace
+
+TEST(Stability, BlockTouchingEveryWall) {
+  Case c = water_case({0, 0, 0}, {0.1, 0.1, 0.1}, 0.005);
+  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.1, 0.1, 0.1}));  // fills the container
+  Simulation sim(c, Backend::Cpu);
+  Bounds b;
+  b.ke_max = 0.01 * potential_energy_scale(sim, c);  // it must stay nearly at rest
+  const double ke = run_checked(sim, c, 0.3, b);
+  std::printf("full box: %d particles, %lld steps, max KE %.3e J\n", sim.fluid_count(),
+              sim.steps(), ke);
+}
+
+TEST(Stability, ColumnFallingOntoTheFloor) {
+  // A column released 0.4 m above the floor hits it at ~2.8 m/s. A flat impact compresses a
+  // weakly compressible fluid by the acoustic (water-hammer) ratio v/c ~ 8% at c = 34 m/s;
+  // single particles spike to ~2.5x that: bound 30%.
+  Case c = water_case({0, 0, 0}, {0.2, 0.1, 0.6}, 0.01);
+  c.fluid.blocks.push_back(box_block({0.05, 0.0, 0.4}, {0.15, 0.1, 0.55}));
+  Simulation sim(c, Backend::Cpu);
+  Bounds b;
+  b.ke_max = potential_energy_scale(sim, c);
+  b.compression_max = 0.3;
+  const double ke = run_checked(sim, c, 0.6, b);
+  std::printf("falling column: %lld steps, max KE %.3e J\n", sim.steps(), ke);
+}
+
+TEST(Stability, TimeStepAtTheCflLimit) {
+  Case c = water_case({0, 0, 0}, {0.4, 0.1, 0.3}, 0.01);
+  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.12, 0.1, 0.24}));
+  c.time.cfl = 1.0;  // the largest the case file allows
+  Simulation sim(c, Backend::Cpu);
+  Bounds b;
+  b.ke_max = potential_energy_scale(sim, c);
+  b.compression_max = 0.1;
+  run_checked(sim, c, 0.5, b);
+}
+
+TEST(Stability, SingleParticleAndEmptyFluid) {
+  Case c = water_case({0, 0, 0}, {0.1, 0.1, 0.1}, 0.01);
+  Simulation empty(c, Backend::Cpu);
+  Bounds b;
+  b.ke_max = 1e-30;
+  run_checked(empty, c, 0.2, b);
+  c.fluid.blocks.push_back(box_block({0.045, 0.045, 0.08}, {0.055, 0.055, 0.09}));
+  Simulation one(c, Backend::Cpu);
+  ASSERT_EQ(one.fluid_count(), 1);
+  b.ke_max = potential_energy_scale(one, c);
+  run_checked(one, c, 0.5, b, 5);
+}
+
+namespace {
+Case magnet_pool(double s, double chi, const std::string& solver) {
+  // A pool on the floor around a dipole magnet whose body (a sphere) sits on the floor in the
+  // middle of the container: the fluid is drawn onto the body, where the field is strongest.
+  Case c = water_case({0, 0, 0}, {0.04, 0.04, 0.03}, s);
+  c.fluid.density = 1200;
+  c.fluid.viscosity = 0.01;
+  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.04, 0.04, 0.006}));
+  c.fluid.blocks.push_back(box_block({0, 0, 0.006}, {0.04, 0.012, 0.012}));
+  MagnetSpec m;
+  m.kind = MagnetSpec::Kind::Dipole;
+  m.position = {0.02, 0.026, 0.012};
+  m.radius = 0.005;
+  m.moment = {0, 0, 0.05};  // ~4e5 A/m at the body's pole
+  c.magnets.push_back(m);
+  c.magnetics.susceptibility = chi;
+  c.magnetics.solver = solver;
+  c.magnetics.update_every = 5;
+  c.magnetics.tolerance = 1e-3;
+  return c;
+}
+}  // namespace
+
+TEST(Stability, FluidRestingOnAMagnetBody) {
+  Case c = magnet_pool(0.002, 1.0, "cg");
+  Simulation sim(c, Backend::Cpu);
+  Bounds b;
+  b.ke_max = 1.0;  // J: far above anything physical here; catches a runaway
+  b.compression_max = 0.1;
+  const double ke = run_checked(sim, c, 0.05, b);
+  std::printf("pool on a magnet: %d particles, %lld steps, max KE %.3e J, %lld solves, %lld "
+              "unconverged\n",
+              sim.fluid_count(), sim.steps(), ke, sim.magnetics()->solves,
+              sim.magnetics()->unconverged);
+  EXPECT_EQ(sim.magnetics()->unconverged, 0);
+}
+
+TEST(Stability, Susceptibility10) {
+  Case c = magnet_pool(0.002, 10.0, "cg");
+  Simulation sim(c, Backend::Cpu);
+  Bounds b;
+  b.ke_max = 1.0;
+  b.compression_max = 0.1;
+  run_checked(sim, c, 0.03, b);
+  EXPECT_EQ(sim.magnetics()->unconverged, 0);
+}
+
+TEST(Stability, MagnetMovingFastThroughItsKeyframes) {
+  // The magnet's body crosses the container at up to ~1.5 m/s, through the fluid.
+  Case c = magnet_pool(0.002, 1.0, "none");
+  c.magnets[0].position = {-0.01, 0.02, 0.008};
+  c.fluid.blocks.resize(1);
+  c.magnets[0].keys.push_back(MagnetKey{0.0, Vec3d{-0.01, 0.02, 0.012}, {}, {}, {}});
+  c.magnets[0].keys.push_back(MagnetKey{0.04, Vec3d{0.05, 0.02, 0.012}, {}, {}, {}});
+  Simulation sim(c, Backend::Cpu);
+  Bounds b;
+  b.ke_max = 1.0;
+  b.compression_max = 0.2;
+  run_checked(sim, c, 0.05, b, 10);
+}
