@@ -234,7 +234,10 @@ std::string unknown_key_message(const Spec& parent, std::string_view name) {
 }
 
 std::string join(const std::string& prefix, std::string_view name) {
-  return prefix.empty() ? std::string(name) : prefix + "." + std::string(name);
+  // An empty (quoted) key shows as "" so that messages keep their `file:line:col: key:` form
+  // (found by fuzzing).
+  const std::string n = name.empty() ? std::string("\"\"") : std::string(name);
+  return prefix.empty() ? n : prefix + "." + n;
 }
 
 // Lattice points along one axis: n = floor(length / spacing + 1/2), i.e. the points
@@ -369,31 +372,68 @@ struct Pos {
 // classifier). TOML 1.0 allows non-ASCII only inside strings and comments, so such input is
 // rejected here, before toml++ sees it. Returns the 1-based line and column (code points) of
 // the first offending byte, or line 0 if there is none.
+// The code points toml++ 3.3.0's whitespace classifier (is_non_ascii_horizontal_whitespace)
+// sends to __builtin_unreachable, wherever its lexer looks at them: U+00A1-U+0499 and
+// U+FCF6-U+FEFE (its child tables 0 and 63 have no case; found by fuzzing). They are refused
+// anywhere in a case file, strings included; in a string, write them as \uXXXX escapes.
+// Returns {line, col, code point} of the first, or line 0.
+struct BadChar {
+  int line = 0, col = 0;
+  uint32_t cp = 0;
+};
+BadChar unreadable_code_point(const std::string& text) {
+  int line = 1, col = 1;
+  for (size_t i = 0; i < text.size();) {
+    const unsigned char c0 = static_cast<unsigned char>(text[i]);
+    uint32_t cp = c0;
+    size_t len = 1;
+    if (c0 >= 0xC0 && c0 < 0xE0 && i + 1 < text.size())
+      cp = ((c0 & 0x1Fu) << 6) | (static_cast<unsigned char>(text[i + 1]) & 0x3Fu), len = 2;
+    else if (c0 >= 0xE0 && c0 < 0xF0 && i + 2 < text.size())
+      cp = ((c0 & 0x0Fu) << 12) | ((static_cast<unsigned char>(text[i + 1]) & 0x3Fu) << 6) |
+           (static_cast<unsigned char>(text[i + 2]) & 0x3Fu),
+      len = 3;
+    if ((cp >= 0xA1 && cp <= 0x499) || (cp >= 0xFCF6 && cp <= 0xFEFE)) return {line, col, cp};
+    if (c0 == '\n')
+      ++line, col = 1;
+    else
+      ++col;
+    i += len;
+  }
+  return {};
+}
+
 std::pair<int, int> non_ascii_outside_strings(const std::string& text) {
   enum { Code, Comment, Basic, Literal, MlBasic, MlLiteral } st = Code;
   int line = 1, col = 1;
   bool escaped = false;
+  // A quote opens a string only where TOML allows one (a key or a value starts): after '=',
+  // '[', ',', '{', '.' or at the start of a line. Elsewhere (malformed input) toml++ does not
+  // read a string either, and a non-ASCII character after it must be caught here too.
+  char prev = '\n';  // last non-blank character in Code state
   for (size_t i = 0; i < text.size(); ++i) {
     const unsigned char ch = static_cast<unsigned char>(text[i]);
     const auto at = [&](const char* q) { return text.compare(i, 3, q) == 0; };
+    const bool opens = std::strchr("=[,{.\n", prev) != nullptr;
     size_t skip = 0;  // extra bytes of a three-quote delimiter
     switch (st) {
       case Code:
         if (ch == '#')
           st = Comment;
-        else if (at("\"\"\""))
+        else if (opens && at("\"\"\""))
           st = MlBasic, skip = 2;
-        else if (at("'''"))
+        else if (opens && at("'''"))
           st = MlLiteral, skip = 2;
-        else if (ch == '"')
+        else if (opens && ch == '"')
           st = Basic;
-        else if (ch == '\'')
+        else if (opens && ch == '\'')
           st = Literal;
         else if (ch >= 0x80)
           return {line, col};
+        if (ch != ' ' && ch != '\t' && ch != '\r') prev = static_cast<char>(ch);
         break;
       case Comment:
-        if (ch == '\n') st = Code;
+        if (ch == '\n') st = Code, prev = '\n';
         break;
       case Basic:
         if (escaped)
@@ -401,10 +441,10 @@ std::pair<int, int> non_ascii_outside_strings(const std::string& text) {
         else if (ch == '\\')
           escaped = true;
         else if (ch == '"' || ch == '\n')
-          st = Code;
+          st = Code, prev = ch == '"' ? 'q' : '\n';
         break;
       case Literal:
-        if (ch == '\'' || ch == '\n') st = Code;
+        if (ch == '\'' || ch == '\n') st = Code, prev = ch == '\'' ? 'q' : '\n';
         break;
       case MlBasic:
         if (escaped)
@@ -412,10 +452,10 @@ std::pair<int, int> non_ascii_outside_strings(const std::string& text) {
         else if (ch == '\\')
           escaped = true;
         else if (at("\"\"\""))
-          st = Code, skip = 2;
+          st = Code, skip = 2, prev = 'q';
         break;
       case MlLiteral:
-        if (at("'''")) st = Code, skip = 2;
+        if (at("'''")) st = Code, skip = 2, prev = 'q';
         break;
     }
     for (size_t k = 0; k <= skip && i < text.size(); ++k, ++i) {
@@ -435,6 +475,14 @@ class Loader {
   explicit Loader(std::string file) : file_(std::move(file)) {}
 
   toml::table parse(const std::string& text) {
+    if (const BadChar b = unreadable_code_point(text); b.line) {
+      char msg[200];
+      std::snprintf(msg, sizeof msg,
+                    "character U+%04X cannot be read (the TOML library, toml++ 3.3.0, misreads "
+                    "U+00A1-U+0499 and U+FCF6-U+FEFE); in a string write it as \\u%04X",
+                    b.cp, b.cp);
+      throw CaseError(file_, b.line, b.col, "<syntax>", msg);
+    }
     const auto [bad_line, bad_col] = non_ascii_outside_strings(text);
     if (bad_line)
       throw CaseError(file_, bad_line, bad_col, "<syntax>",
@@ -1323,7 +1371,7 @@ void Loader::apply_override(toml::table& root, const std::string& ov) {
   try {
     // Non-ASCII outside quotes never reaches toml++ (see non_ascii_outside_strings): such a
     // value can only be a bare word, taken as a string below.
-    if (non_ascii_outside_strings(value).first)
+    if (non_ascii_outside_strings(value).first || unreadable_code_point(value).line)
       throw toml::parse_error("non-ASCII character outside a string",
                               toml::source_position{1, static_cast<toml::source_index>(col)});
     doc =

@@ -8,9 +8,9 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 secs=${1:-60}
 cmake -S . -B build-fuzz -DFERRO_FUZZ=ON -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang \
   -DFERRO_CUDA=OFF -DFERRO_VTK=OFF -DFERRO_HDF5=OFF -DFERRO_TESTS=OFF \
-  -DCMAKE_BUILD_TYPE=RelWithDebInfo > build-fuzz.log 2>&1 || { tail -30 build-fuzz.log; exit 1; }
-cmake --build build-fuzz -j"$(nproc)" --target fuzz_case >> build-fuzz.log 2>&1 ||
-  { tail -30 build-fuzz.log; exit 1; }
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo > /tmp/ferro-fuzz-build.log 2>&1 || { tail -30 /tmp/ferro-fuzz-build.log; exit 1; }
+cmake --build build-fuzz -j"$(nproc)" --target fuzz_case >> /tmp/ferro-fuzz-build.log 2>&1 ||
+  { tail -30 /tmp/ferro-fuzz-build.log; exit 1; }
 mkdir -p build-fuzz/corpus build-fuzz/seeds
 cp cases/*.toml tests/bad_cases/*.toml build-fuzz/seeds/
 cd build-fuzz

@@ -14,13 +14,12 @@ using namespace ferro;
 
 namespace {
 struct Bounds {
-  double ke_max = 0;           // J
+  double ke_max = 0;              // J
   double compression_max = 0.05;  // rho/rho0 - 1
 };
 
 // Runs to t_end, checking every `every` steps. Returns the largest kinetic energy seen.
-double run_checked(Simulation& sim, const Case& c, double t_end, const Bounds& b,
-                   int every = 20) {
+double run_checked(Simulation& sim, const Case& c, double t_end, const Bounds& b, int every = 20) {
   const float s = float(c.fluid.spacing);
   double ke_seen = 0, comp_seen = 0;
   const auto check = [&] {
@@ -77,8 +76,8 @@ TEST(Stability, BlockTouchingEveryWall) {
   Bounds b;
   b.ke_max = 0.01 * potential_energy_scale(sim, c);  // it must stay nearly at rest
   const double ke = run_checked(sim, c, 0.3, b);
-  std::printf("full box: %d particles, %lld steps, max KE %.3e J\n", sim.fluid_count(),
-              sim.steps(), ke);
+  std::printf("full box: %d particles, %lld steps, max KE %.3e J\n", sim.fluid_count(), sim.steps(),
+              ke);
 }
 
 TEST(Stability, ColumnFallingOntoTheFloor) {
@@ -149,10 +148,10 @@ TEST(Stability, FluidRestingOnAMagnetBody) {
   b.ke_max = 1.0;  // J: far above anything physical here; catches a runaway
   b.compression_max = 0.1;
   const double ke = run_checked(sim, c, 0.05, b);
-  std::printf("pool on a magnet: %d particles, %lld steps, max KE %.3e J, %lld solves, %lld "
-              "unconverged\n",
-              sim.fluid_count(), sim.steps(), ke, sim.magnetics()->solves,
-              sim.magnetics()->unconverged);
+  std::printf(
+      "pool on a magnet: %d particles, %lld steps, max KE %.3e J, %lld solves, %lld "
+      "unconverged\n",
+      sim.fluid_count(), sim.steps(), ke, sim.magnetics()->solves, sim.magnetics()->unconverged);
   EXPECT_EQ(sim.magnetics()->unconverged, 0);
 }
 

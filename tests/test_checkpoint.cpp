@@ -161,3 +161,44 @@ TEST(Checkpoint, BlowUpExits3AndKeepsOutputs) {
     EXPECT_FALSE(fs::is_empty(d / "checkpoints"));
   }
 }
+
+// The same through the API with magnets (magnetization warm start, solve counters, update
+// cadence) and an HDF5 round trip: bit-identical on the CPU.
+#include "tests/sim_helpers.h"
+
+TEST(Checkpoint, MagnetRunRestoresBitIdentical) {
+  using namespace ferro;
+  Case c = water_case({0, 0, 0}, {0.04, 0.02, 0.02}, 0.002);
+  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.04, 0.02, 0.006}));
+  MagnetSpec m;
+  m.kind = MagnetSpec::Kind::Dipole;
+  m.position = {0.03, 0.01, -0.01};
+  m.moment = {0, 0, 0.3};
+  m.keys.push_back(MagnetKey{0.02, Vec3d{0.02, 0.01, -0.008}, {}, {}, {}});
+  c.magnets.push_back(m);
+  c.magnetics.law = "langevin";
+  c.magnetics.saturation = 3e4;
+  c.magnetics.update_every = 3;
+  Simulation a(c, Backend::Cpu), part(c, Backend::Cpu);
+  for (int i = 0; i < 60; ++i) a.step(1.0);
+  for (int i = 0; i < 25; ++i) part.step(1.0);
+  CheckpointData d = part.checkpoint();
+  if (checkpoints_available()) {
+    const fs::path dir = scratch("api");
+    fs::create_directories(dir);
+    write_checkpoint((dir / "c.h5").string(), d);
+    d = read_checkpoint((dir / "c.h5").string());
+  }
+  Simulation resumed(c, Backend::Cpu);
+  resumed.restore(d);
+  for (int i = 0; i < 35; ++i) resumed.step(1.0);
+  const auto xa = a.positions(), xr = resumed.positions();
+  ASSERT_EQ(xa.size(), xr.size());
+  for (size_t i = 0; i < xa.size(); ++i) {
+    ASSERT_EQ(xa[i].x, xr[i].x) << i;
+    ASSERT_EQ(xa[i].y, xr[i].y) << i;
+    ASSERT_EQ(xa[i].z, xr[i].z) << i;
+  }
+  EXPECT_EQ(a.magnetics()->solves, resumed.magnetics()->solves);
+  EXPECT_EQ(a.magnetics()->total_iterations, resumed.magnetics()->total_iterations);
+}

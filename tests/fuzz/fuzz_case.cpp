@@ -4,8 +4,8 @@
 // (scripts/fuzz_case.sh); seeds: cases/*.toml and tests/bad_cases/*.toml.
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <regex>
 #include <string>
 
