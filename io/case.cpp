@@ -373,10 +373,20 @@ struct Pos {
 // rejected here, before toml++ sees it. Returns the 1-based line and column (code points) of
 // the first offending byte, or line 0 if there is none.
 // The code points toml++ 3.3.0's whitespace classifier (is_non_ascii_horizontal_whitespace)
-// sends to __builtin_unreachable, wherever its lexer looks at them: U+00A1-U+0499 and
-// U+FCF6-U+FEFE (its child tables 0 and 63 have no case; found by fuzzing). They are refused
+// sends to __builtin_unreachable, wherever its lexer looks at them: U+00A1-U+0499,
+// U+2C5E-U+2FFF, U+3001-U+3057 and U+FB26-U+FEFE (child tables with no case; found by fuzzing). They are refused
 // anywhere in a case file, strings included; in a string, write them as \uXXXX escapes.
 // Returns {line, col, code point} of the first, or line 0.
+bool toml_classifier_undefined(uint32_t c) {
+  // The classifier's own arithmetic: 64 child ranges of 0x3FA code points from U+00A0; a child
+  // whose bit is clear in its mask and has no case (all but 5 and 7) is undefined behaviour,
+  // except for the three code points it tests first.
+  if (c < 0xA0 || c > 0xFEFF || c == 0xA0 || c == 0x3000 || c == 0xFEFF) return false;
+  const uint64_t child = (c - 0xA0u) / 0x3FAu;
+  if ((1ull << child) & 0x7FFFFFFFFFFFF75Eull) return false;
+  return child != 5 && child != 7;
+}
+
 struct BadChar {
   int line = 0, col = 0;
   uint32_t cp = 0;
@@ -393,7 +403,7 @@ BadChar unreadable_code_point(const std::string& text) {
       cp = ((c0 & 0x0Fu) << 12) | ((static_cast<unsigned char>(text[i + 1]) & 0x3Fu) << 6) |
            (static_cast<unsigned char>(text[i + 2]) & 0x3Fu),
       len = 3;
-    if ((cp >= 0xA1 && cp <= 0x499) || (cp >= 0xFCF6 && cp <= 0xFEFE)) return {line, col, cp};
+    if (toml_classifier_undefined(cp)) return {line, col, cp};
     if (c0 == '\n')
       ++line, col = 1;
     else
@@ -479,7 +489,8 @@ class Loader {
       char msg[200];
       std::snprintf(msg, sizeof msg,
                     "character U+%04X cannot be read (the TOML library, toml++ 3.3.0, misreads "
-                    "U+00A1-U+0499 and U+FCF6-U+FEFE); in a string write it as \\u%04X",
+                    "U+00A1-U+0499, U+2C5E-U+3057 and U+FB26-U+FEFE); in a string write it as "
+                    "\\u%04X",
                     b.cp, b.cp);
       throw CaseError(file_, b.line, b.col, "<syntax>", msg);
     }

@@ -1183,3 +1183,35 @@ TEST(Case, MemoryLimitRejects) {
 }
 
 }  // namespace
+
+// Code points toml++ 3.3.0 cannot classify safely are refused anywhere, with their position;
+// others are fine inside strings (found by fuzzing: tests/fuzz/, docs/fuzzing.md).
+TEST(Case, CodePointsTheTomlLibraryMisreadsAreRefused) {
+  auto utf8 = [](uint32_t c) {
+    std::string s;
+    if (c < 0x800) {
+      s += char(0xC0 | (c >> 6));
+    } else {
+      s += char(0xE0 | (c >> 12));
+      s += char(0x80 | ((c >> 6) & 0x3F));
+    }
+    s += char(0x80 | (c & 0x3F));
+    return s;
+  };
+  const std::string head = "name = \"u\"\n[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n[fluid]\n"
+                           "spacing = 0.1\n[output]\ndir = \"runs/";
+  for (uint32_t c : {0xE9u, 0x499u, 0x2C60u, 0x3030u, 0xFC00u}) {
+    try {
+      ferro::load_case_text(head + utf8(c) + "\"\n", "u.toml");
+      ADD_FAILURE() << std::hex << c << " was accepted";
+    } catch (const ferro::CaseError& e) {
+      EXPECT_EQ(e.line, 8);
+      EXPECT_EQ(e.column, 13);
+      EXPECT_NE(e.message.find("cannot be read"), std::string::npos) << e.what();
+    }
+  }
+  for (uint32_t c : {0x20ACu, 0x4E2Du, 0x3000u}) {  // euro sign, a CJK ideograph, ideographic space
+    const ferro::Case k = ferro::load_case_text(head + utf8(c) + "\"\n", "u.toml");
+    EXPECT_EQ(k.output.dir, "runs/" + utf8(c));
+  }
+}
