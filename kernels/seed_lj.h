@@ -1,0 +1,55 @@
+// Seed physics for spikes (paper Sec. 3.1; issue 5 builds the seeds on it): the Lennard-Jones
+// repulsion between seeds (Eq. 1-2) and the Rosensweig instability scales that set how many
+// seeds a surface carries.
+//
+// Eq. 1 as printed, U = 4 eps [(s/d)^p - (s/d)^q] with p = 2 < q = 4, is attractive without
+// bound at short range (the negative q term wins): seeds would collapse. We read it with the
+// higher, repulsive power positive, U = 4 eps [(s/d)^q - (s/d)^p]: repulsive up close, weakly
+// attractive beyond its minimum at d = (q/p)^(1/(q-p)) s = sqrt(2) s (p = 2, q = 4), depth eps.
+#pragma once
+#include "kernels/hd.h"
+#include "kernels/vec.h"
+
+namespace ferro {
+
+struct SeedLJ {
+  float eps = 1e-6f;     // J, depth of the well
+  float sigma = 1e-3f;   // m; the equilibrium spacing is sqrt(2) sigma
+  float cutoff = 3e-3f;  // m, beyond this the pair adds nothing
+};
+
+// U(d) (J), p = 2, q = 4.
+FERRO_HD inline float seed_lj_potential(const SeedLJ& P, float d) {
+  const float s2 = P.sigma * P.sigma / (d * d);
+  return 4.0f * P.eps * (s2 * s2 - s2);
+}
+
+// Force (N) on seed i from seed j at offset d = x_i - x_j: -dU/dr along d, so positive
+// (outward) up close. Zero beyond the cutoff and for coincident seeds.
+FERRO_HD inline Vec3 seed_lj_force(const SeedLJ& P, Vec3 d) {
+  const float r2 = norm2(d);
+  if (r2 >= P.cutoff * P.cutoff || r2 <= 0.0f) return Vec3{0, 0, 0};
+  const float s2 = P.sigma * P.sigma / r2;
+  // -dU/dr / r = 4 eps (4 s^4/r^6 - 2 s^2/r^4) = (4 eps / r^2)(4 s2^2 - 2 s2)
+  const float f_over_r = 4.0f * P.eps * (4.0f * s2 * s2 - 2.0f * s2) / r2;
+  return f_over_r * d;
+}
+
+// Rosensweig instability of a flat ferrofluid layer in a normal field (Cowley & Rosensweig
+// 1967; Rosensweig, Ferrohydrodynamics, Sec. 7.1): spikes appear once the magnetization
+// exceeds M_c with mu0 M_c^2 = 2 (2 + chi)/(1 + chi) sqrt(rho g sigma), at the capillary
+// wavelength lambda_c = 2 pi sqrt(sigma / (rho g)), on a hexagonal pattern of spacing
+// a = 2 lambda_c / sqrt(3).
+struct Rosensweig {
+  double critical_magnetization;  // A/m
+  double wavelength;              // m
+  double spacing;                 // m, hexagonal nearest-neighbour distance
+};
+inline Rosensweig rosensweig(double chi, double rho, double g, double sigma_surface) {
+  const double mu0 = 4e-7 * 3.14159265358979;
+  const double mc2 = 2.0 * (2.0 + chi) / (1.0 + chi) * std::sqrt(rho * g * sigma_surface) / mu0;
+  const double lambda = 2.0 * 3.14159265358979 * std::sqrt(sigma_surface / (rho * g));
+  return {std::sqrt(mc2), lambda, 2.0 * lambda / std::sqrt(3.0)};
+}
+
+}  // namespace ferro
