@@ -48,6 +48,17 @@ void bar_frame(const Vec3d& axis, Vec3d& ex, Vec3d& ey, Vec3d& ez) {
   ez = f[2];
 }
 
+std::vector<double> track_sample_times(const MagnetSpec& m) {
+  std::vector<double> keys{0.0};
+  for (const MagnetKey& k : m.keys) keys.push_back(k.t);
+  std::sort(keys.begin(), keys.end());
+  std::vector<double> t;
+  for (size_t k = 0; k + 1 < keys.size(); ++k)
+    for (int q = 0; q < 64; ++q) t.push_back(keys[k] + (keys[k + 1] - keys[k]) * q / 64.0);
+  t.push_back(keys.back());
+  return t;
+}
+
 bool body_reaches_domain(const MagnetSpec& m, const Case& c, double margin) {
   Vec3d ext{0, 0, 0};
   if (m.kind == MagnetSpec::Kind::Dipole) ext = {m.radius, m.radius, m.radius};
@@ -58,9 +69,10 @@ bool body_reaches_domain(const MagnetSpec& m, const Case& c, double margin) {
       for (int e = 0; e < 3; ++e) ext[a] += 0.5 * m.size[e] * std::abs(ax[e][a]);
   }
   if (ext[0] <= 0) return false;
-  std::vector<Vec3d> at{m.position};
-  for (const MagnetKey& key : m.keys)
-    if (key.position) at.push_back(*key.position);
+  // The whole path, not only the keys: a magnet may cross the container between two keys.
+  const MagnetTrack track(m);
+  std::vector<Vec3d> at;
+  for (double t : track_sample_times(m)) at.push_back(track.position(t));
   for (const Vec3d& p : at) {
     bool hit = true;
     for (int a = 0; a < 3; ++a)

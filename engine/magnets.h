@@ -11,9 +11,11 @@ namespace ferro {
 // The bar's local frame from its axis: io/case.h's bar_local_axes.
 void bar_frame(const Vec3d& axis, Vec3d& ex, Vec3d& ey, Vec3d& ez);
 
-// Whether a magnet's body, at its own position or any keyed one, comes within `margin` m of
-// the container (then it gets boundary particles and a contact force).
+// Whether a magnet's body, anywhere along its keyed path, comes within `margin` m of the
+// container (then it gets boundary particles and a contact force).
 bool body_reaches_domain(const MagnetSpec& m, const Case& c, double margin);
+// Times that sample a magnet's motion: 64 per keyframe segment, and the keys themselves.
+std::vector<double> track_sample_times(const MagnetSpec& m);
 
 // Boundary samples filling a body's outer `layers` spacings, as offsets from the magnet's
 // position (world frame), with their cell volumes (m^3).

@@ -9,6 +9,7 @@
 #include <csignal>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <stdexcept>
 
@@ -215,19 +216,22 @@ class Session {
     open_lines(false);
     series_->add(0.0, sim_->fluid_cloud(c_.output.fields));
     write_lines();
+    write_surface();
     next_ckpt_ = 0;
     checkpoint_if_due(true);
   }
 
   // Continues from a checkpoint: the series are cut back to its frame.
-  void start_from(const CheckpointData& d) {
+  // `resuming`: a new session (--resume) rather than a retry within this one.
+  void start_from(const CheckpointData& d, bool resuming = true) {
     sim_->restore(d);
-    apply_run_state(d);
+    apply_run_state(d, resuming);
     const std::string fmt = c_.output.format;
     series_ = std::make_unique<PvdSeries>(PvdSeries::resume(dir_.string(), "particles", fmt));
     series_->truncate(frames_at(d, "particles_frames"));
     open_lines(true);
     if (lines_) lines_->truncate(frames_at(d, "lines_frames"));
+    if (surface_) surface_->truncate(frames_at(d, "particles_frames"));
     if (grid_) grid_->truncate(frames_at(d, "grid_frames"));
     last_ = d;
     have_last_ = true;
@@ -249,6 +253,7 @@ class Session {
         if (sim_->time() >= t_frame) {
           series_->add(sim_->time(), sim_->fluid_cloud(c_.output.fields));
           write_lines();
+          write_surface();
           ++frame_;
           checkpoint_if_due(false);
           write_json("running");
@@ -262,7 +267,7 @@ class Session {
           ++retries_;
           failed_at_ = std::max(failed_at_, sim_->time());
           const double scale = sim_->dt_scale() * 0.5;
-          start_from(last_);
+          start_from(last_, false);
           sim_->set_dt_scale(scale);
           std::cerr << "ferro: retry " << retries_in_a_row_ << " of " << c_.solver.max_retries
                     << ": back to the checkpoint at t = " << sim_->time()
@@ -272,18 +277,25 @@ class Session {
         status = std::string("failed: ") + e.what();
         code = kExitNumerical;
         break;
+      } catch (const std::exception& e) {  // a write failure, a device error: say so in run.json
+        std::cerr << (tty ? "\n" : "") << "ferro: error: " << e.what() << "\n";
+        status = std::string("failed: ") + e.what();
+        code = kExitError;
+        break;
       }
-      if (opt_.stop_after_steps > 0 && sim_->steps() >= opt_.stop_after_steps) {
+      if (opt_.stop_after_steps > 0 && steps_here() >= opt_.stop_after_steps) {
         // Testing aid: stop abruptly, as a killed process would (no checkpoint, no status).
         return kExitError;
       }
       if (const int sig = g_signal.load()) {
-        checkpoint_now();
+        const bool saved = checkpoint_now();
         status = "interrupted";
         code = kExitInterrupted;
         std::cerr << (tty ? "\n" : "") << "ferro: " << (sig == SIGINT ? "SIGINT" : "SIGTERM")
                   << ": stopped at t = " << sim_->time() << " s, step " << sim_->steps()
-                  << "; checkpoint written; continue with: ferro run --resume " << dir_.string()
+                  << (saved ? "; checkpoint written; continue with: ferro run --resume " +
+                                  dir_.string()
+                            : std::string("; no checkpoint could be written"))
                   << "\n";
         break;
       }
@@ -324,7 +336,9 @@ class Session {
   long long steps_here() const { return sim_->steps() - steps_start_; }
 
   void write_json(const std::string& status) {
-    Json j = run_record(c_, *sim_, status, wall(), dir_.string());
+    Json j = run_record(c_, *sim_, status, wall_before_ + wall(), dir_.string());
+    j.set("particle_steps_per_s",  // this session's rate (a resumed run's steps came earlier)
+          wall() > 0 ? double(steps_here()) * sim_->fluid_count() / wall() : 0.0);
     Json ck = Json::object();
     ck.set("every_s", ckpt_every_);
     ck.set("written", static_cast<long long>(ckpt_index_));
@@ -335,8 +349,13 @@ class Session {
   }
 
   void open_lines(bool resume) {
+    if (c_.surface.enabled)
+      surface_ =
+          std::make_unique<PvdSeries>(resume ? PvdSeries::resume(dir_.string(), "surface", "vtp")
+                                             : PvdSeries(dir_.string(), "surface", "vtp"));
     if (!c_.fieldlines.enabled || !sim_->magnetics()) return;
-    tracer_ = std::make_unique<FieldLineTracer>(c_, sim_->magnetics()->now);
+    // Bounds from the magnets at t = 0, so a resumed or retried run traces the same box.
+    tracer_ = std::make_unique<FieldLineTracer>(c_, sim_->magnetics()->system.at(0.0));
     auto open = [&](const char* base, const char* fmt) {
       return std::make_unique<PvdSeries>(resume ? PvdSeries::resume(dir_.string(), base, fmt)
                                                 : PvdSeries(dir_.string(), base, fmt));
@@ -344,6 +363,13 @@ class Session {
     lines_ = open("fieldlines", "vtp");
     if (c_.fieldlines.grid[0] > 0) grid_ = open("field", "vti");
     lines_dt_ = 1.0 / (c_.fieldlines.fps > 0 ? c_.fieldlines.fps : c_.output.fps);
+  }
+
+  // The reconstructed free surface with every particle frame.
+  void write_surface() {
+    if (!surface_) return;
+    const float cube = float(c_.surface.cube * c_.fluid.spacing);
+    surface_->add(sim_->time(), sim_->surface_cloud(cube, float(c_.surface.iso)));
   }
 
   // Field lines (and the sampled field grid) at their own rate, by default every frame.
@@ -368,6 +394,8 @@ class Session {
     d.scalars["next_lines"] = next_lines_;
     d.scalars["next_ckpt"] = next_ckpt_;
     d.scalars["ckpt_index"] = ckpt_index_;
+    d.scalars["wall_s"] = wall_before_ + wall();
+    d.scalars["retries"] = retries_;
     d.strings["case_text"] = c_.source_text;
     d.strings["case_path"] = c_.source_path;
     d.strings["overrides"] = join_lines(c_.overrides);
@@ -375,7 +403,7 @@ class Session {
     return d;
   }
 
-  void apply_run_state(const CheckpointData& d) {
+  void apply_run_state(const CheckpointData& d, bool resuming) {
     auto get = [&](const char* k) {
       auto it = d.scalars.find(k);
       if (it == d.scalars.end())
@@ -386,6 +414,9 @@ class Session {
     next_lines_ = get("next_lines");
     next_ckpt_ = get("next_ckpt");
     ckpt_index_ = static_cast<int>(get("ckpt_index"));
+    if (!resuming) return;  // a retry keeps this session's clock, counters and origin
+    if (d.scalars.count("wall_s")) wall_before_ = d.scalars.at("wall_s");
+    if (d.scalars.count("retries")) retries_ = static_cast<int>(d.scalars.at("retries"));
     resumed_from_ = sim_->time();
     t_start_ = sim_->time();
     steps_start_ = sim_->steps();
@@ -405,13 +436,13 @@ class Session {
     }
     if (sim_->time() + 1e-12 < next_ckpt_) return;
     checkpoint_now();
-    while (next_ckpt_ <= sim_->time() + 1e-12) next_ckpt_ += ckpt_every_;
+    next_ckpt_ = (std::floor(sim_->time() / ckpt_every_ + 1e-9) + 1) * ckpt_every_;
   }
 
-  void checkpoint_now() {
+  bool checkpoint_now() {
     last_ = snapshot();
     have_last_ = true;
-    if (ckpt_every_ <= 0 && !checkpoints_available()) return;
+    if (!checkpoints_available()) return false;
     const fs::path d = dir_ / "checkpoints";
     fs::create_directories(d);
     char name[64];
@@ -422,7 +453,7 @@ class Session {
       ++ckpt_index_;
     } catch (const CheckpointError& e) {
       std::cerr << "ferro: warning: checkpoint not written: " << e.what() << "\n";
-      return;
+      return false;
     }
     std::vector<fs::path> all = list_checkpoints(dir_);
     while (static_cast<int>(all.size()) > c_.output.checkpoint_keep) {
@@ -430,6 +461,7 @@ class Session {
       fs::remove(all.front(), ec);
       all.erase(all.begin());
     }
+    return true;
   }
 
   const Case& c_;
@@ -437,7 +469,7 @@ class Session {
   RunOptions opt_;
   Backend backend_;
   std::unique_ptr<Simulation> sim_;
-  std::unique_ptr<PvdSeries> series_, lines_, grid_;
+  std::unique_ptr<PvdSeries> series_, lines_, grid_, surface_;
   std::unique_ptr<FieldLineTracer> tracer_;
   std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
   int frame_ = 1;
@@ -447,7 +479,7 @@ class Session {
   CheckpointData last_;
   bool have_last_ = false;
   int retries_ = 0, retries_in_a_row_ = 0;
-  double failed_at_ = -1, resumed_from_ = -1, t_start_ = 0;
+  double failed_at_ = -1, resumed_from_ = -1, t_start_ = 0, wall_before_ = 0;
   long long steps_start_ = 0;
 };
 
@@ -478,6 +510,14 @@ int run_case(const Case& c, const RunOptions& opt) {
 
 int resume_run(const std::string& dir_name, const RunOptions& opt) {
   const fs::path dir(dir_name);
+  {
+    std::ifstream js(dir / "run.json");
+    const std::string text((std::istreambuf_iterator<char>(js)), std::istreambuf_iterator<char>());
+    if (text.find("\"status\": \"completed\"") != std::string::npos) {
+      std::cerr << "ferro: --resume " << dir_name << ": that run has completed\n";
+      return kExitBadInput;
+    }
+  }
   const std::vector<fs::path> all = list_checkpoints(dir);
   if (all.empty()) {
     std::cerr << "ferro: --resume " << dir_name << ": no checkpoints in "

@@ -7,6 +7,7 @@
 
 #include "engine/neighbor_search.h"
 #include "engine/scene.h"
+#include "engine/surface.h"
 
 namespace ferro {
 
@@ -61,7 +62,7 @@ double magnetic_pressure_bound(const Case& c) {
   const MagnetSystem sys(c.magnets);
   std::vector<double> times{0.0};
   for (const MagnetSpec& m : c.magnets)
-    for (const MagnetKey& k : m.keys) times.push_back(k.t);
+    for (double t : track_sample_times(m)) times.push_back(t);
   const FluidSample fs = sample_fluid(c);
   const size_t stride = std::max<size_t>(1, fs.x.size() / 20000);
   double hmax = 0;
@@ -190,9 +191,14 @@ Simulation::Simulation(const Case& c, Backend backend) {
   stages_ = it->second(params_);
   for (const auto& s : stages_) timing_.push_back({s->name(), 0.0, 0});
   init_particles(c);
+  // Sort and compute densities once before the first frame, so frame 0 (and its surface)
+  // shows the real state; the first step's own sort of sorted particles changes nothing.
+  if (fluid_.n > 0) {
+    stage_sort(*this);
+    stage_density(*this);
+  }
   if (mag_) {
     // Solve the magnetization once before the first frame, so frame 0 shows H and M.
-    stage_sort(*this);
     stage_magnetization(*this);
     mag_->force.zero();
   }
@@ -207,6 +213,13 @@ Simulation::Simulation(const Case& c, Backend backend) {
 }
 
 Simulation::~Simulation() = default;
+
+PointCloud Simulation::surface_cloud(float cube, float iso) const {
+  const GridView g = fluid_.grid.view(fluid_.x.data());
+  return ferro::surface_cloud(reconstruct_surface(exec_, g, fluid_.x.data(), fluid_.rho.data(),
+                                                  fluid_.n, params_.mass, params_.kernel, cube,
+                                                  iso));
+}
 
 FluidDipoles Simulation::fluid_dipoles() const {
   FluidDipoles d;

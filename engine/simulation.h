@@ -48,9 +48,10 @@ struct SimParams {
 };
 
 SimParams derive_params(const Case& c);
-// Upper bound (Pa) of the magnetic pressure the Kelvin force builds in the fluid: mu0 times the
-// magnetization integrated up to the strongest external field at the fluid's initial
-// positions over the magnets' keyframes.
+// Estimate (Pa) of the magnetic pressure the Kelvin force builds in the fluid: mu0 times the
+// magnetization integrated up to the strongest external field at the fluid's initial positions
+// along the magnets' paths (fluid drawn closer to a magnet can see more; the blow-up guard
+// catches a speed of sound that proves too low).
 double magnetic_pressure_bound(const Case& c);
 // gamma (m^4 kg^-1 s^-2) of Akinci's model for a physical sigma (N/m); see surface_tension.h.
 float surface_tension_gamma(float sigma, float rho0, float H);
@@ -114,6 +115,8 @@ class Simulation {
   // The fluid as smoothed dipoles for field evaluation away from the particles (field lines,
   // field grids); empty unless the solver is mutual (not "none").
   FluidDipoles fluid_dipoles() const;
+  // The free surface of the fluid now (engine/surface.h): cube in m, iso of the colour field.
+  PointCloud surface_cloud(float cube, float iso) const;
   // Everything the next step reads (particles in their current order, magnetization, time,
   // counters), and its inverse on a Simulation built from the same case. On the CPU a restored
   // run continues bit for bit.
@@ -158,7 +161,8 @@ using SolverFactory = std::vector<std::unique_ptr<Stage>> (*)(const SimParams&);
 const std::map<std::string, SolverFactory>& solver_registry();
 
 // Magnetics stages (engine/magnetics_stages.cpp), built only for cases with magnets.
-void stage_sort(Simulation& sim);  // engine/sph_wcsph.cpp
+void stage_sort(Simulation& sim);     // engine/sph_wcsph.cpp
+void stage_density(Simulation& sim);  // engine/sph_wcsph.cpp
 void stage_magnet_motion(Simulation& sim);
 void stage_magnetization(Simulation& sim);
 void stage_magnetic_force(Simulation& sim);

@@ -32,9 +32,11 @@ void stage_sort(Simulation& sim) {
   f.v.swap(f.tmp3);
   gather(ex, perm, f.id.data(), f.tmpi.data(), n);
   f.id.swap(f.tmpi);
-  if (MagneticsState* g = sim.magnetics()) {  // the warm start follows its particles
+  if (MagneticsState* g = sim.magnetics()) {  // the warm start and field follow their particles
     gather(ex, perm, g->m.data(), f.tmp3.data(), n);
     g->m.swap(f.tmp3);
+    gather(ex, perm, g->H.data(), f.tmp3.data(), n);
+    g->H.swap(f.tmp3);
   }
 }
 

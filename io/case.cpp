@@ -65,6 +65,9 @@ const Spec& schema() {
             {"format", Kind::Value, {}},
             {"checkpoint_every", Kind::Value, {}},
             {"checkpoint_keep", Kind::Value, {}}}},
+          {"surface",
+           Kind::Table,
+           {{"mode", Kind::Value, {}}, {"cube", Kind::Value, {}}, {"iso", Kind::Value, {}}}},
           {"solver",
            Kind::Table,
            {{"on_instability", Kind::Value, {}},
@@ -374,9 +377,9 @@ struct Pos {
 // the first offending byte, or line 0 if there is none.
 // The code points toml++ 3.3.0's whitespace classifier (is_non_ascii_horizontal_whitespace)
 // sends to __builtin_unreachable, wherever its lexer looks at them: U+00A1-U+0499,
-// U+2C5E-U+2FFF, U+3001-U+3057 and U+FB26-U+FEFE (child tables with no case; found by fuzzing). They are refused
-// anywhere in a case file, strings included; in a string, write them as \uXXXX escapes.
-// Returns {line, col, code point} of the first, or line 0.
+// U+2C5E-U+2FFF, U+3001-U+3057 and U+FB26-U+FEFE (child tables with no case; found by fuzzing).
+// They are refused anywhere in a case file, strings included; in a string, write them as \uXXXX
+// escapes. Returns {line, col, code point} of the first, or line 0.
 bool toml_classifier_undefined(uint32_t c) {
   // The classifier's own arithmetic: 64 child ranges of 0x3FA code points from U+00A0; a child
   // whose bit is clear in its mask and has no case (all but 5 and 7) is undefined behaviour,
@@ -1062,6 +1065,19 @@ Case Loader::build(const toml::table& root) {
     FERRO_CHECK(keep >= 1 && keep <= 1000, n, "output.checkpoint_keep",
                 "must be in [1, 1000] (got " + std::to_string(keep) + ")");
     c.output.checkpoint_keep = static_cast<int>(keep);
+  }
+
+  // [surface]
+  if (const toml::table* t = table(&root, "surface", "surface")) {
+    c.surface.enabled = true;
+    const toml::node* n = opt_string(t, "mode", "surface", c.surface.mode);
+    one_of(n, "surface.mode", c.surface.mode, {"isotropic"});
+    n = opt_number(t, "cube", "surface", c.surface.cube);
+    FERRO_CHECK(c.surface.cube >= 0.1 && c.surface.cube <= 4, n, "surface.cube",
+                "must be in [0.1, 4] spacings (got " + fmt(c.surface.cube) + ")");
+    n = opt_number(t, "iso", "surface", c.surface.iso);
+    FERRO_CHECK(c.surface.iso > 0 && c.surface.iso < 1, n, "surface.iso",
+                "must be in (0, 1) (got " + fmt(c.surface.iso) + ")");
   }
 
   // [solver]

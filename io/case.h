@@ -118,6 +118,14 @@ struct Case {
     std::string field_method = "all_pairs";  // "all_pairs" (a tree method is issue 6)
   } magnetics;
 
+  // Free-surface reconstruction for output (DIR/surface.pvd); present = on.
+  struct Surface {
+    bool enabled = false;
+    std::string mode = "isotropic";  // "isotropic" (colour field; anisotropic: issue 5)
+    double cube = 0.5;               // grid cell edge, in fluid spacings
+    double iso = 0.5;                // level of the colour field sum (m/rho) W
+  } surface;
+
   struct FieldLines {
     bool enabled = false;      // true when [fieldlines] is present (and magnets exist)
     std::vector<Vec3d> seeds;  // explicit seed points, m; empty = automatic

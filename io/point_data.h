@@ -25,6 +25,9 @@ struct PointCloud {
   // [line_offsets[k], line_offsets[k+1]) in order. A line of one point is a valid 1-point
   // polyline; an empty line (two equal offsets) is kept as a 0-point polyline cell.
   std::vector<int64_t> line_offsets;
+  // Non-empty: the points are the vertices of a triangle mesh, three indices per triangle
+  // (written as Polys in .vtp, VTK_TRIANGLE cells in .vtu). Not together with line_offsets.
+  std::vector<int32_t> triangles;
   size_t size() const { return xyz.size() / 3; }
   // Number of polylines (0 when the points are vertices).
   size_t lines() const { return line_offsets.empty() ? 0 : line_offsets.size() - 1; }

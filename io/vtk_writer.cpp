@@ -107,6 +107,14 @@ void check_cloud(const PointCloud& cloud) {
   const size_t n = cloud.size();
   if (n > static_cast<size_t>(INT32_MAX)) fail("point cloud: too many points for one file");
   check_arrays(cloud.arrays, n, "point cloud");
+  if (!cloud.triangles.empty()) {
+    if (!cloud.line_offsets.empty()) fail("point cloud: both lines and triangles");
+    if (cloud.triangles.size() % 3) fail("point cloud: triangles is not a multiple of 3 indices");
+    for (int32_t v : cloud.triangles)
+      if (v < 0 || static_cast<size_t>(v) >= n)
+        fail("point cloud: triangle index " + std::to_string(v) + " outside 0.." +
+             std::to_string(n ? n - 1 : 0));
+  }
   const std::vector<int64_t>& o = cloud.line_offsets;
   if (o.empty()) return;
   if (o.size() - 1 > static_cast<size_t>(INT32_MAX))
@@ -294,8 +302,9 @@ void builtin_point_data(std::string& out, const std::vector<PointArray>& arrays)
 std::string builtin_xml(const PointCloud& cloud, const std::string& format) {
   const bool vtu = format == "vtu";
   const bool lines = !cloud.line_offsets.empty();
+  const bool tris = !cloud.triangles.empty();
   const size_t n = cloud.size();
-  const size_t ncells = lines ? cloud.lines() : n;
+  const size_t ncells = tris ? cloud.triangles.size() / 3 : lines ? cloud.lines() : n;
   const std::string ns = std::to_string(n), cs = std::to_string(ncells);
   std::string out;
   // base64 is 4/3 of the bytes; reserve roughly.
@@ -308,6 +317,10 @@ std::string builtin_xml(const PointCloud& cloud, const std::string& format) {
   out += std::string("  <") + type + ">\n";
   if (vtu)
     out += "    <Piece NumberOfPoints=\"" + ns + "\" NumberOfCells=\"" + cs + "\">\n";
+  else if (tris)
+    out += "    <Piece NumberOfPoints=\"" + ns +
+           "\" NumberOfVerts=\"0\" NumberOfLines=\"0\" NumberOfStrips=\"0\" NumberOfPolys=\"" + cs +
+           "\">\n";
   else if (lines)
     out += "    <Piece NumberOfPoints=\"" + ns + "\" NumberOfVerts=\"0\" NumberOfLines=\"" + cs +
            "\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n";
@@ -323,15 +336,21 @@ std::string builtin_xml(const PointCloud& cloud, const std::string& format) {
 
   // Cells use the points in order: connectivity 0..n-1; offsets are the cells' end offsets.
   std::vector<int32_t> conn(n), offs(ncells);
-  for (size_t i = 0; i < n; ++i) conn[i] = static_cast<int32_t>(i);
+  if (tris)
+    conn = cloud.triangles;
+  else
+    for (size_t i = 0; i < n; ++i) conn[i] = static_cast<int32_t>(i);
   for (size_t c = 0; c < ncells; ++c)
-    offs[c] = static_cast<int32_t>(lines ? cloud.line_offsets[c + 1] : static_cast<int64_t>(c + 1));
-  const char* cells = vtu ? "Cells" : lines ? "Lines" : "Verts";
+    offs[c] = static_cast<int32_t>(tris    ? static_cast<int64_t>(3 * (c + 1))
+                                   : lines ? cloud.line_offsets[c + 1]
+                                           : static_cast<int64_t>(c + 1));
+  const char* cells = vtu ? "Cells" : tris ? "Polys" : lines ? "Lines" : "Verts";
   out += std::string("      <") + cells + ">\n";
-  builtin_array(out, "Int32", "connectivity", 1, conn.data(), n, "        ");
+  builtin_array(out, "Int32", "connectivity", 1, conn.data(), conn.size(), "        ");
   builtin_array(out, "Int32", "offsets", 1, offs.data(), ncells, "        ");
   if (vtu) {
-    std::vector<uint8_t> types(ncells, lines ? 4 : 1);  // VTK_POLY_LINE or VTK_VERTEX
+    // VTK_TRIANGLE, VTK_POLY_LINE or VTK_VERTEX
+    std::vector<uint8_t> types(ncells, tris ? 5 : lines ? 4 : 1);
     builtin_array(out, "UInt8", "types", 1, types.data(), ncells, "        ");
   }
   out += std::string("      </") + cells + ">\n";
@@ -421,14 +440,21 @@ void fill_vtk(Grid* grid, const PointCloud& cloud) {
 vtkSmartPointer<vtkCellArray> point_cells(const PointCloud& cloud) {
   const vtkIdType n = static_cast<vtkIdType>(cloud.size());
   const bool lines = !cloud.line_offsets.empty();
-  const vtkIdType ncells = lines ? static_cast<vtkIdType>(cloud.lines()) : n;
+  const bool tris = !cloud.triangles.empty();
+  const vtkIdType ncells = tris    ? static_cast<vtkIdType>(cloud.triangles.size() / 3)
+                           : lines ? static_cast<vtkIdType>(cloud.lines())
+                                   : n;
   auto offsets = vtkSmartPointer<vtkIdTypeArray>::New();
   auto conn = vtkSmartPointer<vtkIdTypeArray>::New();
   offsets->SetNumberOfTuples(ncells + 1);
-  conn->SetNumberOfTuples(n);
-  for (vtkIdType i = 0; i < n; ++i) conn->SetValue(i, i);
+  conn->SetNumberOfTuples(tris ? static_cast<vtkIdType>(cloud.triangles.size()) : n);
+  if (tris)
+    for (size_t i = 0; i < cloud.triangles.size(); ++i)
+      conn->SetValue(static_cast<vtkIdType>(i), cloud.triangles[i]);
+  else
+    for (vtkIdType i = 0; i < n; ++i) conn->SetValue(i, i);
   for (vtkIdType c = 0; c <= ncells; ++c)
-    offsets->SetValue(c, lines ? static_cast<vtkIdType>(cloud.line_offsets[c]) : c);
+    offsets->SetValue(c, tris ? 3 * c : lines ? static_cast<vtkIdType>(cloud.line_offsets[c]) : c);
   auto cells = vtkSmartPointer<vtkCellArray>::New();
   cells->SetData(offsets, conn);
   return cells;
@@ -464,14 +490,19 @@ void write_points_vtk(const std::string& path, const PointCloud& cloud, const st
   if (format == "vtu") {
     auto grid = vtkSmartPointer<vtkUnstructuredGrid>::New();
     fill_vtk(grid.Get(), cloud);
-    grid->SetCells(lines ? VTK_POLY_LINE : VTK_VERTEX, point_cells(cloud));
+    grid->SetCells(!cloud.triangles.empty() ? VTK_TRIANGLE
+                   : lines                  ? VTK_POLY_LINE
+                                            : VTK_VERTEX,
+                   point_cells(cloud));
     auto writer = vtkSmartPointer<vtkXMLUnstructuredGridWriter>::New();
     writer->SetInputData(grid);
     run_vtk_writer(writer.Get(), tmp);
   } else {
     auto poly = vtkSmartPointer<vtkPolyData>::New();
     fill_vtk(poly.Get(), cloud);
-    if (lines)
+    if (!cloud.triangles.empty())
+      poly->SetPolys(point_cells(cloud));
+    else if (lines)
       poly->SetLines(point_cells(cloud));
     else
       poly->SetVerts(point_cells(cloud));
@@ -546,6 +577,15 @@ std::vector<int64_t> polyline_offsets(vtkCellArray* cells, vtkIdType n, const st
 }
 
 void read_cells(vtkPolyData* poly, PointCloud& cloud, const std::string& path) {
+  if (poly->GetNumberOfPolys() > 0) {  // a triangle mesh
+    vtkCellArray* cells = poly->GetPolys();
+    auto ids = vtkSmartPointer<vtkIdList>::New();
+    for (cells->InitTraversal(); cells->GetNextCell(ids);) {
+      if (ids->GetNumberOfIds() != 3) fail(path + ": a polygon that is not a triangle");
+      for (int k = 0; k < 3; ++k) cloud.triangles.push_back(static_cast<int32_t>(ids->GetId(k)));
+    }
+    return;
+  }
   if (poly->GetNumberOfLines() == 0) return;  // vertices
   if (poly->GetNumberOfVerts() || poly->GetNumberOfStrips() || poly->GetNumberOfPolys())
     fail(path + ": lines mixed with other cells");

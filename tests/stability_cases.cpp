@@ -4,6 +4,7 @@
 // bounded density error.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -166,15 +167,19 @@ TEST(Stability, Susceptibility10) {
 }
 
 TEST(Stability, MagnetMovingFastThroughItsKeyframes) {
-  // The magnet's body crosses the container at up to ~1.5 m/s, through the fluid.
+  // The magnet's body (radius 5 mm) crosses the container at up to ~2 m/s through the 6 mm
+  // pool, from outside one wall to outside the other: its boundary particles switch on inside.
   Case c = magnet_pool(0.002, 1.0, "none");
-  c.magnets[0].position = {-0.01, 0.02, 0.008};
+  c.magnets[0].position = {-0.01, 0.02, 0.006};
   c.fluid.blocks.resize(1);
-  c.magnets[0].keys.push_back(MagnetKey{0.0, Vec3d{-0.01, 0.02, 0.012}, {}, {}, {}});
-  c.magnets[0].keys.push_back(MagnetKey{0.04, Vec3d{0.05, 0.02, 0.012}, {}, {}, {}});
+  c.magnets[0].keys.push_back(MagnetKey{0.0, Vec3d{-0.01, 0.02, 0.006}, {}, {}, {}});
+  c.magnets[0].keys.push_back(MagnetKey{0.04, Vec3d{0.05, 0.02, 0.006}, {}, {}, {}});
   Simulation sim(c, Backend::Cpu);
+  const auto names = sim.stage_names();
+  EXPECT_NE(std::find(names.begin(), names.end(), "MagnetBodies_Contact"), names.end());
+  EXPECT_TRUE(sim.bodies_move());
   Bounds b;
   b.ke_max = 1.0;
-  b.compression_max = 0.2;
+  b.compression_max = 0.3;
   run_checked(sim, c, 0.05, b, 10);
 }
