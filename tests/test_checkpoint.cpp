@@ -12,23 +12,13 @@
 #include <string>
 
 #include "io/checkpoint.h"
+#include "tests/shell_helpers.h"
 
 namespace fs = std::filesystem;
 
 namespace {
-struct Result {
-  int code;
-  std::string out;
-};
-Result sh(const std::string& cmd) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
-}
+using ferro_test::Result;
+using ferro_test::sh;
 const std::string kFerro = FERRO_BINARY;
 const std::string kCase = std::string(FERRO_SOURCE_DIR) + "/cases/dam_break.toml";
 const std::string kSets =

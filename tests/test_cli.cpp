@@ -12,23 +12,15 @@
 #include <sstream>
 #include <string>
 
+#include "tests/shell_helpers.h"
+
 namespace fs = std::filesystem;
 
 namespace {
-struct Result {
-  int code;
-  std::string out;  // stdout + stderr
-};
+using ferro_test::Result;
 
 Result ferro(const std::string& args) {
-  const std::string cmd = std::string(FERRO_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) out.append(buf, n);
-  const int st = pclose(p);
-  return {WIFEXITED(st) ? WEXITSTATUS(st) : -1, out};
+  return ferro_test::sh(std::string(FERRO_BINARY) + " " + args);
 }
 
 fs::path scratch(const std::string& name) {
