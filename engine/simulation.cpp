@@ -356,11 +356,19 @@ void Simulation::move_bodies(double t) {
   }
   const double m_per_volume =
       params_.mass / (double(params_.spacing) * params_.spacing * params_.spacing);
+  int active = 0;
   for (size_t i = 0; i < body_owner_.size(); ++i) {
     const Vec3 x = pos[body_owner_[i]] + body_offset_[i];
     boundary_host_x_[n_wall_ + i] = x;
-    boundary_host_psi_[n_wall_ + i] = inside_domain(x) ? float(m_per_volume * body_volume_[i]) : 0;
+    const bool in = inside_domain(x);
+    active += in;
+    boundary_host_psi_[n_wall_ + i] = in ? float(m_per_volume * body_volume_[i]) : 0;
   }
+  // A body wholly outside the container, now and at the last sort, adds nothing (psi = 0): its
+  // stale sorted copy may stay, and the re-sort is skipped.
+  if (active == 0 && bodies_active_ == 0 && sorted_once_) return;
+  bodies_active_ = active;
+  sorted_once_ = true;
   sort_boundary();
 }
 

@@ -148,6 +148,8 @@ class Simulation {
   std::vector<float> body_volume_;
   int n_wall_ = 0;
   bool bodies_move_ = false;
+  int bodies_active_ = 0;  // body samples inside the container at the last boundary sort
+  bool sorted_once_ = false;
   void sort_boundary();
   bool inside_domain(Vec3 x) const;
   std::vector<std::unique_ptr<Stage>> stages_;
