@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/scene.h"
 #include "kernels/buffer.h"
 
 namespace ferro {
 
 namespace {
-Vec3 f3(const Vec3d& a) { return make_vec3(float(a[0]), float(a[1]), float(a[2])); }
 Vec3 cross3(Vec3 a, Vec3 b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
 }
@@ -23,8 +23,8 @@ void grow(Vec3& lo, Vec3& hi, Vec3 p, float r) {
 }  // namespace
 
 void default_fieldline_bounds(const Case& c, const MagnetSet& mags, Vec3& lo, Vec3& hi) {
-  lo = f3(c.domain.min);
-  hi = f3(c.domain.max);
+  lo = to_vec3(c.domain.min);
+  hi = to_vec3(c.domain.max);
   for (int k = 0; k < mags.n; ++k) {
     const Magnet& g = mags.m[k];
     if (g.kind == MagnetKind::Dipole) grow(lo, hi, g.dipole.position, g.dipole.radius);
@@ -46,8 +46,8 @@ void default_fieldline_bounds(const Case& c, const MagnetSet& mags, Vec3& lo, Ve
 FieldLineTracer::FieldLineTracer(const Case& c, const MagnetSet& at_start) {
   const Case::FieldLines& F = c.fieldlines;
   if (F.bounds) {
-    P_.lo = f3((*F.bounds)[0]);
-    P_.hi = f3((*F.bounds)[1]);
+    P_.lo = to_vec3((*F.bounds)[0]);
+    P_.hi = to_vec3((*F.bounds)[1]);
   } else {
     default_fieldline_bounds(c, at_start, P_.lo, P_.hi);
   }
@@ -58,7 +58,7 @@ FieldLineTracer::FieldLineTracer(const Case& c, const MagnetSet& at_start) {
   P_.h_min = 1e-7f * diag;
   P_.h_max = 0.02f * diag;
   P_.max_points = 1024;
-  for (const Vec3d& s : F.seeds) seeds_.push_back(f3(s));
+  for (const Vec3d& s : F.seeds) seeds_.push_back(to_vec3(s));
   count_ = F.count;
 }
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "engine/scene.h"
+
 namespace ferro {
 
 namespace {
@@ -18,7 +20,6 @@ Vec3d unit(const Vec3d& a) {
   const double l = lend(a);
   return l > 0 ? scale(1.0 / l, a) : Vec3d{0, 0, 1};
 }
-Vec3 f3(const Vec3d& a) { return make_vec3(float(a[0]), float(a[1]), float(a[2])); }
 
 // Slerp between the directions of a and b (t in [0,1]) with linear magnitude.
 Vec3d slerp_vec(const Vec3d& a, const Vec3d& b, double t) {
@@ -95,7 +96,7 @@ BodySample sample_body(const MagnetSpec& m, double s, int layers) {
           const Vec3d d{(i + 0.5) * s, (j + 0.5) * s, (k + 0.5) * s};
           const double r = lend(d);
           if (r <= R && r > R - shell) {
-            out.offset.push_back(f3(d));
+            out.offset.push_back(to_vec3(d));
             out.volume.push_back(float(s * s * s));
           }
         }
@@ -120,7 +121,7 @@ BodySample sample_body(const MagnetSpec& m, double s, int layers) {
           if (!near_surface) continue;
           Vec3d w{0, 0, 0};
           for (int a = 0; a < 3; ++a) w = add(w, scale(u[a], ax[a]));
-          out.offset.push_back(f3(w));
+          out.offset.push_back(to_vec3(w));
           out.volume.push_back(float(sa[0] * sa[1] * sa[2]));
         }
   }
@@ -196,25 +197,25 @@ Magnet MagnetTrack::at(double t) const {
   switch (spec_.kind) {
     case MagnetSpec::Kind::Dipole:
       g.kind = MagnetKind::Dipole;
-      g.dipole.position = f3(p);
-      g.dipole.moment = f3(v);
+      g.dipole.position = to_vec3(p);
+      g.dipole.moment = to_vec3(v);
       g.dipole.radius = float(spec_.radius);
       break;
     case MagnetSpec::Kind::Bar: {
       g.kind = MagnetKind::Bar;
       Vec3d ex, ey, ez;
       bar_frame(spec_.axis, ex, ey, ez);
-      g.bar.center = f3(p);
-      g.bar.half = f3(scale(0.5, spec_.size));
-      g.bar.ex = f3(ex);
-      g.bar.ey = f3(ey);
-      g.bar.ez = f3(ez);
-      g.bar.magnetization = f3(v);
+      g.bar.center = to_vec3(p);
+      g.bar.half = to_vec3(scale(0.5, spec_.size));
+      g.bar.ex = to_vec3(ex);
+      g.bar.ey = to_vec3(ey);
+      g.bar.ez = to_vec3(ez);
+      g.bar.magnetization = to_vec3(v);
       break;
     }
     default:
       g.kind = MagnetKind::Uniform;
-      g.uniform = f3(v);
+      g.uniform = to_vec3(v);
   }
   return g;
 }

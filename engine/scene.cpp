@@ -40,7 +40,7 @@ FluidSample sample_fluid(const Case& c) {
     if (hash.near(out.x, x, y, z, 0.5 * s)) return;
     hash.add(static_cast<int>(out.x.size()), x, y, z);
     out.x.push_back(make_vec3(float(x), float(y), float(z)));
-    out.v.push_back(make_vec3(float(vel[0]), float(vel[1]), float(vel[2])));
+    out.v.push_back(to_vec3(vel));
   };
   // The same lattice rule as estimate_particles() (io/case.cpp): n = floor(L/s + 1/2) points
   // per axis at lo + (i + 1/2) s; a sphere keeps the points of its bounding box's lattice with

@@ -8,6 +8,9 @@
 
 namespace ferro {
 
+// A case-file vector (double) as a kernel vector (float).
+inline Vec3 to_vec3(const Vec3d& v) { return make_vec3(float(v[0]), float(v[1]), float(v[2])); }
+
 struct FluidSample {
   std::vector<Vec3> x, v;
 };

@@ -12,7 +12,6 @@
 namespace ferro {
 
 namespace {
-Vec3 to_vec3(const Vec3d& v) { return make_vec3(float(v[0]), float(v[1]), float(v[2])); }
 
 // Sum of W over a cubic lattice of spacing s around one site (the site itself included).
 double lattice_kernel_sum(const SphKernel& K, double s) {
@@ -288,7 +287,7 @@ void Simulation::init_particles(const Case& c) {
       if (!body_reaches_domain(spec, c, H)) continue;
       const BodySample bs = sample_body(spec, s, layers);
       const Vec3d p0 = mag_->system.track(k).position(0.0);
-      const Vec3 pos = make_vec3(float(p0[0]), float(p0[1]), float(p0[2]));
+      const Vec3 pos = to_vec3(p0);
       const bool moves = mag_->system.track(k).moves();
       for (size_t i = 0; i < bs.offset.size(); ++i) {
         // Outside the container the walls are the solid already: a static body keeps only
@@ -308,7 +307,7 @@ void Simulation::init_particles(const Case& c) {
   // Psi_b = rho0 V_b with V_b the sample's cell volume, in the fluid's mass calibration
   // (m = rho0 / lattice sum of W), so a wall continues the fluid lattice exactly.
   boundary_host_psi_.resize(boundary_.n);
-  const double m_per_volume = params_.mass / (double(s) * s * s);
+  const double m_per_volume = boundary_mass_per_volume();
   for (int i = 0; i < boundary_.n; ++i)
     boundary_host_psi_[i] = float(m_per_volume * wall.volume[i]);
   boundary_host_x_ = wall.x;
@@ -352,10 +351,9 @@ void Simulation::move_bodies(double t) {
   std::vector<Vec3> pos(mag_->system.size());
   for (int k = 0; k < mag_->system.size(); ++k) {
     const Vec3d p = mag_->system.track(k).position(t);
-    pos[k] = make_vec3(float(p[0]), float(p[1]), float(p[2]));
+    pos[k] = to_vec3(p);
   }
-  const double m_per_volume =
-      params_.mass / (double(params_.spacing) * params_.spacing * params_.spacing);
+  const double m_per_volume = boundary_mass_per_volume();
   int active = 0;
   for (size_t i = 0; i < body_owner_.size(); ++i) {
     const Vec3 x = pos[body_owner_[i]] + body_offset_[i];

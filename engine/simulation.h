@@ -152,6 +152,10 @@ class Simulation {
   bool sorted_once_ = false;
   void sort_boundary();
   bool inside_domain(Vec3 x) const;
+  // Psi_b per volume of a boundary sample (kg/m^3): the fluid's mass calibration.
+  double boundary_mass_per_volume() const {
+    return params_.mass / (double(params_.spacing) * params_.spacing * params_.spacing);
+  }
   std::vector<std::unique_ptr<Stage>> stages_;
   std::vector<StageTiming> timing_;
   double t_ = 0, dt_ = 0, dt_limit_ = 0, t_limit_ = 0, dt_scale_ = 1;
