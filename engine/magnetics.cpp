@@ -310,14 +310,13 @@ SolveResult MagnetizationSolver::solve(const Exec& ex, const Vec3* x, const Grid
   mag_external(ex, mags, x, n, h_.data());
   hnorm_ = std::sqrt(std::max(0.0, mag_dot(ex, h_.data(), h_.data(), n, s1_.data())));
   const bool langevin = P_.law.Ms > 0;
-  // Secant chi from the last field (warm start) or, the first time, from the external one.
-  mag_secant_chi(ex, P_.law, P_.volume, (langevin && H) ? H : h_.data(), n, cv_.data());
-  if (P_.solver == MagSolver::None || hnorm_ == 0) {
-    if (langevin) mag_secant_chi(ex, P_.law, P_.volume, h_.data(), n, cv_.data());
+  if (P_.solver == MagSolver::None || hnorm_ == 0) {  // M = chi(H_ext) H_ext
+    mag_secant_chi(ex, P_.law, P_.volume, h_.data(), n, cv_.data());
     mag_set_external_only(ex, h_.data(), cv_.data(), n, m, H);
-    if (hnorm_ == 0) res.residual = 0;
     return res;
   }
+  // Secant chi from the last field (warm start) or, the first time, from the external one.
+  mag_secant_chi(ex, P_.law, P_.volume, (langevin && H) ? H : h_.data(), n, cv_.data());
   // Linear law: one SPD solve. Langevin: Picard iterations on the secant chi (each an SPD
   // solve), until the field changes the susceptibility by less than the tolerance.
   const int outer = langevin ? 30 : 1;
@@ -335,7 +334,6 @@ SolveResult MagnetizationSolver::solve(const Exec& ex, const Vec3* x, const Grid
     const double change = reduce_max(ex, s1_.data(), n) / (P_.law.chi * P_.volume);
     if (change <= P_.tolerance) break;
     res.converged = false;  // until the outer loop settles
-    // Residual of the new linear system, for the next solve.
   }
   return res;
 }

@@ -57,8 +57,10 @@ std::string format_hms(double s) {
   return buf;
 }
 
+// wall: seconds over all sessions of the run; session_steps, session_wall: this session's steps
+// and seconds (the rate is this session's: a resumed run's earlier steps ran in another).
 Json run_record(const Case& c, const Simulation& sim, const std::string& status, double wall,
-                const std::string& out_dir) {
+                long long session_steps, double session_wall, const std::string& out_dir) {
   Json j = Json::object();
   j.set("ferro_version", "0.1.0");
   j.set("git_revision", FERRO_GIT_REV);
@@ -77,7 +79,8 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
   j.set("simulated_time_s", sim.time());
   j.set("end_time_s", c.time.end);
   j.set("wall_s", wall);
-  const double ps = wall > 0 ? double(sim.steps()) * sim.fluid_count() / wall : 0.0;
+  const double ps =
+      session_wall > 0 ? double(session_steps) * sim.fluid_count() / session_wall : 0.0;
   j.set("particle_steps_per_s", ps);
   const SimParams& P = sim.params();
   Json p = Json::object();
@@ -336,9 +339,8 @@ class Session {
   long long steps_here() const { return sim_->steps() - steps_start_; }
 
   void write_json(const std::string& status) {
-    Json j = run_record(c_, *sim_, status, wall_before_ + wall(), dir_.string());
-    j.set("particle_steps_per_s",  // this session's rate (a resumed run's steps came earlier)
-          wall() > 0 ? double(steps_here()) * sim_->fluid_count() / wall() : 0.0);
+    Json j =
+        run_record(c_, *sim_, status, wall_before_ + wall(), steps_here(), wall(), dir_.string());
     Json ck = Json::object();
     ck.set("every_s", ckpt_every_);
     ck.set("written", static_cast<long long>(ckpt_index_));

@@ -57,18 +57,17 @@ float cohesion_internal_pressure(float gamma, float rho0, float H) {
 // Strength of the wall contact term relative to c^2 (kernels/wall_contact.h).
 constexpr double kWallContactKappa = 0.1;
 
-double magnetic_pressure_bound(const Case& c) {
+double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x) {
   const MagnetSystem sys(c.magnets);
   std::vector<double> times{0.0};
   for (const MagnetSpec& m : c.magnets)
     for (double t : track_sample_times(m)) times.push_back(t);
-  const FluidSample fs = sample_fluid(c);
-  const size_t stride = std::max<size_t>(1, fs.x.size() / 20000);
+  const size_t stride = std::max<size_t>(1, fluid_x.size() / 20000);
   double hmax = 0;
   for (double t : times) {
     const MagnetSet set = sys.at(t);
-    for (size_t i = 0; i < fs.x.size(); i += stride)
-      hmax = std::max(hmax, double(norm(external_field(set, fs.x[i]))));
+    for (size_t i = 0; i < fluid_x.size(); i += stride)
+      hmax = std::max(hmax, double(norm(external_field(set, fluid_x[i]))));
   }
   const double chi = c.magnetics.susceptibility, mu0 = 4e-7 * 3.14159265358979;
   if (c.magnetics.law != "langevin") return mu0 * chi * hmax * hmax / 2;
@@ -80,7 +79,7 @@ double magnetic_pressure_bound(const Case& c) {
   return mu0 * Ms * Ms / (3 * chi) * lnsh;
 }
 
-SimParams derive_params(const Case& c) {
+SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
   SimParams P;
   const double s = c.fluid.spacing;
   P.spacing = float(s);
@@ -124,7 +123,11 @@ SimParams derive_params(const Case& c) {
   // Magnetic pressure: the Kelvin force is balanced by a pressure rise of up to
   // mu0 int_0^H M dh (ferrohydrostatics, Rosensweig 1985 Sec. 5.2), often far above rho g h
   // near a magnet; c must hold that within the density error too.
-  if (!c.magnets.empty()) v2 = std::max(v2, magnetic_pressure_bound(c) / c.fluid.density);
+  if (!c.magnets.empty()) {
+    const double pm = fluid_x ? magnetic_pressure_bound(c, *fluid_x)
+                              : magnetic_pressure_bound(c, sample_fluid(c).x);
+    v2 = std::max(v2, pm / c.fluid.density);
+  }
   const double v_ref = std::max(std::sqrt(v2), 1e-2);
   P.c = float(c.sph.speed_of_sound > 0 ? c.sph.speed_of_sound
                                        : v_ref / std::sqrt(c.sph.max_density_error));
@@ -176,7 +179,8 @@ Simulation::Simulation(const Case& c, Backend backend) {
   exec_.backend = backend;
   if (backend == Backend::Cuda && !cuda_available())
     throw std::runtime_error("backend cuda requested but no CUDA device is available");
-  params_ = derive_params(c);
+  const FluidSample fs = sample_fluid(c);  // once: the parameters and the particles need it
+  params_ = derive_params(c, &fs.x);
   auto it = solver_registry().find(c.sph.solver);
   if (it == solver_registry().end()) throw std::runtime_error("unknown solver " + c.sph.solver);
   if (params_.magnetics) {
@@ -189,7 +193,7 @@ Simulation::Simulation(const Case& c, Backend backend) {
   }
   stages_ = it->second(params_);
   for (const auto& s : stages_) timing_.push_back({s->name(), 0.0, 0});
-  init_particles(c);
+  init_particles(c, fs);
   // Sort and compute densities once before the first frame, so frame 0 (and its surface)
   // shows the real state; the first step's own sort of sorted particles changes nothing.
   if (fluid_.n > 0) {
@@ -230,10 +234,9 @@ FluidDipoles Simulation::fluid_dipoles() const {
   return d;
 }
 
-void Simulation::init_particles(const Case& c) {
+void Simulation::init_particles(const Case& c, const FluidSample& fs) {
   const Backend b = exec_.backend;
   const float s = params_.spacing;
-  FluidSample fs = sample_fluid(c);
   // Wall layers cover the whole support of a fluid particle at the wall, plus one layer for
   // particles pressed into it: ceil(support) layers.
   const int layers = std::max(1, static_cast<int>(std::ceil(c.sph.support - 1e-6)));

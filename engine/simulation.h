@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "engine/magnetics.h"
+#include "engine/scene.h"
 #include "engine/state.h"
 #include "io/case.h"
 #include "io/checkpoint.h"
@@ -47,12 +48,13 @@ struct SimParams {
   bool body_contact = false;  // a magnet body reaches into the container
 };
 
-SimParams derive_params(const Case& c);
+// fluid_x: the case's initial fluid positions if already sampled (magnet cases need them).
+SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x = nullptr);
 // Estimate (Pa) of the magnetic pressure the Kelvin force builds in the fluid: mu0 times the
 // magnetization integrated up to the strongest external field at the fluid's initial positions
 // along the magnets' paths (fluid drawn closer to a magnet can see more; the blow-up guard
 // catches a speed of sound that proves too low).
-double magnetic_pressure_bound(const Case& c);
+double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x);
 // gamma (m^4 kg^-1 s^-2) of Akinci's model for a physical sigma (N/m); see surface_tension.h.
 float surface_tension_gamma(float sigma, float rho0, float H);
 // Bulk internal pressure (Pa) the cohesion term creates (virial of the pair force).
@@ -131,7 +133,7 @@ class Simulation {
   const MagneticsState* magnetics() const { return mag_.get(); }
 
  private:
-  void init_particles(const Case& c);
+  void init_particles(const Case& c, const FluidSample& fs);
   template <class T>
   std::vector<T> by_id(const Buffer<T>& b) const;
 
