@@ -23,12 +23,6 @@ const std::vector<float>& need(const CheckpointData& d, const char* k, size_t n)
                           "' is missing or has the wrong size");
   return it->second;
 }
-double scalar(const CheckpointData& d, const char* k) {
-  auto it = d.scalars.find(k);
-  if (it == d.scalars.end())
-    throw CheckpointError(std::string("checkpoint value '") + k + "' missing");
-  return it->second;
-}
 }  // namespace
 
 CheckpointData Simulation::checkpoint() const {
@@ -71,8 +65,8 @@ CheckpointData Simulation::checkpoint() const {
 
 void Simulation::restore(const CheckpointData& d) {
   const Backend b = exec_.backend;
-  if (int(scalar(d, "fluid_n")) != fluid_.n)
-    throw CheckpointError("checkpoint holds " + std::to_string(int(scalar(d, "fluid_n"))) +
+  if (int(d.scalar("fluid_n")) != fluid_.n)
+    throw CheckpointError("checkpoint holds " + std::to_string(int(d.scalar("fluid_n"))) +
                           " fluid particles, the case creates " + std::to_string(fluid_.n));
   const size_t n3 = 3 * size_t(fluid_.n);
   fluid_.x.from_host(b, unflat(need(d, "x", n3)));
@@ -81,10 +75,10 @@ void Simulation::restore(const CheckpointData& d) {
   if (id == d.i32.end() || id->second.size() != size_t(fluid_.n))
     throw CheckpointError("checkpoint array 'id' is missing or has the wrong size");
   fluid_.id.from_host(b, id->second);
-  t_ = scalar(d, "t");
-  dt_ = scalar(d, "dt");
-  steps_ = static_cast<long long>(scalar(d, "steps"));
-  dt_scale_ = scalar(d, "dt_scale");
+  t_ = d.scalar("t");
+  dt_ = d.scalar("dt");
+  steps_ = static_cast<long long>(d.scalar("steps"));
+  dt_scale_ = d.scalar("dt_scale");
   auto secs = d.f64.find("stage_seconds"), calls = d.f64.find("stage_calls");
   if (secs != d.f64.end() && calls != d.f64.end() && secs->second.size() == timing_.size())
     for (size_t k = 0; k < timing_.size(); ++k) {
@@ -94,11 +88,11 @@ void Simulation::restore(const CheckpointData& d) {
   if (mag_) {
     mag_->m.from_host(b, unflat(need(d, "mag_m", n3)));
     mag_->H.from_host(b, unflat(need(d, "mag_H", n3)));
-    mag_->solves = static_cast<long long>(scalar(d, "mag_solves"));
-    mag_->unconverged = static_cast<long long>(scalar(d, "mag_unconverged"));
-    mag_->total_iterations = static_cast<long long>(scalar(d, "mag_total_iterations"));
-    mag_->max_residual = scalar(d, "mag_max_residual");
-    mag_->steps_since_solve = static_cast<int>(scalar(d, "mag_steps_since_solve"));
+    mag_->solves = static_cast<long long>(d.scalar("mag_solves"));
+    mag_->unconverged = static_cast<long long>(d.scalar("mag_unconverged"));
+    mag_->total_iterations = static_cast<long long>(d.scalar("mag_total_iterations"));
+    mag_->max_residual = d.scalar("mag_max_residual");
+    mag_->steps_since_solve = static_cast<int>(d.scalar("mag_steps_since_solve"));
     mag_->history.clear();
     const auto& st = d.f64.at("solve_step");
     const auto& it = d.f64.at("solve_iterations");

@@ -216,7 +216,7 @@ class Session {
     write_json("running");
     write_points((dir_ / ("boundary." + fmt)).string(), sim_->boundary_cloud(), fmt);
     series_ = std::make_unique<PvdSeries>(dir_.string(), "particles", fmt);
-    open_lines(false);
+    open_extra_series(false);
     series_->add(0.0, sim_->fluid_cloud(c_.output.fields));
     write_lines();
     write_surface();
@@ -231,11 +231,11 @@ class Session {
     apply_run_state(d, resuming);
     const std::string fmt = c_.output.format;
     series_ = std::make_unique<PvdSeries>(PvdSeries::resume(dir_.string(), "particles", fmt));
-    series_->truncate(frames_at(d, "particles_frames"));
-    open_lines(true);
-    if (lines_) lines_->truncate(frames_at(d, "lines_frames"));
-    if (surface_) surface_->truncate(frames_at(d, "particles_frames"));
-    if (grid_) grid_->truncate(frames_at(d, "grid_frames"));
+    series_->truncate(int(d.scalar_or("particles_frames", 0)));
+    open_extra_series(true);
+    if (lines_) lines_->truncate(int(d.scalar_or("lines_frames", 0)));
+    if (surface_) surface_->truncate(int(d.scalar_or("particles_frames", 0)));
+    if (grid_) grid_->truncate(int(d.scalar_or("grid_frames", 0)));
     last_ = d;
     have_last_ = true;
     write_json("running");
@@ -350,18 +350,16 @@ class Session {
     write_json_file((dir_ / "run.json").string(), j);
   }
 
-  void open_lines(bool resume) {
-    if (c_.surface.enabled)
-      surface_ =
-          std::make_unique<PvdSeries>(resume ? PvdSeries::resume(dir_.string(), "surface", "vtp")
-                                             : PvdSeries(dir_.string(), "surface", "vtp"));
-    if (!c_.fieldlines.enabled || !sim_->magnetics()) return;
-    // Bounds from the magnets at t = 0, so a resumed or retried run traces the same box.
-    tracer_ = std::make_unique<FieldLineTracer>(c_, sim_->magnetics()->system.at(0.0));
+  // The series beside the particles that the case asks for: surface, field lines, field grid.
+  void open_extra_series(bool resume) {
     auto open = [&](const char* base, const char* fmt) {
       return std::make_unique<PvdSeries>(resume ? PvdSeries::resume(dir_.string(), base, fmt)
                                                 : PvdSeries(dir_.string(), base, fmt));
     };
+    if (c_.surface.enabled) surface_ = open("surface", "vtp");
+    if (!c_.fieldlines.enabled || !sim_->magnetics()) return;
+    // Bounds from the magnets at t = 0, so a resumed or retried run traces the same box.
+    tracer_ = std::make_unique<FieldLineTracer>(c_, sim_->magnetics()->system.at(0.0));
     lines_ = open("fieldlines", "vtp");
     if (c_.fieldlines.grid[0] > 0) grid_ = open("field", "vti");
     lines_dt_ = 1.0 / (c_.fieldlines.fps > 0 ? c_.fieldlines.fps : c_.output.fps);
@@ -406,26 +404,16 @@ class Session {
   }
 
   void apply_run_state(const CheckpointData& d, bool resuming) {
-    auto get = [&](const char* k) {
-      auto it = d.scalars.find(k);
-      if (it == d.scalars.end())
-        throw CheckpointError(std::string("run value '") + k + "' missing");
-      return it->second;
-    };
-    frame_ = static_cast<int>(get("frame"));
-    next_lines_ = get("next_lines");
-    next_ckpt_ = get("next_ckpt");
-    ckpt_index_ = static_cast<int>(get("ckpt_index"));
+    frame_ = static_cast<int>(d.scalar("frame"));
+    next_lines_ = d.scalar("next_lines");
+    next_ckpt_ = d.scalar("next_ckpt");
+    ckpt_index_ = static_cast<int>(d.scalar("ckpt_index"));
     if (!resuming) return;  // a retry keeps this session's clock, counters and origin
-    if (d.scalars.count("wall_s")) wall_before_ = d.scalars.at("wall_s");
-    if (d.scalars.count("retries")) retries_ = static_cast<int>(d.scalars.at("retries"));
+    wall_before_ = d.scalar_or("wall_s", 0);
+    retries_ = static_cast<int>(d.scalar_or("retries", 0));
     resumed_from_ = sim_->time();
     t_start_ = sim_->time();
     steps_start_ = sim_->steps();
-  }
-  static int frames_at(const CheckpointData& d, const char* k) {
-    auto it = d.scalars.find(k);
-    return it == d.scalars.end() ? 0 : static_cast<int>(it->second);
   }
 
   void checkpoint_if_due(bool force_memory) {

@@ -10,6 +10,12 @@
 
 namespace ferro {
 
+double CheckpointData::scalar(const std::string& key) const {
+  auto it = scalars.find(key);
+  if (it == scalars.end()) throw CheckpointError("checkpoint value '" + key + "' missing");
+  return it->second;
+}
+
 namespace {
 // FNV-1a 64 over the names and bytes of every dataset, in map order.
 struct Fnv {

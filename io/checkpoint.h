@@ -10,16 +10,23 @@
 
 namespace ferro {
 
+struct CheckpointError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 struct CheckpointData {
+  // A stored scalar; throws CheckpointError if the checkpoint lacks it.
+  double scalar(const std::string& key) const;
+  // A stored scalar, or `fallback` when absent (values later formats added).
+  double scalar_or(const std::string& key, double fallback) const {
+    auto it = scalars.find(key);
+    return it == scalars.end() ? fallback : it->second;
+  }
   std::map<std::string, double> scalars;
   std::map<std::string, std::string> strings;
   std::map<std::string, std::vector<float>> f32;
   std::map<std::string, std::vector<int32_t>> i32;
   std::map<std::string, std::vector<double>> f64;
-};
-
-struct CheckpointError : std::runtime_error {
-  using std::runtime_error::runtime_error;
 };
 
 // Whether this build can write and read checkpoints (HDF5 found at configure time).
