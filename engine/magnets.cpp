@@ -42,13 +42,6 @@ Vec3d slerp_vec(const Vec3d& a, const Vec3d& b, double t) {
 }
 }  // namespace
 
-void bar_frame(const Vec3d& axis, Vec3d& ex, Vec3d& ey, Vec3d& ez) {
-  const std::array<Vec3d, 3> f = bar_local_axes(axis);  // the one rule, shared with the loader
-  ex = f[0];
-  ey = f[1];
-  ez = f[2];
-}
-
 std::vector<double> track_sample_times(const MagnetSpec& m) {
   std::vector<double> keys{0.0};
   for (const MagnetKey& k : m.keys) keys.push_back(k.t);
@@ -64,8 +57,7 @@ bool body_reaches_domain(const MagnetSpec& m, const Case& c, double margin) {
   Vec3d ext{0, 0, 0};
   if (m.kind == MagnetSpec::Kind::Dipole) ext = {m.radius, m.radius, m.radius};
   if (m.kind == MagnetSpec::Kind::Bar) {
-    Vec3d ax[3];
-    bar_frame(m.axis, ax[0], ax[1], ax[2]);
+    const std::array<Vec3d, 3> ax = bar_local_axes(m.axis);  // the loader's rule
     for (int a = 0; a < 3; ++a)
       for (int e = 0; e < 3; ++e) ext[a] += 0.5 * m.size[e] * std::abs(ax[e][a]);
   }
@@ -101,8 +93,7 @@ BodySample sample_body(const MagnetSpec& m, double s, int layers) {
           }
         }
   } else if (m.kind == MagnetSpec::Kind::Bar) {
-    Vec3d ax[3];
-    bar_frame(m.axis, ax[0], ax[1], ax[2]);
+    const std::array<Vec3d, 3> ax = bar_local_axes(m.axis);  // the loader's rule
     int n[3];
     double sa[3];
     for (int a = 0; a < 3; ++a) {
@@ -203,13 +194,12 @@ Magnet MagnetTrack::at(double t) const {
       break;
     case MagnetSpec::Kind::Bar: {
       g.kind = MagnetKind::Bar;
-      Vec3d ex, ey, ez;
-      bar_frame(spec_.axis, ex, ey, ez);
+      const std::array<Vec3d, 3> ax = bar_local_axes(spec_.axis);
       g.bar.center = to_vec3(p);
       g.bar.half = to_vec3(scale(0.5, spec_.size));
-      g.bar.ex = to_vec3(ex);
-      g.bar.ey = to_vec3(ey);
-      g.bar.ez = to_vec3(ez);
+      g.bar.ex = to_vec3(ax[0]);
+      g.bar.ey = to_vec3(ax[1]);
+      g.bar.ez = to_vec3(ax[2]);
       g.bar.magnetization = to_vec3(v);
       break;
     }

@@ -8,9 +8,6 @@
 
 namespace ferro {
 
-// The bar's local frame from its axis: io/case.h's bar_local_axes.
-void bar_frame(const Vec3d& axis, Vec3d& ex, Vec3d& ey, Vec3d& ez);
-
 // Whether a magnet's body, anywhere along its keyed path, comes within `margin` m of the
 // container (then it gets boundary particles and a contact force).
 bool body_reaches_domain(const MagnetSpec& m, const Case& c, double margin);

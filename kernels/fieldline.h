@@ -30,14 +30,7 @@ struct TraceParams {
   int max_points = 512;                                // per direction, seed included
 };
 
-enum class TraceStop : int {
-  Length = 0,
-  Bounds = 1,
-  Body = 2,
-  NullField = 3,
-  Points = 4,
-  Stuck = 5
-};
+enum class TraceStop : int { Length = 0, Bounds = 1, Body = 2, NullField = 3, Points = 4 };
 
 // Traces from `seed` along sign*H. Writes the points (seed first) and the field there to
 // pts/hv (max_points entries each); returns the number of points; `why` says what stopped it.
