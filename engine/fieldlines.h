@@ -23,7 +23,8 @@ struct FieldLineSet {
 
 class FieldLineTracer {
  public:
-  // bounds_lo/hi: the stop box (default from the case: domain and magnets, grown by half).
+  // at_start: the magnets that, with the domain, give the default stop box when the case sets no
+  // [fieldlines] bounds (the box holding both, grown by a quarter of its size on each side).
   FieldLineTracer(const Case& c, const MagnetSet& at_start);
   FieldLineSet trace(const Exec& ex, const MagnetSet& mags, const FluidDipoles& fluid) const;
   // Automatic seeds: count per magnet (see fieldlines.cpp for the placement rule).
