@@ -2,15 +2,32 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_map>
 
+#include "engine/neighbor_search.h"
+#include "engine/state.h"
+#include "kernels/anisotropy.h"
 #include "kernels/buffer.h"
+#include "kernels/surface_mt.h"
 
 namespace ferro {
 
 namespace {
 Vec3 cross3(Vec3 a, Vec3 b) {
   return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+NodeGrid node_grid(Vec3 lo, float cube, const int dims[3]) {
+  NodeGrid g;
+  g.lo = lo;
+  g.cube = cube;
+  g.nx = dims[0];
+  g.ny = dims[1];
+  g.nz = dims[2];
+  return g;
+}
+uint32_t last_of(const Buffer<uint32_t>& b, int n) {
+  uint32_t v = 0;
+  mem::to_host(&v, b.data() + n, sizeof v, b.backend());
+  return v;
 }
 }  // namespace
 
@@ -32,11 +49,17 @@ double SurfaceMesh::volume() const {
   return v;
 }
 
+float default_surface_iso(SurfaceMode mode) {
+  return mode == SurfaceMode::Anisotropic ? 0.5f : 0.5f;
+}
+
+// ---- Colour fields (per node: gather of the particles within the support) ----
+
 void surface_colour_nodes(const Exec& ex, GridView g, const float* rho, float mass, SphKernel K,
-                          Vec3 lo, float cube, int nx, int ny, int nodes, float* f) {
-  parallel_for(ex, "surface_colour_field", nodes, [=] FERRO_HD(int t) {
-    const int i = t % nx, j = (t / nx) % ny, k = t / (nx * ny);
-    const Vec3 p{lo.x + i * cube, lo.y + j * cube, lo.z + k * cube};
+                          NodeGrid ng, float* f) {
+  parallel_for(ex, "surface_colour_field", ng.nodes(), [=] FERRO_HD(int t) {
+    const int i = t % ng.nx, j = (t / ng.nx) % ng.ny, k = t / (ng.nx * ng.ny);
+    const Vec3 p = ng.pos(i, j, k);
     float c = 0.0f;
     for_each_neighbor(g, p, K.H * K.H,
                       [&](int jj, Vec3, float r2) { c += mass / ldg(rho + jj) * K.W(sqrtf(r2)); });
@@ -44,113 +67,222 @@ void surface_colour_nodes(const Exec& ex, GridView g, const float* rho, float ma
   });
 }
 
+// Per particle (sorted order of g): the smoothed centre xbar = x + lambda (x^w - x) (x^w the
+// weighted mean of the neighbours within r_a), G as its diagonal and off-diagonal (xy, xz,
+// yz), and the weight (m / rho) det(G).
+void surface_anisotropy(const Exec& ex, GridView g, const Vec3* x, const float* rho, int n,
+                        float mass, AnisotropyParams P, Vec3* xbar, Vec3* gdiag, Vec3* goff,
+                        float* w) {
+  GridView wide = g;  // cells of H / reach: twice the reach covers r_a = 2H
+  wide.g.reach *= 2;
+  const float ra2 = P.radius * P.radius, inv_ra = 1.0f / P.radius;
+  parallel_for(ex, "surface_anisotropy", n, [=] FERRO_HD(int i) {
+    const Vec3 xi = x[i];
+    CovarianceSum s;
+    for_each_neighbor(wide, xi, ra2, [&](int j, Vec3 d, float r2) {
+      s.add(-1.0f * d, aniso_weight(r2, inv_ra), j == i);
+    });
+    Vec3 mean;
+    Sym3 C, G;
+    s.finish(mean, C);
+    const float det = anisotropy_matrix(C, s.count, P, G);
+    xbar[i] = xi + P.lambda * mean;
+    gdiag[i] = Vec3{G.xx, G.yy, G.zz};
+    goff[i] = Vec3{G.xy, G.xz, G.yz};
+    w[i] = mass / rho[i] * det;
+  });
+}
+
+// Per node: sum_j w_j W(|G_j (p - xbar_j)|) over the particles of gs (sorted smoothed centres).
+void surface_aniso_nodes(const Exec& ex, GridView gs, const Vec3* gdiag, const Vec3* goff,
+                         const float* w, SphKernel K, NodeGrid ng, float* f) {
+  parallel_for(ex, "surface_aniso_field", ng.nodes(), [=] FERRO_HD(int t) {
+    const int i = t % ng.nx, j = (t / ng.nx) % ng.ny, k = t / (ng.nx * ng.ny);
+    const Vec3 p = ng.pos(i, j, k);
+    float c = 0.0f;
+    for_each_neighbor(gs, p, K.H * K.H, [&](int jj, Vec3 d, float) {
+      const Vec3 a = ldg(gdiag + jj), o = ldg(goff + jj);
+      const Sym3 G{a.x, a.y, a.z, o.x, o.y, o.z};
+      c += ldg(w + jj) * K.W(norm(sym_mul(G, d)));
+    });
+    f[t] = c;
+  });
+}
+
+namespace {
+void fill_colour_field(const Exec& ex, const GridView& g, const float* rho, float mass,
+                       const SphKernel& K, const NodeGrid& ng, Buffer<float>& f) {
+  f.reset(ex.backend, ng.nodes());
+  surface_colour_nodes(ex, g, rho, mass, K, ng, f.data());
+}
+
+void fill_aniso_field(const Exec& ex, const GridView& g, const Vec3* x, const float* rho, int n,
+                      float mass, const SphKernel& K, float smoothing, const NodeGrid& ng,
+                      Buffer<float>& f) {
+  const Backend b = ex.backend;
+  f.reset(b, ng.nodes());
+  if (n <= 0) {
+    f.zero();
+    return;
+  }
+  Buffer<Vec3> xbar(b, n), gd(b, n), go(b, n), xs(b, n), gds(b, n), gos(b, n);
+  Buffer<float> w(b, n), ws(b, n);
+  surface_anisotropy(ex, g, x, rho, n, mass, AnisotropyParams::make(K.H, smoothing), xbar.data(),
+                     gd.data(), go.data(), w.data());
+  // The smoothed centres sorted into a grid of cells H over the node grid (they stay inside
+  // the particles' bounds: each is a convex combination of particle positions).
+  SortedGrid sg;
+  const Vec3 hi = ng.pos(ng.nx - 1, ng.ny - 1, ng.nz - 1);
+  sg.params = make_grid(ng.lo, hi, K.H, 1);
+  sort_by_cell(ex, sg, xbar.data(), n);
+  gather(ex, sg.perm.data(), xbar.data(), xs.data(), n);
+  gather(ex, sg.perm.data(), gd.data(), gds.data(), n);
+  gather(ex, sg.perm.data(), go.data(), gos.data(), n);
+  gather(ex, sg.perm.data(), w.data(), ws.data(), n);
+  surface_aniso_nodes(ex, sg.view(xs.data()), gds.data(), gos.data(), ws.data(), K, ng, f.data());
+}
+}  // namespace
+
 std::vector<float> colour_field(const Exec& ex, const GridView& g, const float* rho, float mass,
                                 const SphKernel& K, Vec3 lo, float cube, const int dims[3]) {
-  const int nodes = dims[0] * dims[1] * dims[2];
-  Buffer<float> f(ex.backend, nodes);
-  surface_colour_nodes(ex, g, rho, mass, K, lo, cube, dims[0], dims[1], nodes, f.data());
+  Buffer<float> f;
+  fill_colour_field(ex, g, rho, mass, K, node_grid(lo, cube, dims), f);
   return f.to_host();
+}
+
+std::vector<float> anisotropic_colour_field(const Exec& ex, const GridView& g, const Vec3* x,
+                                            const float* rho, int n, float mass, const SphKernel& K,
+                                            float smoothing, Vec3 lo, float cube,
+                                            const int dims[3]) {
+  Buffer<float> f;
+  fill_aniso_field(ex, g, x, rho, n, mass, K, smoothing, node_grid(lo, cube, dims), f);
+  return f.to_host();
+}
+
+// ---- Extraction ----
+
+// Per node: its crossing edges (emask) and vertex count; as a cell (lower node), its corner
+// mask (cmask) and triangle count.
+void surface_classify(const Exec& ex, NodeGrid ng, const float* f, float iso, uint8_t* emask,
+                      uint8_t* cmask, uint32_t* vcount, uint32_t* tcount) {
+  parallel_for(ex, "surface_classify", ng.nodes(), [=] FERRO_HD(int t) {
+    const int i = t % ng.nx, j = (t / ng.nx) % ng.ny, k = t / (ng.nx * ng.ny);
+    const uint32_t e = mt_edge_mask(ng, f, i, j, k, iso);
+    emask[t] = uint8_t(e);
+    vcount[t] = uint32_t(popcount8(e));
+    uint32_t m = 0;
+    if (i + 1 < ng.nx && j + 1 < ng.ny && k + 1 < ng.nz) m = mt_corner_mask(ng, f, i, j, k, iso);
+    cmask[t] = uint8_t(m);
+    tcount[t] = uint32_t(mt_cell_triangles(m));
+  });
+}
+
+void surface_vertices(const Exec& ex, NodeGrid ng, const float* f, float iso, float offset,
+                      const uint8_t* emask, const uint32_t* voff, Vec3* vx, Vec3* vn) {
+  parallel_for(ex, "surface_vertices", ng.nodes(), [=] FERRO_HD(int t) {
+    const uint32_t e = emask[t];
+    if (e == 0) return;
+    const int i = t % ng.nx, j = (t / ng.nx) % ng.ny, k = t / (ng.nx * ng.ny);
+    uint32_t v = voff[t];
+    for (int d = 1; d < 8; ++d) {
+      if (!((e >> (d - 1)) & 1u)) continue;
+      Vec3 p, nrm;
+      mt_vertex(ng, f, i, j, k, d, iso, p, nrm);
+      vx[v] = p + offset * nrm;
+      vn[v] = nrm;
+      ++v;
+    }
+  });
+}
+
+void surface_triangles(const Exec& ex, NodeGrid ng, const uint8_t* emask, const uint8_t* cmask,
+                       const uint32_t* voff, const uint32_t* toff, int32_t* tri) {
+  parallel_for(ex, "surface_triangles", ng.nodes(), [=] FERRO_HD(int t) {
+    const uint32_t m = cmask[t];
+    if (m == 0 || m == 255) return;
+    const int i = t % ng.nx, j = (t / ng.nx) % ng.ny, k = t / (ng.nx * ng.ny);
+    mt_emit_cell(ng, voff, emask, i, j, k, m, tri + 3 * size_t(toff[t]));
+  });
+}
+
+SurfaceMesh extract_isosurface(const Exec& ex, const float* f, Vec3 lo, float cube,
+                               const int dims[3], float iso, float offset) {
+  const NodeGrid ng = node_grid(lo, cube, dims);
+  const int nodes = ng.nodes();
+  SurfaceMesh m;
+  if (nodes <= 0) return m;
+  const Backend b = ex.backend;
+  Buffer<uint8_t> emask(b, nodes), cmask(b, nodes);
+  Buffer<uint32_t> vcount(b, nodes), tcount(b, nodes), voff(b, nodes + 1), toff(b, nodes + 1);
+  surface_classify(ex, ng, f, iso, emask.data(), cmask.data(), vcount.data(), tcount.data());
+  exclusive_scan(ex, vcount.data(), voff.data(), nodes);
+  exclusive_scan(ex, tcount.data(), toff.data(), nodes);
+  const uint32_t nv = last_of(voff, nodes), nt = last_of(toff, nodes);
+  Buffer<Vec3> vx(b, nv), vn(b, nv);
+  Buffer<int32_t> tri(b, size_t(nt) * 3);
+  surface_vertices(ex, ng, f, iso, offset, emask.data(), voff.data(), vx.data(), vn.data());
+  surface_triangles(ex, ng, emask.data(), cmask.data(), voff.data(), toff.data(), tri.data());
+  m.vertex.resize(nv);
+  m.normal.resize(nv);
+  m.tri.resize(size_t(nt) * 3);
+  if (nv) {
+    mem::to_host(m.vertex.data(), vx.data(), sizeof(Vec3) * nv, b);
+    mem::to_host(m.normal.data(), vn.data(), sizeof(Vec3) * nv, b);
+  }
+  if (nt) mem::to_host(m.tri.data(), tri.data(), sizeof(int32_t) * 3 * size_t(nt), b);
+  return m;
 }
 
 SurfaceMesh extract_isosurface(const std::vector<float>& f, Vec3 lo, float cube, const int dims[3],
                                float iso) {
-  static const int corner[8][3] = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0},
-                                   {0, 0, 1}, {1, 0, 1}, {1, 1, 1}, {0, 1, 1}};
-  static const int tets[6][4] = {{0, 5, 1, 6}, {0, 1, 2, 6}, {0, 2, 3, 6},
-                                 {0, 3, 7, 6}, {0, 7, 4, 6}, {0, 4, 5, 6}};
-  const int nx = dims[0], ny = dims[1], nz = dims[2];
-  const auto node = [&](int i, int j, int k) { return (int64_t(k) * ny + j) * nx + i; };
-  const auto pos = [&](int64_t id) {
-    const int i = int(id % nx), j = int((id / nx) % ny), k = int(id / (int64_t(nx) * ny));
-    return Vec3{lo.x + i * cube, lo.y + j * cube, lo.z + k * cube};
-  };
-  SurfaceMesh m;
-  std::unordered_map<uint64_t, int32_t> on_edge;  // node pair -> vertex
-  const uint64_t N = uint64_t(nx) * ny * nz;
-  const auto vertex = [&](int64_t a, int64_t b) {
-    if (a > b) std::swap(a, b);
-    const uint64_t key = uint64_t(a) * N + uint64_t(b);
-    auto it = on_edge.find(key);
-    if (it != on_edge.end()) return it->second;
-    const float fa = f[a], fb = f[b];
-    const float t = std::clamp((iso - fa) / (fb - fa), 0.0f, 1.0f);
-    const Vec3 pa = pos(a), pb = pos(b);
-    m.vertex.push_back(pa + t * (pb - pa));
-    const int32_t v = int32_t(m.vertex.size() - 1);
-    on_edge.emplace(key, v);
-    return v;
-  };
-  for (int k = 0; k + 1 < nz; ++k)
-    for (int j = 0; j + 1 < ny; ++j)
-      for (int i = 0; i + 1 < nx; ++i) {
-        int64_t id[8];
-        int inside = 0;
-        for (int c = 0; c < 8; ++c) {
-          id[c] = node(i + corner[c][0], j + corner[c][1], k + corner[c][2]);
-          inside += f[id[c]] > iso;
-        }
-        if (inside == 0 || inside == 8) continue;
-        for (const auto& tet : tets) {
-          int64_t in[4], out[4];
-          int ni = 0, no = 0;
-          for (int c : tet) (f[id[c]] > iso ? in[ni++] : out[no++]) = id[c];
-          if (ni == 0 || ni == 4) continue;
-          Vec3 cin{0, 0, 0}, cout{0, 0, 0};  // centroids: the normal points from in to out
-          for (int q = 0; q < ni; ++q) cin += (1.0f / ni) * pos(in[q]);
-          for (int q = 0; q < no; ++q) cout += (1.0f / no) * pos(out[q]);
-          const auto emit = [&](int32_t a, int32_t b, int32_t c) {
-            const Vec3 n = cross3(m.vertex[b] - m.vertex[a], m.vertex[c] - m.vertex[a]);
-            if (dot(n, cout - cin) < 0) std::swap(b, c);
-            m.tri.insert(m.tri.end(), {a, b, c});
-          };
-          if (ni == 1 || ni == 3) {
-            const int64_t lone = ni == 1 ? in[0] : out[0];
-            const int64_t* rest = ni == 1 ? out : in;
-            emit(vertex(lone, rest[0]), vertex(lone, rest[1]), vertex(lone, rest[2]));
-          } else {  // two in, two out: a quad
-            const int32_t a = vertex(in[0], out[0]), b = vertex(in[0], out[1]);
-            const int32_t c = vertex(in[1], out[1]), d = vertex(in[1], out[0]);
-            emit(a, b, c);
-            emit(a, c, d);
-          }
-        }
-      }
-  // Area-weighted vertex normals.
-  m.normal.assign(m.vertex.size(), Vec3{0, 0, 0});
-  for (size_t t = 0; t < m.triangles(); ++t) {
-    const int32_t a = m.tri[3 * t], b = m.tri[3 * t + 1], c = m.tri[3 * t + 2];
-    const Vec3 n = cross3(m.vertex[b] - m.vertex[a], m.vertex[c] - m.vertex[a]);
-    m.normal[a] += n;
-    m.normal[b] += n;
-    m.normal[c] += n;
+  return extract_isosurface(Exec{Backend::Cpu}, f.data(), lo, cube, dims, iso);
+}
+
+// ---- Both steps ----
+
+// Bounds of n positions on the backend: six max-reductions (min as max of the negative).
+void surface_bounds_prepare(const Exec& ex, const Vec3* x, int n, float* s) {
+  parallel_for(ex, "surface_bounds", n, [=] FERRO_HD(int i) {
+    const Vec3 p = x[i];
+    s[i] = p.x;
+    s[n + i] = p.y;
+    s[2 * n + i] = p.z;
+    s[3 * n + i] = -p.x;
+    s[4 * n + i] = -p.y;
+    s[5 * n + i] = -p.z;
+  });
+}
+
+SurfaceMesh reconstruct_surface(const Exec& ex, const GridView& g, const Vec3* x, const float* rho,
+                                int n, float mass, const SphKernel& K, const SurfaceOptions& o) {
+  if (n <= 0) return {};
+  Buffer<float> s(ex.backend, size_t(6) * n);
+  surface_bounds_prepare(ex, x, n, s.data());
+  float r[6];
+  for (int c = 0; c < 6; ++c) r[c] = reduce_max(ex, s.data() + size_t(c) * n, n);
+  const float pad = K.H + o.cube;  // the field is zero on the border: a closed surface
+  const Vec3 lo{-r[3] - pad, -r[4] - pad, -r[5] - pad}, hi{r[0] + pad, r[1] + pad, r[2] + pad};
+  const int dims[3] = {int(std::ceil((hi.x - lo.x) / o.cube)) + 1,
+                       int(std::ceil((hi.y - lo.y) / o.cube)) + 1,
+                       int(std::ceil((hi.z - lo.z) / o.cube)) + 1};
+  const NodeGrid ng = node_grid(lo, o.cube, dims);
+  Buffer<float> f;
+  float offset = 0;
+  if (o.mode == SurfaceMode::Anisotropic) {
+    fill_aniso_field(ex, g, x, rho, n, mass, K, o.smoothing, ng, f);
+    offset = AnisotropyParams::make(K.H, o.smoothing).surface_shift();
+  } else {
+    fill_colour_field(ex, g, rho, mass, K, ng, f);
   }
-  for (Vec3& n : m.normal) {
-    const float l = norm(n);
-    n = l > 0 ? (1.0f / l) * n : Vec3{0, 0, 1};
-  }
-  return m;
+  return extract_isosurface(ex, f.data(), lo, o.cube, dims, o.iso, offset);
 }
 
 SurfaceMesh reconstruct_surface(const Exec& ex, const GridView& g, const Vec3* x, const float* rho,
                                 int n, float mass, const SphKernel& K, float cube, float iso) {
-  if (n <= 0) return {};
-  const std::vector<Vec3> hx = [&] {
-    std::vector<Vec3> v(n);
-    mem::to_host(v.data(), x, sizeof(Vec3) * n, ex.backend);
-    return v;
-  }();
-  Vec3 lo = hx[0], hi = hx[0];
-  for (const Vec3& p : hx) {
-    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
-  }
-  const float pad = K.H + cube;  // the field is zero on the border: a closed surface
-  lo = lo - Vec3{pad, pad, pad};
-  hi = hi + Vec3{pad, pad, pad};
-  const int dims[3] = {int(std::ceil((hi.x - lo.x) / cube)) + 1,
-                       int(std::ceil((hi.y - lo.y) / cube)) + 1,
-                       int(std::ceil((hi.z - lo.z) / cube)) + 1};
-  return extract_isosurface(colour_field(ex, g, rho, mass, K, lo, cube, dims), lo, cube, dims, iso);
+  SurfaceOptions o;
+  o.cube = cube;
+  o.iso = iso;
+  return reconstruct_surface(ex, g, x, rho, n, mass, K, o);
 }
 
 PointCloud surface_cloud(const SurfaceMesh& m) {

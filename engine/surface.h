@@ -1,6 +1,11 @@
-// Free-surface reconstruction for output (DIR/surface.pvd): the SPH colour field
-// c(x) = sum_j (m / rho_j) W(|x - x_j|) on a regular grid, and its iso-surface c = iso.
-// The isotropic mode of issue 5 (Yu & Turk's anisotropic kernels come next).
+// Free-surface reconstruction for output (DIR/surface.pvd): a colour field on a regular grid of
+// nodes and its iso-surface, both on the backend (CPU or CUDA, one source).
+//  - isotropic: c(x) = sum_j (m / rho_j) W(|x - x_j|), the run's SPH kernel;
+//  - anisotropic (Yu & Turk 2010): c(x) = sum_j (m / rho_j) det(G_j) W(|G_j (x - xbar_j)|) with
+//    Laplacian-smoothed centres xbar_j and ellipsoids G_j from the neighbourhood's covariance
+//    (kernels/anisotropy.h).
+// The iso-surface: marching tetrahedra (kernels/surface_mt.h), closed and manifold, vertices
+// one per crossing grid edge, the same mesh in the same order on both backends.
 #pragma once
 #include <cstdint>
 #include <vector>
@@ -20,18 +25,48 @@ struct SurfaceMesh {
   double volume() const;  // m^3, by the divergence theorem (closed mesh)
 };
 
+enum class SurfaceMode { Isotropic, Anisotropic };
+
+// The default level of each mode's colour field. Anisotropic: calibrated so that a jittered
+// (disordered) slab keeps its volume (docs/physics.md, Surface; tests/test_surface.cpp).
+float default_surface_iso(SurfaceMode mode);
+
+struct SurfaceOptions {
+  SurfaceMode mode = SurfaceMode::Isotropic;
+  float cube = 0;          // grid node spacing, m
+  float iso = 0.5f;        // level of the colour field
+  float smoothing = 0.9f;  // anisotropic: Laplacian smoothing lambda of the kernel centres
+};
+
 // The colour field of the sorted particles of g (densities rho, mass m) on the grid of
-// nodes lo + (i, j, k) cube, dims[0] x dims[1] x dims[2] (x fastest), on the backend.
+// nodes lo + (i, j, k) cube, dims[0] x dims[1] x dims[2] (x fastest), on the backend; copied
+// to the host.
 std::vector<float> colour_field(const Exec& ex, const GridView& g, const float* rho, float mass,
                                 const SphKernel& K, Vec3 lo, float cube, const int dims[3]);
+// The anisotropic colour field of the n sorted particles x of g, on the same kind of grid.
+std::vector<float> anisotropic_colour_field(const Exec& ex, const GridView& g, const Vec3* x,
+                                            const float* rho, int n, float mass, const SphKernel& K,
+                                            float smoothing, Vec3 lo, float cube,
+                                            const int dims[3]);
 
-// Iso-surface of a node field by marching tetrahedra: each cube is cut into six tetrahedra
-// around its main diagonal, so neighbouring cubes split their shared faces the same way and
-// the mesh is closed and manifold wherever the field is below iso on the grid's border.
+// Iso-surface of a node field (inside: f > iso) by marching tetrahedra: each cube is cut into
+// six tetrahedra around its main diagonal, so neighbouring cubes split their shared faces the
+// same way and the mesh is closed and manifold wherever the field is below iso on the grid's
+// border. Normals: minus the field's gradient (central differences), interpolated.
+// This one runs on the CPU backend from a host field.
 SurfaceMesh extract_isosurface(const std::vector<float>& f, Vec3 lo, float cube, const int dims[3],
                                float iso);
+// The same on a backend, from a field in that backend's memory (f_dev); only the mesh comes
+// back to the host. offset (m) moves every vertex along its outward normal (the anisotropic
+// mode's compensation of its centre smoothing).
+SurfaceMesh extract_isosurface(const Exec& ex, const float* f_dev, Vec3 lo, float cube,
+                               const int dims[3], float iso, float offset = 0);
 
-// Both steps: a grid of cube-sized cells over the particles' bounds grown by the support.
+// Field and extraction: a grid of cube-sized cells over the particles' bounds grown by the
+// support plus one cube, on the backend.
+SurfaceMesh reconstruct_surface(const Exec& ex, const GridView& g, const Vec3* x, const float* rho,
+                                int n, float mass, const SphKernel& K, const SurfaceOptions& o);
+// Isotropic mode.
 SurfaceMesh reconstruct_surface(const Exec& ex, const GridView& g, const Vec3* x, const float* rho,
                                 int n, float mass, const SphKernel& K, float cube, float iso);
 
