@@ -1,5 +1,5 @@
 set(FERRO_ENGINE_SOURCES neighbor_search.cpp sph_wcsph.cpp simulation.cpp scene.cpp run.cpp
-  bench.cpp magnets.cpp magnetics.cpp magnetics_stages.cpp fieldlines.cpp bench_magnetics.cpp
+  bench.cpp bench_surface.cpp magnets.cpp magnetics.cpp magnetics_stages.cpp fieldlines.cpp bench_magnetics.cpp
   checkpoint.cpp surface.cpp)
 add_library(ferro_engine STATIC ${FERRO_ENGINE_SOURCES})
 ferro_device_sources(neighbor_search.cpp sph_wcsph.cpp magnetics.cpp magnetics_stages.cpp

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "kernels/exec.h"
+#include "kernels/vec.h"
 
 namespace ferro {
 
@@ -15,11 +16,15 @@ struct BenchOptions {
   int warmup = 10;
   std::string kernel = "cubic";
   bool magnetics = false;  // time the all-pairs sweeps and a solve instead of the dam break
+  bool surface = false;    // time the surface reconstruction instead (engine/bench_surface.cpp)
 };
 
 int run_bench(const BenchOptions& o);
 // The backends a bench runs on: the named one, or the CPU and (when present) CUDA.
 std::vector<Backend> bench_backends(const std::string& name);
 int run_bench_magnetics(const BenchOptions& o);
+int run_bench_surface(const BenchOptions& o);
+// The particle set of the surface bench (jittered block, spacing s, about `particles`).
+std::vector<Vec3> surface_bench_particles(long particles, float s);
 
 }  // namespace ferro

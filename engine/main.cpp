@@ -56,6 +56,9 @@ int main(int argc, char** argv) {
   bench->add_option("--kernel", bo.kernel, "cubic or wendland");
   bench->add_flag("--magnetics", bo.magnetics,
                   "time the all-pairs dipole sweeps and a magnetization solve instead");
+  bench->add_flag("--surface", bo.surface,
+                  "time the surface reconstruction (isotropic, anisotropic) of a jittered block "
+                  "instead; --steps is the number of timed frames");
 
   try {
     app.parse(argc, argv);
@@ -84,7 +87,9 @@ int main(int argc, char** argv) {
       }
       return run_case(load(case_path, sets), ro);
     }
-    if (*bench) return bo.magnetics ? run_bench_magnetics(bo) : run_bench(bo);
+    if (*bench)
+      return bo.surface ? run_bench_surface(bo)
+                        : (bo.magnetics ? run_bench_magnetics(bo) : run_bench(bo));
   } catch (const CaseError& e) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;

@@ -109,11 +109,80 @@ void surface_aniso_nodes(const Exec& ex, GridView gs, const Vec3* gdiag, const V
   });
 }
 
+// CPU path: each particle adds its kernel to the nodes within its support (5x fewer
+// distance tests than the per-node gather, which visits 27 cells of candidates per node;
+// measured in docs/benchmarks.md). Slabs of 2H in z (whole cell layers of the sorted grid)
+// are done in two phases, even then odd: slabs of one phase touch disjoint nodes, and every
+// node receives its terms in a fixed order, so the sum is the same for any thread count.
+// G = nullptr: isotropic, w_j = m / rho_j; else w_j is the particle's weight and G_j its
+// ellipsoid (diagonal gdiag, off-diagonal goff).
+// One particle's kernel added to the nodes within H: rows of nodes clipped to the sphere.
+template <bool kAniso>
+FERRO_HD inline void splat_particle(const NodeGrid& ng, const SphKernel& K, Vec3 xp, float wp,
+                                    const Sym3& G, float* f) {
+  const float ic = 1.0f / ng.cube, H2 = K.H * K.H;
+  const int j0 = clampi(int(ceilf((xp.y - K.H - ng.lo.y) * ic)), 0, ng.ny - 1);
+  const int j1 = clampi(int(floorf((xp.y + K.H - ng.lo.y) * ic)), 0, ng.ny - 1);
+  const int l0 = clampi(int(ceilf((xp.z - K.H - ng.lo.z) * ic)), 0, ng.nz - 1);
+  const int l1 = clampi(int(floorf((xp.z + K.H - ng.lo.z) * ic)), 0, ng.nz - 1);
+  for (int l = l0; l <= l1; ++l) {
+    const float dz = ng.lo.z + l * ng.cube - xp.z;
+    for (int j = j0; j <= j1; ++j) {
+      const float dy = ng.lo.y + j * ng.cube - xp.y, q2 = H2 - dy * dy - dz * dz;
+      if (q2 <= 0) continue;
+      const float hw = sqrtf(q2);
+      const int i0 = clampi(int(ceilf((xp.x - hw - ng.lo.x) * ic)), 0, ng.nx - 1);
+      const int i1 = clampi(int(floorf((xp.x + hw - ng.lo.x) * ic)), 0, ng.nx - 1);
+      float* row = f + ng.id(0, j, l);
+      for (int i = i0; i <= i1; ++i) {
+        const Vec3 d{ng.lo.x + i * ng.cube - xp.x, dy, dz};
+        if (kAniso)
+          row[i] += wp * K.W(norm(sym_mul(G, d)));
+        else
+          row[i] += wp * K.W(norm(d));
+      }
+    }
+  }
+}
+
+// CPU path: each particle adds its kernel to the nodes within its support (about 270 node
+// visits per particle instead of the per-node gather's 27 cells of candidates per node;
+// measured in docs/benchmarks.md). Slabs of 2H in z (whole cell layers of the sorted grid)
+// are done in two phases, even then odd: slabs of one phase touch disjoint nodes, and every
+// node receives its terms in a fixed order, so the sum is the same for any thread count.
+// gdiag = nullptr: isotropic, w_j = m / rho_j; else w_j is the particle's weight and G_j its
+// ellipsoid (diagonal gdiag, off-diagonal goff).
+void surface_splat_nodes(const Exec& ex, GridView g, const float* rho, float mass, const float* w,
+                         const Vec3* gdiag, const Vec3* goff, SphKernel K, NodeGrid ng, float* f) {
+  const int layers = 2 * g.g.reach, plane = g.g.nx * g.g.ny;
+  const int slabs = (g.g.nz + layers - 1) / layers;
+  for (int phase = 0; phase < 2; ++phase) {
+    parallel_for(ex, "surface_splat", (slabs + 1 - phase) / 2, [=] FERRO_HD(int q) {
+      const int k0 = (2 * q + phase) * layers;
+      const int k1 = k0 + layers < g.g.nz ? k0 + layers : g.g.nz;
+      const uint32_t b = g.cell_start[k0 * plane], e = g.cell_start[k1 * plane];
+      for (uint32_t p = b; p < e; ++p) {
+        if (gdiag) {
+          const Sym3 G{gdiag[p].x, gdiag[p].y, gdiag[p].z, goff[p].x, goff[p].y, goff[p].z};
+          splat_particle<true>(ng, K, g.x[p], w[p], G, f);
+        } else {
+          splat_particle<false>(ng, K, g.x[p], mass / rho[p], Sym3{}, f);
+        }
+      }
+    });
+  }
+}
+
 namespace {
 void fill_colour_field(const Exec& ex, const GridView& g, const float* rho, float mass,
                        const SphKernel& K, const NodeGrid& ng, Buffer<float>& f) {
   f.reset(ex.backend, ng.nodes());
-  surface_colour_nodes(ex, g, rho, mass, K, ng, f.data());
+  if (ex.cuda()) {
+    surface_colour_nodes(ex, g, rho, mass, K, ng, f.data());
+  } else {
+    f.zero();
+    surface_splat_nodes(ex, g, rho, mass, nullptr, nullptr, nullptr, K, ng, f.data());
+  }
 }
 
 void fill_aniso_field(const Exec& ex, const GridView& g, const Vec3* x, const float* rho, int n,
@@ -139,7 +208,13 @@ void fill_aniso_field(const Exec& ex, const GridView& g, const Vec3* x, const fl
   gather(ex, sg.perm.data(), gd.data(), gds.data(), n);
   gather(ex, sg.perm.data(), go.data(), gos.data(), n);
   gather(ex, sg.perm.data(), w.data(), ws.data(), n);
-  surface_aniso_nodes(ex, sg.view(xs.data()), gds.data(), gos.data(), ws.data(), K, ng, f.data());
+  if (ex.cuda()) {
+    surface_aniso_nodes(ex, sg.view(xs.data()), gds.data(), gos.data(), ws.data(), K, ng, f.data());
+  } else {
+    f.zero();
+    surface_splat_nodes(ex, sg.view(xs.data()), nullptr, 0.0f, ws.data(), gds.data(), gos.data(), K,
+                        ng, f.data());
+  }
 }
 }  // namespace
 

@@ -28,6 +28,7 @@ namespace ferro {
 
 namespace {
 std::atomic<size_t> g_bytes[2];
+std::atomic<size_t> g_peak[2];
 
 #if defined(FERRO_HAVE_CUDA)
 void cuda_check(cudaError_t e, const char* what) {
@@ -174,7 +175,10 @@ void* alloc(Backend b, size_t bytes) {
     p = std::aligned_alloc(64, (bytes + 63) / 64 * 64);
     if (!p) throw std::bad_alloc();
   }
-  g_bytes[static_cast<int>(b)] += bytes;
+  const size_t now = g_bytes[static_cast<int>(b)] += bytes;
+  size_t peak = g_peak[static_cast<int>(b)];
+  while (now > peak && !g_peak[static_cast<int>(b)].compare_exchange_weak(peak, now)) {
+  }
   return p;
 }
 
@@ -234,6 +238,10 @@ void zero(void* p, size_t bytes, Backend space) {
 }
 
 size_t bytes_in_use(Backend b) { return g_bytes[static_cast<int>(b)]; }
+size_t peak_bytes(Backend b) { return g_peak[static_cast<int>(b)]; }
+void reset_peak_bytes(Backend b) {
+  g_peak[static_cast<int>(b)] = g_bytes[static_cast<int>(b)].load();
+}
 }  // namespace mem
 
 namespace {

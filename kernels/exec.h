@@ -79,6 +79,9 @@ void copy(void* dst, const void* src, size_t bytes, Backend space);
 void zero(void* p, size_t bytes, Backend space);
 // Bytes currently allocated through mem::alloc in a space (for bytes-per-particle reports).
 size_t bytes_in_use(Backend b);
+// The most bytes allocated at once since the last reset_peak_bytes (or the start).
+size_t peak_bytes(Backend b);
+void reset_peak_bytes(Backend b);
 }  // namespace mem
 
 }  // namespace ferro
