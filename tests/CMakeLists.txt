@@ -22,6 +22,16 @@ ferro_test_exe(ferro_gpu_tests "gpu" gpu_*.cpp)
 ferro_test_exe(ferro_slow_tests "slow" slow_*.cpp)
 ferro_test_exe(ferro_stability_tests "stability" stability_*.cpp)
 
+# Our iso-extraction against VTK's vtkFlyingEdges3D on the same grid (needs VTK's FiltersCore).
+if(FERRO_VTK)
+  find_package(VTK COMPONENTS CommonCore CommonDataModel FiltersCore QUIET)
+  if(VTK_FOUND AND TARGET VTK::FiltersCore)
+    ferro_test_exe(ferro_vtk_surface_tests "unit" vtk_surface.cpp)
+    target_link_libraries(ferro_vtk_surface_tests PRIVATE VTK::CommonCore VTK::CommonDataModel
+      VTK::FiltersCore)
+  endif()
+endif()
+
 # Script-driven tests (CLI behaviour, ParaView loading) are added by tests/cli/CMakeLists.txt.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
   add_subdirectory(cli)
