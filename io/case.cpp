@@ -67,7 +67,10 @@ const Spec& schema() {
             {"checkpoint_keep", Kind::Value, {}}}},
           {"surface",
            Kind::Table,
-           {{"mode", Kind::Value, {}}, {"cube", Kind::Value, {}}, {"iso", Kind::Value, {}}}},
+           {{"mode", Kind::Value, {}},
+            {"cube", Kind::Value, {}},
+            {"iso", Kind::Value, {}},
+            {"smoothing", Kind::Value, {}}}},
           {"solver",
            Kind::Table,
            {{"on_instability", Kind::Value, {}},
@@ -1071,13 +1074,16 @@ Case Loader::build(const toml::table& root) {
   if (const toml::table* t = table(&root, "surface", "surface")) {
     c.surface.enabled = true;
     const toml::node* n = opt_string(t, "mode", "surface", c.surface.mode);
-    one_of(n, "surface.mode", c.surface.mode, {"isotropic"});
+    one_of(n, "surface.mode", c.surface.mode, {"isotropic", "anisotropic"});
     n = opt_number(t, "cube", "surface", c.surface.cube);
     FERRO_CHECK(c.surface.cube >= 0.1 && c.surface.cube <= 4, n, "surface.cube",
                 "must be in [0.1, 4] spacings (got " + fmt(c.surface.cube) + ")");
     n = opt_number(t, "iso", "surface", c.surface.iso);
     FERRO_CHECK(c.surface.iso > 0 && c.surface.iso < 1, n, "surface.iso",
                 "must be in (0, 1) (got " + fmt(c.surface.iso) + ")");
+    n = opt_number(t, "smoothing", "surface", c.surface.smoothing);
+    FERRO_CHECK(c.surface.smoothing >= 0 && c.surface.smoothing <= 1, n, "surface.smoothing",
+                "must be in [0, 1] (got " + fmt(c.surface.smoothing) + ")");
   }
 
   // [solver]

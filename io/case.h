@@ -121,9 +121,10 @@ struct Case {
   // Free-surface reconstruction for output (DIR/surface.pvd); present = on.
   struct Surface {
     bool enabled = false;
-    std::string mode = "isotropic";  // "isotropic" (colour field; anisotropic: issue 5)
+    std::string mode = "isotropic";  // "isotropic" or "anisotropic" (Yu & Turk 2010)
     double cube = 0.5;               // grid cell edge, in fluid spacings
     double iso = 0.5;                // level of the colour field sum (m/rho) W
+    double smoothing = 0.9;          // anisotropic: Laplacian smoothing lambda of the centres
   } surface;
 
   struct FieldLines {

@@ -460,6 +460,8 @@ const Bad kBadCases[] = {
     {"magnetics_unknown_solver.toml", 16, 10, "magnetics.solver",
      "must be one of \"none\", \"jacobi\", \"cg\", \"gauss-seidel\" (got \"sor\")"},
     {"fieldlines_without_magnet.toml", 11, 1, "fieldlines", "needs at least one [[magnet]]"},
+    {"surface_smoothing_out_of_range.toml", 13, 13, "surface.smoothing",
+     "must be in [0, 1] (got 1.5)"},
     {"fieldlines_bounds_min_ge_max.toml", 16, 22, "fieldlines.bounds[1]",
      "must be > fieldlines.bounds[0] on every axis (y: max 0 <= min 0)"},
     {"output_field_h_without_magnet.toml", 12, 23, "output.fields[1]",
