@@ -60,6 +60,34 @@ CheckpointData Simulation::checkpoint() const {
     d.f64["solve_residual"] = res;
     d.f64["solve_converged"] = conv;
   }
+  if (seeds_) {  // seeds and their count rule's state
+    const SeedHost h = seeds_to_host(*seeds_);
+    d.scalars["seed_n"] = h.n();
+    d.scalars["seed_next_id"] = seeds_->next_id;
+    d.scalars["seed_next_update"] = seeds_->next_update;
+    d.scalars["seed_placed"] = seeds_->placed;
+    d.f32["seed_x"] = flat(h.x);
+    d.f32["seed_v"] = flat(h.v);
+    d.f32["seed_H"] = flat(h.H);
+    d.f32["seed_normal"] = flat(h.normal);
+    d.f32["seed_anchor"] = flat(h.anchor);
+    d.f32["seed_w"] = h.w;
+    d.f32["seed_rate"] = h.rate;
+    d.f32["seed_Mrel"] = h.Mrel;
+    d.f32["seed_rho"] = h.rho;
+    d.i32["seed_id"] = h.id;
+    std::vector<double> t, n, tg, a, sp, rt;
+    for (const SeedState::Update& u : seeds_->history) {
+      t.push_back(u.t), n.push_back(u.seeds), tg.push_back(u.target), a.push_back(u.area);
+      sp.push_back(u.spawned), rt.push_back(u.retired);
+    }
+    d.f64["seed_upd_t"] = t;
+    d.f64["seed_upd_n"] = n;
+    d.f64["seed_upd_target"] = tg;
+    d.f64["seed_upd_area"] = a;
+    d.f64["seed_upd_spawned"] = sp;
+    d.f64["seed_upd_retired"] = rt;
+  }
   return d;
 }
 
@@ -103,6 +131,34 @@ void Simulation::restore(const CheckpointData& d) {
           {static_cast<long long>(st[k]), static_cast<int>(it[k]), res[k], conv[k] != 0});
     mag_->now = mag_->system.at(t_);
     move_bodies(t_);
+  }
+  if (seeds_) {
+    const size_t k = size_t(d.scalar("seed_n"));
+    SeedHost h;
+    h.x = unflat(need(d, "seed_x", 3 * k));
+    h.v = unflat(need(d, "seed_v", 3 * k));
+    h.H = unflat(need(d, "seed_H", 3 * k));
+    h.normal = unflat(need(d, "seed_normal", 3 * k));
+    h.anchor = unflat(need(d, "seed_anchor", 3 * k));
+    h.w = need(d, "seed_w", k);
+    h.rate = need(d, "seed_rate", k);
+    h.Mrel = need(d, "seed_Mrel", k);
+    h.rho = need(d, "seed_rho", k);
+    auto sid = d.i32.find("seed_id");
+    if (sid == d.i32.end() || sid->second.size() != k)
+      throw CheckpointError("checkpoint array 'seed_id' is missing or has the wrong size");
+    h.id = sid->second;
+    seeds_from_host(*seeds_, b, h);
+    seeds_->next_id = int(d.scalar("seed_next_id"));
+    seeds_->next_update = d.scalar("seed_next_update");
+    seeds_->placed = d.scalar("seed_placed") != 0;
+    seeds_->history.clear();
+    const auto& t = d.f64.at("seed_upd_t");
+    for (size_t q = 0; q < t.size(); ++q)
+      seeds_->history.push_back({t[q], int(d.f64.at("seed_upd_n")[q]),
+                                 d.f64.at("seed_upd_target")[q], d.f64.at("seed_upd_area")[q],
+                                 int(d.f64.at("seed_upd_spawned")[q]),
+                                 int(d.f64.at("seed_upd_retired")[q])});
   }
 }
 

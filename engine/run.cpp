@@ -16,6 +16,7 @@
 #include "engine/fieldlines.h"
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
+#include "engine/spikes.h"
 #include "git_rev.h"  // FERRO_GIT_REV, written at build time
 #include "io/checkpoint.h"
 #include "io/run_json.h"
@@ -124,6 +125,33 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     m.set("solve_iterations", its);
     m.set("solve_residual", res);
     j.set("magnetics", m);
+  }
+  if (const SeedState* S = sim.seeds()) {
+    Json k = Json::object();
+    k.set("method", c.spikes.method);
+    k.set("critical_magnetization_A_m", P.seed.Mc);
+    k.set("spacing_m", P.seed.spacing);
+    k.set("lj_sigma_m", P.seed.lj.sigma);
+    k.set("lj_epsilon_J", P.seed.lj.eps);
+    k.set("attraction_N_m", P.seed.k_spring);
+    k.set("beta_m2_A", P.spike_beta);
+    k.set("seeds_now", static_cast<long long>(S->n));
+    // One entry per count update: time, seeds (not retiring), target and supercritical area.
+    Json t = Json::array(), n = Json::array(), tg = Json::array(), a = Json::array();
+    int most = 0;
+    for (const SeedState::Update& u : S->history) {
+      t.push_back(u.t);
+      n.push_back(static_cast<long long>(u.seeds));
+      tg.push_back(u.target);
+      a.push_back(u.area);
+      most = std::max(most, u.seeds);
+    }
+    k.set("max_seeds_seen", static_cast<long long>(most));
+    k.set("update_t_s", t);
+    k.set("update_seeds", n);
+    k.set("update_target", tg);
+    k.set("update_area_m2", a);
+    j.set("spikes", k);
   }
   return j;
 }
@@ -235,6 +263,8 @@ class Session {
     open_extra_series(true);
     if (lines_) lines_->truncate(int(d.scalar_or("lines_frames", 0)));
     if (surface_) surface_->truncate(int(d.scalar_or("particles_frames", 0)));
+    if (seeds_) seeds_->truncate(int(d.scalar_or("particles_frames", 0)));
+    if (flat_) flat_->truncate(int(d.scalar_or("particles_frames", 0)));
     if (grid_) grid_->truncate(int(d.scalar_or("grid_frames", 0)));
     last_ = d;
     have_last_ = true;
@@ -357,6 +387,9 @@ class Session {
                                                 : PvdSeries(dir_.string(), base, fmt));
     };
     if (c_.surface.enabled) surface_ = open("surface", "vtp");
+    if (sim_->seeds()) seeds_ = open("seeds", "vtp");
+    if (sim_->seeds() && c_.surface.enabled && c_.spikes.undisplaced)
+      flat_ = open("surface_undisplaced", "vtp");
     if (!c_.fieldlines.enabled || !sim_->magnetics()) return;
     // Bounds from the magnets at t = 0, so a resumed or retried run traces the same box.
     tracer_ = std::make_unique<FieldLineTracer>(c_, sim_->magnetics()->system.at(0.0));
@@ -367,9 +400,17 @@ class Session {
 
   // The reconstructed free surface with every particle frame.
   void write_surface() {
+    if (seeds_) seeds_->add(sim_->time(), seed_cloud(*sim_));
     if (!surface_) return;
     const float cube = float(c_.surface.cube * c_.fluid.spacing);
-    surface_->add(sim_->time(), sim_->surface_cloud(cube, float(c_.surface.iso)));
+    if (!sim_->seeds()) {
+      surface_->add(sim_->time(), sim_->surface_cloud(cube, float(c_.surface.iso)));
+      return;
+    }
+    PointCloud flat;
+    surface_->add(sim_->time(), spiked_surface_cloud(*sim_, cube, float(c_.surface.iso),
+                                                     flat_ ? &flat : nullptr));
+    if (flat_) flat_->add(sim_->time(), flat);
   }
 
   // Field lines (and the sampled field grid) at their own rate, by default every frame.
@@ -459,7 +500,7 @@ class Session {
   RunOptions opt_;
   Backend backend_;
   std::unique_ptr<Simulation> sim_;
-  std::unique_ptr<PvdSeries> series_, lines_, grid_, surface_;
+  std::unique_ptr<PvdSeries> series_, lines_, grid_, surface_, seeds_, flat_;
   std::unique_ptr<FieldLineTracer> tracer_;
   std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
   int frame_ = 1;

@@ -63,20 +63,31 @@ double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x) 
   for (const MagnetSpec& m : c.magnets)
     for (double t : track_sample_times(m)) times.push_back(t);
   const size_t stride = std::max<size_t>(1, fluid_x.size() / 20000);
-  double hmax = 0;
+  const double chi = c.magnetics.susceptibility, mu0 = 4e-7 * 3.14159265358979;
+  // mu0 int_0^H M dh: linear chi H^2 / 2; Langevin Ms^2/(3 chi) ln(sinh(xi)/xi), xi = 3 chi H/Ms.
+  const auto pressure = [&](double h) {
+    if (c.magnetics.law != "langevin") return mu0 * chi * h * h / 2;
+    const double Ms = c.magnetics.saturation, xi = 3 * chi * h / Ms;
+    const double lnsh = xi < 1e-4 ? xi * xi / 6
+                        : xi > 20 ? xi - std::log(2 * xi)
+                                  : std::log(std::sinh(xi) / xi);
+    return mu0 * Ms * Ms / (3 * chi) * lnsh;
+  };
+  // The Kelvin force is the gradient of that pressure: what drives the fluid is its
+  // difference across the fluid at one instant (none in a uniform field), the largest along
+  // the magnets' paths.
+  double pmax = 0;
   for (double t : times) {
     const MagnetSet set = sys.at(t);
-    for (size_t i = 0; i < fluid_x.size(); i += stride)
-      hmax = std::max(hmax, double(norm(external_field(set, fluid_x[i]))));
+    double hmin = INFINITY, hmax = 0;
+    for (size_t i = 0; i < fluid_x.size(); i += stride) {
+      const double h = norm(external_field(set, fluid_x[i]));
+      hmin = std::min(hmin, h);
+      hmax = std::max(hmax, h);
+    }
+    if (hmax > 0) pmax = std::max(pmax, pressure(hmax) - pressure(hmin));
   }
-  const double chi = c.magnetics.susceptibility, mu0 = 4e-7 * 3.14159265358979;
-  if (c.magnetics.law != "langevin") return mu0 * chi * hmax * hmax / 2;
-  // int_0^H Ms L(3 chi h / Ms) dh = Ms^2/(3 chi) ln(sinh(xi)/xi), xi = 3 chi H / Ms.
-  const double Ms = c.magnetics.saturation, xi = 3 * chi * hmax / Ms;
-  const double lnsh = xi < 1e-4 ? xi * xi / 6
-                      : xi > 20 ? xi - std::log(2 * xi)
-                                : std::log(std::sinh(xi) / xi);
-  return mu0 * Ms * Ms / (3 * chi) * lnsh;
+  return pmax;
 }
 
 SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
@@ -172,6 +183,34 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
     for (const MagnetSpec& m : c.magnets)
       P.body_contact = P.body_contact || body_reaches_domain(m, c, 0.5 * s);
   }
+  if (c.spikes.enabled && P.magnetics) {
+    // Defaults in SI (docs/physics.md, "Spikes"): the hexagonal spacing a of the Rosensweig
+    // pattern sets the LJ sigma (minimum at sqrt2 sigma = a); epsilon makes the LJ force at
+    // d = sigma equal the seed's weight (F(sigma) = 8 eps / sigma); the central-line spring
+    // pulls with a tenth of the seed's weight one spacing off the line.
+    const double g = std::max(1e-6, double(norm(P.gravity)));
+    const Rosensweig ro =
+        rosensweig(c.magnetics.susceptibility, c.fluid.density, g, c.fluid.surface_tension);
+    P.spikes = true;
+    P.seed.alpha = float(c.spikes.alpha);
+    P.seed.Mc = float(ro.critical_magnetization);
+    P.seed.spacing = float(ro.spacing);
+    P.seed.lj.sigma = float(c.spikes.sigma > 0 ? c.spikes.sigma : ro.spacing / std::sqrt(2.0));
+    const double weight = c.spikes.alpha * P.mass * g;
+    P.seed.lj.eps = float(c.spikes.epsilon > 0 ? c.spikes.epsilon : weight * P.seed.lj.sigma / 8);
+    P.seed.lj.cutoff = 2.0f * 1.41421356f * P.seed.lj.sigma;
+    P.seed.k_spring =
+        float(c.spikes.attraction >= 0 ? c.spikes.attraction : 0.1 * weight / ro.spacing);
+    P.seed.ramp_time = float(c.spikes.ramp_time);
+    P.seed.area_factor = float(seed_area_factor(P.kernel, s, P.mass / P.rho0));
+    P.seed.fixed = c.spikes.method == "fixed";
+    P.seed.up = norm(P.gravity) > 0 ? (-1.0f / norm(P.gravity)) * P.gravity : Vec3{0, 0, 1};
+    P.spike_beta = float(c.spikes.beta);
+    P.spike_refine = float(c.spikes.refine);
+    P.seed_update_interval = float(c.spikes.update_interval);
+    P.seed_max = c.spikes.max_seeds;
+    P.seed_count = c.spikes.count;
+  }
   return P;
 }
 
@@ -190,6 +229,11 @@ Simulation::Simulation(const Case& c, Backend backend) {
       throw std::runtime_error(
           "magnetics.solver = \"gauss-seidel\" runs on the CPU backend only (use --backend cpu, "
           "or solver = \"cg\")");
+  }
+  if (params_.spikes) {
+    seeds_ = std::make_unique<SeedState>();
+    seeds_->capacity = params_.seed_max;
+    seeds_from_host(*seeds_, backend, SeedHost{});
   }
   stages_ = it->second(params_);
   for (const auto& s : stages_) timing_.push_back({s->name(), 0.0, 0});
@@ -218,10 +262,13 @@ Simulation::Simulation(const Case& c, Backend backend) {
 Simulation::~Simulation() = default;
 
 PointCloud Simulation::surface_cloud(float cube, float iso) const {
+  return ferro::surface_cloud(surface_mesh(cube, iso));
+}
+
+SurfaceMesh Simulation::surface_mesh(float cube, float iso) const {
   const GridView g = fluid_.grid.view(fluid_.x.data());
-  return ferro::surface_cloud(reconstruct_surface(exec_, g, fluid_.x.data(), fluid_.rho.data(),
-                                                  fluid_.n, params_.mass, params_.kernel, cube,
-                                                  iso));
+  return reconstruct_surface(exec_, g, fluid_.x.data(), fluid_.rho.data(), fluid_.n, params_.mass,
+                             params_.kernel, cube, iso);
 }
 
 FluidDipoles Simulation::fluid_dipoles() const {

@@ -7,7 +7,9 @@
 
 #include "engine/magnetics.h"
 #include "engine/scene.h"
+#include "engine/seeds.h"
 #include "engine/state.h"
+#include "engine/surface.h"
 #include "io/case.h"
 #include "io/checkpoint.h"
 #include "io/point_data.h"
@@ -46,6 +48,13 @@ struct SimParams {
   MagneticsParams mag;
   bool magnets_move = false;  // keyframes: the MagnetMotion stage is built
   bool body_contact = false;  // a magnet body reaches into the container
+  // Spikes: only when the case has [spikes] (engine/seeds.h, engine/spikes.h).
+  bool spikes = false;
+  SeedParams seed;
+  float spike_beta = 0;              // m^2/A, C0 = beta |H|
+  float spike_refine = 16;           // edges per spike wavelength near a spike
+  float seed_update_interval = 0;    // s
+  int seed_max = 0, seed_count = 0;  // cap; method "fixed": count (0 = the rule at t = 0)
 };
 
 // fluid_x: the case's initial fluid positions if already sampled (magnet cases need them).
@@ -119,6 +128,7 @@ class Simulation {
   FluidDipoles fluid_dipoles() const;
   // The free surface of the fluid now (engine/surface.h): cube in m, iso of the colour field.
   PointCloud surface_cloud(float cube, float iso) const;
+  SurfaceMesh surface_mesh(float cube, float iso) const;
   // Everything the next step reads (particles in their current order, magnetization, time,
   // counters), and its inverse on a Simulation built from the same case. On the CPU a restored
   // run continues bit for bit.
@@ -131,6 +141,8 @@ class Simulation {
   void move_bodies(double t);
   bool bodies_move() const { return bodies_move_; }
   const MagneticsState* magnetics() const { return mag_.get(); }
+  SeedState* seeds() { return seeds_.get(); }
+  const SeedState* seeds() const { return seeds_.get(); }
 
  private:
   void init_particles(const Case& c, const FluidSample& fs);
@@ -142,6 +154,7 @@ class Simulation {
   FluidState fluid_;
   BoundaryState boundary_;
   std::unique_ptr<MagneticsState> mag_;
+  std::unique_ptr<SeedState> seeds_;
   // Boundary samples on the host (walls first, then magnet bodies), to rebuild moving bodies.
   std::vector<Vec3> boundary_host_x_;
   std::vector<float> boundary_host_psi_;

@@ -146,6 +146,7 @@ void stage_timestep(Simulation& sim) {
   FluidState& f = sim.fluid();
   const SimParams& P = sim.params();
   double dt = sim.dt_limit();
+  if (const SeedState* seeds = sim.seeds()) dt = std::min(dt, seeds->dt_bound);
   if (f.n > 0) {
     const Vec3* v = f.v.data();
     const Vec3* a = f.a.data();
@@ -242,6 +243,12 @@ std::vector<std::unique_ptr<Stage>> Solver_WCSPH_Becker2007::stages(const SimPar
     s.push_back(make_stage("MagnetMotion_Keyframes", stage_magnet_motion));
   s.push_back(make_stage("NeighborSearch_UniformGrid", stage_sort));
   s.push_back(make_stage("Density_Summation_Tait", stage_density));
+  if (P.spikes) {
+    s.push_back(make_stage(
+        P.seed.fixed ? "SeedCount_Fixed_Ishikawa2012" : "SeedCount_Rosensweig_Ishikawa2013",
+        stage_seed_count));
+    s.push_back(make_stage("SeedDensity_Ishikawa2013", stage_seed_density));
+  }
   if (P.surface_tension) s.push_back(make_stage("SurfaceNormals_Akinci2013", stage_normals));
   if (P.magnetics)
     s.push_back(make_stage(mag_solver_stage_name(P.mag.solver), stage_magnetization));
@@ -250,8 +257,10 @@ std::vector<std::unique_ptr<Stage>> Solver_WCSPH_Becker2007::stages(const SimPar
     s.push_back(make_stage("SurfaceTension_Akinci2013", stage_surface_tension));
   if (P.magnetics) s.push_back(make_stage("MagneticForce_Kelvin", stage_magnetic_force));
   if (P.body_contact) s.push_back(make_stage("MagnetBodies_Contact", stage_body_contact));
+  if (P.spikes) s.push_back(make_stage("SeedForces_LennardJones_Ishikawa2013", stage_seed_forces));
   s.push_back(make_stage("TimeStep_CFL", stage_timestep));
   s.push_back(make_stage("Integrator_SymplecticEuler", stage_integrate));
+  if (P.spikes) s.push_back(make_stage("SeedIntegrator_SymplecticEuler", stage_seed_integrate));
   return s;
 }
 

@@ -128,6 +128,20 @@ const Spec& schema() {
             {"max_iterations", Kind::Value, {}},
             {"update_every", Kind::Value, {}},
             {"field_method", Kind::Value, {}}}},
+          {"spikes",
+           Kind::Table,
+           {{"method", Kind::Value, {}},
+            {"alpha", Kind::Value, {}},
+            {"beta", Kind::Value, {}},
+            {"sigma", Kind::Value, {}},
+            {"epsilon", Kind::Value, {}},
+            {"attraction", Kind::Value, {}},
+            {"ramp_time", Kind::Value, {}},
+            {"update_interval", Kind::Value, {}},
+            {"max_seeds", Kind::Value, {}},
+            {"count", Kind::Value, {}},
+            {"refine", Kind::Value, {}},
+            {"undisplaced", Kind::Value, {}}}},
           {"fieldlines",
            Kind::Table,
            {{"seeds", Kind::Value, {}},
@@ -1245,6 +1259,63 @@ Case Loader::build(const toml::table& root) {
     FERRO_CHECK(!c.magnets.empty(), t, "fieldlines",
                 "needs at least one [[magnet]] (field lines trace the magnets' field)");
     read_fieldlines(*t, c);
+  }
+
+  // [spikes]: seeds need a magnetized fluid and a surface tension (the Rosensweig critical
+  // field and wavelength depend on sigma).
+  if (const toml::table* t = table(&root, "spikes", "spikes")) {
+    Case::Spikes& k = c.spikes;
+    const std::string p = "spikes";
+    k.enabled = true;
+    FERRO_CHECK(!c.magnets.empty(), t, p,
+                "needs at least one [[magnet]] (spikes follow the field)");
+    FERRO_CHECK(c.fluid.surface_tension > 0, t, p,
+                "needs fluid.surface_tension > 0 (the Rosensweig critical field and spike spacing "
+                "depend on it)");
+    const toml::node* n = opt_string(t, "method", p, k.method);
+    one_of(n, p + ".method", k.method, {"dynamic", "fixed"});
+    n = opt_number(t, "alpha", p, k.alpha);
+    FERRO_CHECK(k.alpha > 0 && k.alpha <= 1, n, p + ".alpha",
+                "must be in (0, 1] (seed mass / particle mass) (got " + fmt(k.alpha) + ")");
+    n = opt_number(t, "beta", p, k.beta);
+    FERRO_CHECK(k.beta >= 0 && k.beta < 1e-5, n, p + ".beta",
+                "must be in [0, 1e-5) m^2/A (C0 = beta |H|; 1.5e-8 gives 1.5 mm at 1e5 A/m) "
+                "(got " +
+                    fmt(k.beta) + ")");
+    n = opt_number(t, "sigma", p, k.sigma);
+    FERRO_CHECK(k.sigma >= 0 && k.sigma < 1, n, p + ".sigma",
+                "must be in [0, 1) m (0 = automatic) (got " + fmt(k.sigma) + ")");
+    n = opt_number(t, "epsilon", p, k.epsilon);
+    FERRO_CHECK(k.epsilon >= 0 && k.epsilon < 1, n, p + ".epsilon",
+                "must be in [0, 1) J (0 = automatic) (got " + fmt(k.epsilon) + ")");
+    n = opt_number(t, "attraction", p, k.attraction);
+    FERRO_CHECK(k.attraction < 1e6, n, p + ".attraction",
+                "must be < 1e6 N/m (negative = automatic) (got " + fmt(k.attraction) + ")");
+    n = opt_number(t, "ramp_time", p, k.ramp_time);
+    FERRO_CHECK(k.ramp_time > 0 && k.ramp_time <= 10, n, p + ".ramp_time",
+                "must be in (0, 10] s (got " + fmt(k.ramp_time) + ")");
+    n = opt_number(t, "update_interval", p, k.update_interval);
+    FERRO_CHECK(k.update_interval > 0 && k.update_interval <= 10, n, p + ".update_interval",
+                "must be in (0, 10] s (got " + fmt(k.update_interval) + ")");
+    long long v = k.max_seeds;
+    n = opt_integer(t, "max_seeds", p, v);
+    FERRO_CHECK(v >= 1 && v <= 1000000, n, p + ".max_seeds",
+                "must be in [1, 1000000] (got " + std::to_string(v) + ")");
+    k.max_seeds = static_cast<int>(v);
+    v = k.count;
+    n = opt_integer(t, "count", p, v);
+    FERRO_CHECK(v >= 0 && v <= k.max_seeds, n, p + ".count",
+                "must be in [0, spikes.max_seeds] (got " + std::to_string(v) + ")");
+    k.count = static_cast<int>(v);
+    n = opt_number(t, "refine", p, k.refine);
+    FERRO_CHECK(k.refine >= 1 && k.refine <= 64, n, p + ".refine",
+                "must be in [1, 64] edges per spike wavelength (got " + fmt(k.refine) + ")");
+    if (const toml::node* u = t->get("undisplaced")) {
+      const auto b = u->as_boolean();
+      FERRO_CHECK(b != nullptr, u, p + ".undisplaced",
+                  "must be true or false (got " + describe(*u) + ")");
+      k.undisplaced = b->get();
+    }
   }
 
   // Magnetic output fields need a magnet.

@@ -127,6 +127,24 @@ struct Case {
     double smoothing = 0.9;          // anisotropic: Laplacian smoothing lambda of the centres
   } surface;
 
+  // Spikes (paper Sec. 3): seeds on the surface and the spike shape mapped at each; present = on.
+  // Defaults and their physics: cases/README.md and docs/physics.md.
+  struct Spikes {
+    bool enabled = false;
+    std::string method = "dynamic";  // "dynamic" (Ishikawa 2013) | "fixed" (Ishikawa 2012)
+    double alpha = 0.9;              // seed mass / fluid particle mass
+    double beta = 1.5e-8;            // m^2/A: spike amplitude C0 = beta |H| (Eq. 4)
+    double sigma = 0;                // m, LJ sigma; 0 = a / sqrt(2), a the Rosensweig spacing
+    double epsilon = 0;              // J, LJ depth; 0 = alpha m g sigma / 8 (force ~ seed weight)
+    double attraction = -1;          // N/m, pull to the central field line; < 0 = alpha m g / a
+    double ramp_time = 0.05;         // s, a seed's weight ramps in and out over this
+    double update_interval = 0.01;   // s between seed count updates (spawn / retire)
+    int max_seeds = 4096;            // hard cap
+    int count = 0;                   // method "fixed": number of seeds; 0 = the rule at t = 0
+    double refine = 16;              // surface edges near a spike <= wavelength / refine
+    bool undisplaced = false;        // also write DIR/surface_undisplaced.pvd
+  } spikes;
+
   struct FieldLines {
     bool enabled = false;      // true when [fieldlines] is present (and magnets exist)
     std::vector<Vec3d> seeds;  // explicit seed points, m; empty = automatic

@@ -1,0 +1,445 @@
+// Seeds (paper Sec. 3.1): the stages and the count rule. Every lambda runs unchanged as a CUDA
+// kernel or an OpenMP loop; the count decisions (a few hundred seeds) are made on the host at
+// update times only.
+//
+// Count rule (our physics reading of "proportional to the magnetic force"): spikes exist where
+// the fluid's magnetization at the free surface exceeds the Rosensweig critical value M_c
+// (mu0 M_c^2 = 2 (2 + chi)/(1 + chi) sqrt(rho g sigma)); a flat supercritical patch of area A
+// carries A / (sqrt3/2 a^2) spikes on the hexagonal pattern of spacing a = 2 lambda_c / sqrt3.
+// So the target count is the supercritical free-surface area over that cell area. Seeds spawn
+// (weight ramping in) at the most strongly magnetized free-surface particles at least 0.8 a
+// from every other seed while the count is below target, and retire (ramping out) where the
+// surface is no longer supercritical, where they lost the liquid, or, weakest first, while the
+// count exceeds the target by more than 15% (hysteresis: no flicker at a steady field).
+#include "engine/seeds.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "engine/numerical_error.h"
+#include "engine/simulation.h"
+#include "kernels/eos_tait.h"
+#include "kernels/integrate.h"
+#include "kernels/viscosity.h"
+#include "kernels/wall_contact.h"
+
+namespace ferro {
+
+double seed_area_factor(const SphKernel& K, double s, double V) {
+  // One lattice column under a flat top of the half-space lattice z <= 0: its particles'
+  // V |grad c| summed, per s^2 of surface.
+  const int R = int(std::ceil(K.H / s)) + 1;
+  double column = 0;
+  for (int k = 0; k <= R; ++k) {
+    Vec3 g{0, 0, 0};
+    for (int m = -k - R; m <= 0; ++m)
+      for (int j = -R; j <= R; ++j)
+        for (int i = -R; i <= R; ++i) {
+          if (i == 0 && j == 0 && m == -k) continue;
+          const Vec3 d{float(-i * s), float(-j * s), float((-k - m) * s)};
+          const float r = norm(d);
+          if (r < K.H) g += float(V) * K.gradW(d, r);
+        }
+    column += V * norm(g);
+  }
+  return s * s / column;
+}
+
+SeedHost seeds_to_host(const SeedState& s) {
+  SeedHost h;
+  auto take = [&](const auto& b, auto& out) {
+    auto all = b.to_host();
+    all.resize(s.n);
+    out = std::move(all);
+  };
+  take(s.x, h.x);
+  take(s.v, h.v);
+  take(s.H, h.H);
+  take(s.normal, h.normal);
+  take(s.anchor, h.anchor);
+  take(s.w, h.w);
+  take(s.rate, h.rate);
+  take(s.Mrel, h.Mrel);
+  take(s.rho, h.rho);
+  take(s.id, h.id);
+  return h;
+}
+
+void seeds_from_host(SeedState& s, Backend b, const SeedHost& h) {
+  s.n = h.n();
+  auto put = [&](auto& buf, auto v) {
+    v.resize(s.capacity);
+    buf.from_host(b, v);
+  };
+  put(s.x, h.x);
+  put(s.v, h.v);
+  put(s.H, h.H);
+  put(s.normal, h.normal);
+  put(s.anchor, h.anchor);
+  put(s.w, h.w);
+  put(s.rate, h.rate);
+  put(s.Mrel, h.Mrel);
+  put(s.rho, h.rho);
+  put(s.id, h.id);
+  s.a.reset(b, s.capacity);  // written by the forces stage before it is read
+}
+
+// Per fluid particle: colour gradient (walls count as liquid), area element and the
+// magnetization relative to M_c. The coarea formula int |grad c| dV = area holds for a colour
+// c going from 1 to 0 across the surface; SPH particles sample only the liquid side, so the
+// sum is scaled by seed_area_factor, computed for the case's kernel on a flat lattice.
+void seed_probe_kernel(const Exec& ex, GridView fg, GridView bg, const float* psi, const Vec3* m,
+                       SimParams P, int n, float* area, float* mrel, Vec3* nrm) {
+  parallel_for(ex, "seed_surface_probe", n, [=] FERRO_HD(int i) {
+    const SphKernel& K = P.kernel;
+    const float H2 = K.H * K.H;
+    const Vec3 xi = fg.x[i];
+    Vec3 gc{0, 0, 0};
+    for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
+      if (j != i) gc += (P.mass / P.rho0) * K.gradW(d, sqrtf(r2));
+    });
+    for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
+      gc += (ldg(psi + j) / P.rho0) * K.gradW(d, sqrtf(r2));
+    });
+    const float g = norm(gc);
+    area[i] = P.seed.area_factor * (P.mass / P.rho0) * g;
+    mrel[i] = norm(m[i]) / (P.mag.volume * P.seed.Mc);
+    nrm[i] = g > 0.0f ? (-1.0f / g) * gc : Vec3{0, 0, 0};
+  });
+}
+
+SurfaceProbe probe_surface(Simulation& sim) {
+  FluidState& f = sim.fluid();
+  BoundaryState& b = sim.boundary();
+  SurfaceProbe s;
+  if (f.n == 0 || !sim.magnetics()) return s;
+  seed_probe_kernel(sim.exec(), f.grid.view(f.x.data()), b.grid.view(b.x.data()), b.psi.data(),
+                    sim.magnetics()->m.data(), sim.params(), f.n, f.scratch1.data(),
+                    f.scratch2.data(), f.tmp3.data());
+  s.area = f.scratch1.to_host();
+  s.Mrel = f.scratch2.to_host();
+  s.normal = f.tmp3.to_host();
+  for (int i = 0; i < f.n; ++i)
+    if (s.Mrel[i] >= 1.0f) s.supercritical_area += s.area[i];
+  return s;
+}
+
+namespace {
+
+// A free-surface particle: its colour gradient is that of the outer layer (|grad c| H > 0.4
+// there and below 0.1 one layer inside, for supports of 2 to 3.5 spacings).
+bool on_surface(const SurfaceProbe& p, int i, const SimParams& P) {
+  const float V = P.mass / P.rho0;
+  return p.area[i] / (P.seed.area_factor * V) * P.kernel.H > 0.4f;
+}
+
+float dist2(Vec3 a, Vec3 b) { return norm2(a - b); }
+
+}  // namespace
+
+void stage_seed_count(Simulation& sim) {
+  SeedState& S = *sim.seeds();
+  const SimParams& P = sim.params();
+  if (sim.time() + 1e-12 < S.next_update) return;
+  S.next_update =
+      (std::floor(sim.time() / P.seed_update_interval + 1e-9) + 1) * P.seed_update_interval;
+  if (P.seed.fixed && S.placed) return;
+  FluidState& f = sim.fluid();
+  const SurfaceProbe probe = probe_surface(sim);
+  const double cell = 0.8660254 * double(P.seed.spacing) * P.seed.spacing;  // sqrt3/2 a^2
+  const double target = probe.supercritical_area / cell;
+  SeedHost h = seeds_to_host(S);
+  const std::vector<Vec3> fx = f.x.to_host(), fv = f.v.to_host();
+  SeedState::Update up;
+  up.t = sim.time();
+  up.target = target;
+  up.area = probe.supercritical_area;
+
+  // Candidates: free-surface particles, strongest magnetization first (ties by index, which
+  // the sort makes deterministic).
+  std::vector<int> cand;
+  for (int i = 0; i < f.n; ++i)
+    if (on_surface(probe, i, P) && (P.seed.fixed || probe.Mrel[i] >= 1.0f)) cand.push_back(i);
+  std::stable_sort(cand.begin(), cand.end(),
+                   [&](int a, int b) { return probe.Mrel[a] > probe.Mrel[b]; });
+  const float s = P.spacing;
+  auto spawn = [&](int i, Vec3 anchor) {
+    if (h.n() >= P.seed_max) return false;
+    h.x.push_back(fx[i] + 0.5f * s * probe.normal[i]);
+    h.v.push_back(fv[i]);
+    h.H.push_back(Vec3{0, 0, 0});
+    h.normal.push_back(probe.normal[i]);
+    h.anchor.push_back(anchor);
+    h.w.push_back(0.0f);
+    h.rate.push_back(1.0f / P.seed.ramp_time);
+    h.Mrel.push_back(probe.Mrel[i]);
+    h.rho.push_back(P.rho0);
+    h.id.push_back(S.next_id++);
+    up.spawned++;
+    return true;
+  };
+
+  if (P.seed.fixed) {
+    // The earlier method (Ishikawa et al. 2012): count and places fixed once, here on the
+    // hexagonal lattice of spacing a around the most strongly magnetized surface point.
+    const int count = P.seed_count > 0 ? P.seed_count : int(std::lround(target));
+    S.placed = true;
+    if (count > 0 && !cand.empty()) {
+      const Vec3 up_dir = P.seed.up;
+      const Vec3 c0 = fx[cand[0]];
+      Vec3 e1 = std::abs(up_dir.x) < 0.9f ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+      e1 = e1 - dot(e1, up_dir) * up_dir;
+      e1 = (1.0f / norm(e1)) * e1;
+      const Vec3 e2{up_dir.y * e1.z - up_dir.z * e1.y, up_dir.z * e1.x - up_dir.x * e1.z,
+                    up_dir.x * e1.y - up_dir.y * e1.x};
+      const float a = P.seed.spacing;
+      std::vector<Vec3> lattice;
+      const int R = 2 + int(std::sqrt(double(count)));
+      for (int p = -R; p <= R; ++p)
+        for (int q = -R; q <= R; ++q)
+          lattice.push_back(c0 + (a * (p + 0.5f * q)) * e1 + (a * 0.8660254f * q) * e2);
+      std::stable_sort(lattice.begin(), lattice.end(),
+                       [&](Vec3 u, Vec3 v) { return dist2(u, c0) < dist2(v, c0); });
+      for (const Vec3& L : lattice) {
+        if (int(up.spawned) >= count) break;
+        int best = -1;
+        float bd = 0.25f * a * a;
+        for (int i : cand) {
+          const Vec3 r = fx[i] - L;
+          const float lat = norm2(r - dot(r, up_dir) * up_dir);
+          if (lat < bd) bd = lat, best = i;
+        }
+        if (best >= 0) spawn(best, L);
+      }
+    }
+  } else {
+    // Retire: lost the liquid, or the surface there is no longer supercritical.
+    int alive = 0;
+    for (int k = 0; k < h.n(); ++k) {
+      if (h.rate[k] < 0) continue;
+      if (h.Mrel[k] < 0.9f || h.rho[k] < 0.5f * P.rho0) {  // 0.9: hysteresis
+        h.rate[k] = -1.0f / P.seed.ramp_time;
+        up.retired++;
+      } else {
+        ++alive;
+      }
+    }
+    const int want = int(std::lround(target));
+    const int keep = want + (target >= 1 ? std::max(1, int(std::lround(0.15 * target))) : 0);
+    if (alive > keep) {  // weakest first
+      std::vector<int> order;
+      for (int k = 0; k < h.n(); ++k)
+        if (h.rate[k] >= 0) order.push_back(k);
+      std::stable_sort(order.begin(), order.end(),
+                       [&](int a, int b) { return h.Mrel[a] < h.Mrel[b]; });
+      for (int k = 0; k < alive - keep; ++k) {
+        h.rate[order[k]] = -1.0f / P.seed.ramp_time;
+        up.retired++;
+      }
+      alive = keep;
+    }
+    // Spawn: strongest candidates away from every seed not retiring.
+    const float gap2 = 0.64f * P.seed.spacing * P.seed.spacing;
+    for (int i : cand) {
+      if (alive >= want) break;
+      bool free = true;
+      for (int k = 0; k < h.n() && free; ++k) free = h.rate[k] < 0 || dist2(h.x[k], fx[i]) >= gap2;
+      if (free && spawn(i, fx[i])) ++alive;
+    }
+  }
+  // Drop fully retired seeds.
+  SeedHost keep_h;
+  for (int k = 0; k < h.n(); ++k) {
+    if (h.rate[k] < 0 && h.w[k] <= 0) continue;
+    keep_h.x.push_back(h.x[k]);
+    keep_h.v.push_back(h.v[k]);
+    keep_h.H.push_back(h.H[k]);
+    keep_h.normal.push_back(h.normal[k]);
+    keep_h.anchor.push_back(h.anchor[k]);
+    keep_h.w.push_back(h.w[k]);
+    keep_h.rate.push_back(h.rate[k]);
+    keep_h.Mrel.push_back(h.Mrel[k]);
+    keep_h.rho.push_back(h.rho[k]);
+    keep_h.id.push_back(h.id[k]);
+  }
+  for (int k = 0; k < keep_h.n(); ++k) up.seeds += keep_h.rate[k] >= 0;
+  seeds_from_host(S, sim.backend(), keep_h);
+  S.history.push_back(up);
+}
+
+void seed_density_kernels(const Exec& ex, GridView fg, const Vec3* sx, const float* sw, int ns,
+                          uint32_t* acc, float* rho, float* p, SimParams P, int nf) {
+  parallel_for(ex, "seed_density_scatter", ns, [=] FERRO_HD(int k) {
+    const float ms = P.seed.alpha * P.mass;
+    const float wk = sw[k];
+    if (wk <= 0.0f) return;
+    for_each_neighbor(fg, sx[k], P.kernel.H * P.kernel.H, [&](int j, Vec3, float r2) {
+      atomic_add_u32(acc + j, seed_density_fixed(wk, ms, P.kernel.W(sqrtf(r2))));
+    });
+  });
+  parallel_for(ex, "seed_density_apply", nf, [=] FERRO_HD(int j) {
+    const uint32_t q = acc[j];
+    if (q == 0) return;
+    rho[j] += float(q) * (1.0f / kSeedRhoFixed);
+    p[j] = tait_pressure(rho[j], P.tait);
+  });
+}
+
+void stage_seed_density(Simulation& sim) {
+  SeedState& S = *sim.seeds();
+  FluidState& f = sim.fluid();
+  if (S.n == 0 || f.n == 0) return;
+  S.rho_fixed.reset(sim.backend(), f.n);
+  S.rho_fixed.zero();
+  seed_density_kernels(sim.exec(), f.grid.view(f.x.data()), S.x.data(), S.w.data(), S.n,
+                       S.rho_fixed.data(), f.rho.data(), f.p.data(), sim.params(), f.n);
+}
+
+void seed_force_kernel(const Exec& ex, GridView fg, GridView bg, const float* psi, const Vec3* fv,
+                       const float* frho, const Vec3* fa, const Vec3* fH, const Vec3* fm,
+                       MagnetSet mags, SimParams P, int ns, const Vec3* sx, const Vec3* sv,
+                       const float* sw, Vec3* sa, Vec3* sH, Vec3* snrm, float* sMrel, float* srho) {
+  parallel_for(ex, "seed_forces", ns, [=] FERRO_HD(int i) {
+    const SphKernel& K = P.kernel;
+    const float H2 = K.H * K.H;
+    const Vec3 xi = sx[i], vi = sv[i];
+    float rho = P.mass * K.W0;  // as a fluid particle here would have it
+    Vec3 acc{0, 0, 0}, visc{0, 0, 0}, Hs{0, 0, 0}, gc{0, 0, 0};
+    float Ms = 0.0f, shep = 0.0f;
+    for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
+      const float r = sqrtf(r2);
+      const Vec3 gw = K.gradW(d, r);
+      const float W = K.W(r), Vj = P.mass / ldg(frho + j);
+      rho += P.mass * W;
+      // The fluid's forces per mass (pressure, viscosity, surface tension, magnetic),
+      // interpolated without normalisation: full inside the liquid, fading across its surface.
+      acc += (Vj * W) * (ldg(fa + j) - P.gravity);
+      visc += viscosity_acc(P.visc.nu_fluid, Vj, vi - ldg(fv + j), d, r2, gw, P.visc.eps_h2);
+      Hs += (Vj * W) * ldg(fH + j);
+      Ms += Vj * W * norm(ldg(fm + j));
+      shep += Vj * W;
+      gc += Vj * gw;
+    });
+    for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
+      const float r = sqrtf(r2);
+      const float psij = ldg(psi + j);
+      rho += psij * K.W(r);
+      const Vec3 gw = K.gradW(d, r);
+      visc += viscosity_acc(P.visc.nu_boundary, psij / P.rho0, vi, d, r2, gw, P.visc.eps_h2);
+      gc += (psij / P.rho0) * gw;
+    });
+    const float alpha = P.seed.alpha, ms = alpha * P.mass;
+    // Volume reading (kernels/seed_forces.h): the fluid's forces act per 1/alpha on the lighter
+    // seed, gravity as on any mass: at rest inside the liquid (1 - 1/alpha) g, buoyancy, which
+    // vanishes where the interpolated liquid fraction falls to alpha, just inside the surface.
+    Vec3 a = (1.0f / alpha) * acc + P.gravity + visc + wall_contact_acc(P.contact, xi);
+    const float wi = sw[i];
+    Vec3 F{0, 0, 0};
+    for (int k = 0; k < ns; ++k)
+      if (k != i) F += (wi * sw[k]) * seed_lj_force(P.seed.lj, xi - sx[k]);
+    Vec3 lp, ldir;
+    if (P.seed.k_spring > 0.0f && dominant_central_line(mags, xi, lp, ldir))
+      F += wi * seed_spring_force(P.seed.k_spring, xi, lp, ldir);
+    a += (1.0f / ms) * F;
+    if (P.seed.fixed) a = dot(a, P.seed.up) * P.seed.up;
+    sa[i] = a;
+    sH[i] = shep > 0.0f ? (1.0f / shep) * Hs : external_field(mags, xi);
+    sMrel[i] = shep > 0.0f ? Ms / (shep * P.mag.volume * P.seed.Mc) : 0.0f;
+    const float g = norm(gc);
+    snrm[i] = g > 0.0f ? (-1.0f / g) * gc : P.seed.up;
+    srho[i] = rho;
+  });
+}
+
+void stage_seed_forces(Simulation& sim) {
+  SeedState& S = *sim.seeds();
+  S.dt_bound = std::numeric_limits<double>::infinity();
+  if (S.n == 0) return;
+  FluidState& f = sim.fluid();
+  BoundaryState& b = sim.boundary();
+  MagneticsState& g = *sim.magnetics();
+  seed_force_kernel(sim.exec(), f.grid.view(f.x.data()), b.grid.view(b.x.data()), b.psi.data(),
+                    f.v.data(), f.rho.data(), f.a.data(), g.H.data(), g.m.data(), g.now,
+                    sim.params(), S.n, S.x.data(), S.v.data(), S.w.data(), S.a.data(), S.H.data(),
+                    S.normal.data(), S.Mrel.data(), S.rho.data());
+  // The seeds' own time-step bound (a few hundred values: read on the host), and the guard.
+  std::vector<Vec3> a = S.a.to_host(), v = S.v.to_host();
+  const std::vector<int32_t> id = S.id.to_host();
+  double amax = 0, vmax = 0;
+  for (int k = 0; k < S.n; ++k) {
+    const double ak = norm(a[k]), vk = norm(v[k]);
+    if (!std::isfinite(ak) || !std::isfinite(vk))
+      throw NumericalError(
+          sim.steps(), sim.time(), id[k], "seed",
+          std::isfinite(ak) ? "non-finite seed velocity" : "non-finite seed acceleration");
+    amax = std::max(amax, ak);
+    vmax = std::max(vmax, vk);
+  }
+  const SimParams& P = sim.params();
+  const double h = 0.5 * P.kernel.H;
+  if (vmax > P.max_speed)
+    throw NumericalError(sim.steps(), sim.time(), -1, "seed",
+                         "a seed moves faster than solver.max_speed");
+  S.dt_bound = P.cfl * h / (P.c + vmax);
+  if (amax > 0) S.dt_bound = std::min(S.dt_bound, 0.25 * std::sqrt(h / amax));
+}
+
+void seed_integrate_kernel(const Exec& ex, SimParams P, int ns, float dt, Vec3* x, Vec3* v,
+                           const Vec3* a, float* w, const float* rate, const Vec3* anchor) {
+  parallel_for(ex, "seed_integrate", ns, [=] FERRO_HD(int i) {
+    symplectic_euler(x[i], v[i], a[i], dt);
+    w[i] = seed_ramp(w[i], rate[i], dt);
+    if (P.seed.fixed) {  // keep the lateral place: move along up only
+      const Vec3 r = x[i] - anchor[i];
+      x[i] = anchor[i] + dot(r, P.seed.up) * P.seed.up;
+    }
+  });
+}
+
+void stage_seed_integrate(Simulation& sim) {
+  SeedState& S = *sim.seeds();
+  if (S.n == 0) return;
+  seed_integrate_kernel(sim.exec(), sim.params(), S.n, float(sim.dt()), S.x.data(), S.v.data(),
+                        S.a.data(), S.w.data(), S.rate.data(), S.anchor.data());
+}
+
+PointCloud seed_cloud(const Simulation& sim) {
+  PointCloud pc;
+  const SeedState* S = sim.seeds();
+  if (!S) return pc;
+  const SeedHost h = seeds_to_host(*S);
+  const SimParams& P = sim.params();
+  const int n = h.n();
+  pc.xyz.resize(3 * n);
+  PointArray w{"weight", 1, {}, {}, false}, H{"H", 3, {}, {}, false}, Hn{"|H|", 1, {}, {}, false},
+      M{"M_over_Mc", 1, {}, {}, false}, C{"amplitude", 1, {}, {}, false},
+      D{"d_min", 1, {}, {}, false}, id{"id", 1, {}, {}, true};
+  const std::vector<float> dmin = seed_nearest_distances(h, P);
+  for (int k = 0; k < n; ++k) {
+    pc.xyz[3 * k] = h.x[k].x, pc.xyz[3 * k + 1] = h.x[k].y, pc.xyz[3 * k + 2] = h.x[k].z;
+    w.f32.push_back(h.w[k]);
+    H.f32.insert(H.f32.end(), {h.H[k].x, h.H[k].y, h.H[k].z});
+    Hn.f32.push_back(norm(h.H[k]));
+    M.f32.push_back(h.Mrel[k]);
+    C.f32.push_back(h.w[k] * P.spike_beta * norm(h.H[k]));
+    D.f32.push_back(dmin[k]);
+    id.i32.push_back(h.id[k]);
+  }
+  pc.arrays = {w, H, Hn, M, C, D, id};
+  return pc;
+}
+
+std::vector<float> seed_nearest_distances(const SeedHost& h, const SimParams& P) {
+  const float lone = 1.41421356f * P.seed.lj.sigma;  // Eq. 5 for a lone seed: the LJ minimum
+  std::vector<float> d(h.n(), lone);
+  for (int i = 0; i < h.n(); ++i) {
+    float best = INFINITY;
+    for (int k = 0; k < h.n(); ++k)
+      if (k != i && h.w[k] > 0) best = std::min(best, norm(h.x[i] - h.x[k]));
+    if (std::isfinite(best)) d[i] = best;
+  }
+  return d;
+}
+
+}  // namespace ferro

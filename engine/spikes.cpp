@@ -1,0 +1,305 @@
+// Spike mapping (paper Sec. 3.2): refine near seeds, displace along the field, per-vertex |H|.
+// The per-edge and per-vertex work runs through parallel_for on the host's OpenMP backend (the
+// mesh lives on the host); the height field itself is kernels/spike_height.h.
+#include "engine/spikes.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <unordered_map>
+
+#include "engine/simulation.h"
+
+namespace ferro {
+
+namespace {
+Vec3 cross3(Vec3 a, Vec3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+
+// Seeds binned on a coarse grid (cell >= the largest reach), flat arrays for parallel_for.
+struct SeedBins {
+  Vec3 lo{0, 0, 0};
+  float inv = 1;
+  int nx = 1, ny = 1, nz = 1;
+  std::vector<int> start, index;
+  FERRO_HD int cell(int i, int j, int k) const { return (k * ny + j) * nx + i; }
+};
+
+struct SeedBinsView {
+  Vec3 lo;
+  float inv;
+  int nx, ny, nz;
+  const int* start;
+  const int* index;
+  const SpikeSeed* seeds;
+  // Calls f(seed) for every seed in the 27 cells around p.
+  template <class F>
+  FERRO_HD void each(Vec3 p, F&& f) const {
+    const int ci = int(floorf((p.x - lo.x) * inv)), cj = int(floorf((p.y - lo.y) * inv)),
+              ck = int(floorf((p.z - lo.z) * inv));
+    for (int k = ck - 1; k <= ck + 1; ++k)
+      for (int j = cj - 1; j <= cj + 1; ++j)
+        for (int i = ci - 1; i <= ci + 1; ++i) {
+          if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
+          const int c = (k * ny + j) * nx + i;
+          for (int q = start[c]; q < start[c + 1]; ++q) f(seeds[index[q]]);
+        }
+  }
+};
+
+// Reach of a seed: its disc (radius d/2 across, d/2 along the field) lies within d/sqrt2.
+float reach(const SpikeSeed& s) { return 0.70710678f * s.d; }
+
+SeedBins bin_seeds(const std::vector<SpikeSeed>& s, float extra) {
+  SeedBins b;
+  if (s.empty()) {
+    b.start = {0, 0};
+    return b;
+  }
+  float c = 0;
+  Vec3 lo = s[0].x, hi = s[0].x;
+  for (const SpikeSeed& q : s) {
+    c = std::max(c, reach(q) + extra);
+    lo = {std::min(lo.x, q.x.x), std::min(lo.y, q.x.y), std::min(lo.z, q.x.z)};
+    hi = {std::max(hi.x, q.x.x), std::max(hi.y, q.x.y), std::max(hi.z, q.x.z)};
+  }
+  const float span = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
+  c = std::max(c, span / 200.0f);  // at most ~200 cells an axis
+  b.lo = lo;
+  b.inv = 1.0f / c;
+  b.nx = int((hi.x - lo.x) * b.inv) + 1;
+  b.ny = int((hi.y - lo.y) * b.inv) + 1;
+  b.nz = int((hi.z - lo.z) * b.inv) + 1;
+  const int cells = b.nx * b.ny * b.nz;
+  std::vector<int> count(cells + 1, 0), cell_of(s.size());
+  for (size_t k = 0; k < s.size(); ++k) {
+    const int i = int((s[k].x.x - lo.x) * b.inv), j = int((s[k].x.y - lo.y) * b.inv),
+              q = int((s[k].x.z - lo.z) * b.inv);
+    cell_of[k] = b.cell(i, j, q);
+    count[cell_of[k] + 1]++;
+  }
+  for (int k = 0; k < cells; ++k) count[k + 1] += count[k];
+  b.start = count;
+  b.index.resize(s.size());
+  std::vector<int> fill(count.begin(), count.end() - 1);
+  for (size_t k = 0; k < s.size(); ++k) b.index[fill[cell_of[k]]++] = int(k);
+  return b;
+}
+
+SeedBinsView view(const SeedBins& b, const std::vector<SpikeSeed>& s) {
+  return {b.lo, b.inv, b.nx, b.ny, b.nz, b.start.data(), b.index.data(), s.data()};
+}
+}  // namespace
+
+std::vector<SpikeSeed> spike_seeds(const SeedHost& h, const SimParams& P) {
+  const std::vector<float> d = seed_nearest_distances(h, P);
+  std::vector<SpikeSeed> out;
+  for (int k = 0; k < h.n(); ++k) {
+    const float Hn = norm(h.H[k]);
+    if (h.w[k] <= 0 || Hn <= 0) continue;
+    SpikeSeed s;
+    s.x = h.x[k];
+    s.dir = (1.0f / Hn) * h.H[k];
+    if (dot(s.dir, h.normal[k]) < 0) s.dir = -s.dir;  // out of the liquid
+    s.C0 = h.w[k] * P.spike_beta * Hn;
+    s.d = d[k];
+    // u: toward the nearest other seed, in the plane normal to dir.
+    Vec3 u{0, 0, 0};
+    float best = INFINITY;
+    for (int q = 0; q < h.n(); ++q)
+      if (q != k && h.w[q] > 0 && norm(h.x[q] - h.x[k]) < best)
+        best = norm(h.x[q] - h.x[k]), u = h.x[q] - h.x[k];
+    u = u - dot(u, s.dir) * s.dir;
+    if (norm(u) < 1e-6f * s.d) {
+      u = std::abs(s.dir.x) < 0.9f ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+      u = u - dot(u, s.dir) * s.dir;
+    }
+    s.u = (1.0f / norm(u)) * u;
+    out.push_back(s);
+  }
+  return out;
+}
+
+// Per edge: does it need splitting? (a function of the edge's end points alone)
+void spike_split_marks(const Exec& ex, SeedBinsView sb, const Vec3* v, const int32_t* tri, int nt,
+                       float refine, uint8_t* mask) {
+  parallel_for(ex, "spike_refine_marks", nt, [=] FERRO_HD(int t) {
+    uint8_t m = 0;
+    for (int e = 0; e < 3; ++e) {
+      const Vec3 a = v[tri[3 * t + e]], b = v[tri[3 * t + (e + 1) % 3]];
+      const float len = norm(b - a);
+      const Vec3 mid = 0.5f * (a + b);
+      bool split = false;
+      sb.each(mid, [&](const SpikeSeed& s) {
+        const float r = 0.70710678f * s.d + 0.5f * len;
+        if (!split && len > s.d / refine && norm2(mid - s.x) < r * r) split = true;
+      });
+      if (split) m |= uint8_t(1u << e);
+    }
+    mask[t] = m;
+  });
+}
+
+void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, float refine,
+                        SpikeMapStats* stats, int max_passes) {
+  if (seeds.empty() || m.tri.empty()) return;
+  float longest = 0;
+  for (const SpikeSeed& s : seeds) longest = std::max(longest, s.d);
+  const SeedBins bins = bin_seeds(seeds, longest);  // margin: an edge's half length
+  const Exec host{Backend::Cpu};
+  std::vector<uint8_t> mask;
+  for (int pass = 0; pass < max_passes; ++pass) {
+    const int nt = int(m.triangles());
+    mask.assign(nt, 0);
+    spike_split_marks(host, view(bins, seeds), m.vertex.data(), m.tri.data(), nt, refine,
+                      mask.data());
+    std::unordered_map<uint64_t, int32_t> mid;
+    const auto midpoint = [&](int32_t a, int32_t b) {
+      const uint64_t key = (uint64_t(uint32_t(std::min(a, b))) << 32) | uint32_t(std::max(a, b));
+      auto it = mid.find(key);
+      if (it != mid.end()) return it->second;
+      m.vertex.push_back(0.5f * (m.vertex[a] + m.vertex[b]));
+      Vec3 n = m.normal[a] + m.normal[b];
+      const float l = norm(n);
+      m.normal.push_back(l > 0 ? (1.0f / l) * n : m.normal[a]);
+      const int32_t id = int32_t(m.vertex.size() - 1);
+      mid.emplace(key, id);
+      return id;
+    };
+    std::vector<int32_t> out;
+    out.reserve(m.tri.size());
+    size_t splits = 0;
+    for (int t = 0; t < nt; ++t) {
+      const int32_t* v = &m.tri[3 * t];
+      const uint8_t k = mask[t];
+      if (!k) {
+        out.insert(out.end(), {v[0], v[1], v[2]});
+        continue;
+      }
+      const int cnt = (k & 1) + ((k >> 1) & 1) + ((k >> 2) & 1);
+      if (cnt == 3) {
+        const int32_t m0 = midpoint(v[0], v[1]), m1 = midpoint(v[1], v[2]),
+                      m2 = midpoint(v[2], v[0]);
+        out.insert(out.end(), {v[0], m0, m2, m0, v[1], m1, m2, m1, v[2], m0, m1, m2});
+      } else {
+        // Rotate so that edge 0 (r0 -> r1) is split and, for two, edge 1 too.
+        int r = 0;
+        if (cnt == 1) {
+          r = (k & 1) ? 0 : ((k & 2) ? 1 : 2);
+        } else {
+          r = !(k & 4) ? 0 : (!(k & 1) ? 1 : 2);  // the unsplit edge becomes edge 2
+        }
+        const int32_t a = v[r], b = v[(r + 1) % 3], c = v[(r + 2) % 3];
+        const int32_t mab = midpoint(a, b);
+        if (cnt == 1) {
+          out.insert(out.end(), {a, mab, c, mab, b, c});
+        } else {
+          const int32_t mbc = midpoint(b, c);
+          out.insert(out.end(), {mab, b, mbc, a, mab, mbc, a, mbc, c});
+        }
+      }
+    }
+    splits = mid.size();
+    m.tri.swap(out);
+    if (stats) stats->split_edges += splits, stats->passes = pass + 1;
+    if (splits == 0) break;
+  }
+}
+
+void spike_displace_kernel(const Exec& ex, SeedBinsView sb, Vec3* v, const Vec3* n, int nv,
+                           float* disp) {
+  parallel_for(ex, "spike_displace", nv, [=] FERRO_HD(int i) {
+    const Vec3 p = v[i], ni = n[i];
+    Vec3 shift{0, 0, 0};
+    float along = 0.0f;
+    sb.each(p, [&](const SpikeSeed& s) {
+      const float h = spike_displacement(s, p, ni);
+      shift += h * s.dir;
+      along += h;
+    });
+    v[i] = p + shift;
+    disp[i] = along;
+  });
+}
+
+std::vector<float> displace_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds,
+                                   SpikeMapStats* stats) {
+  std::vector<float> disp(m.vertex.size(), 0.0f);
+  if (seeds.empty() || m.vertex.empty()) return disp;
+  const SeedBins bins = bin_seeds(seeds, 0.0f);
+  spike_displace_kernel(Exec{Backend::Cpu}, view(bins, seeds), m.vertex.data(), m.normal.data(),
+                        int(m.vertex.size()), disp.data());
+  recompute_normals(m);
+  if (stats) {
+    stats->seeds = int(seeds.size());
+    for (float d : disp) {
+      stats->displaced_vertices += d != 0.0f;
+      stats->max_displacement = std::max(stats->max_displacement, double(std::abs(d)));
+    }
+  }
+  return disp;
+}
+
+void recompute_normals(SurfaceMesh& m) {
+  m.normal.assign(m.vertex.size(), Vec3{0, 0, 0});
+  for (size_t t = 0; t < m.triangles(); ++t) {
+    const int32_t a = m.tri[3 * t], b = m.tri[3 * t + 1], c = m.tri[3 * t + 2];
+    const Vec3 n = cross3(m.vertex[b] - m.vertex[a], m.vertex[c] - m.vertex[a]);
+    m.normal[a] += n;
+    m.normal[b] += n;
+    m.normal[c] += n;
+  }
+  for (Vec3& n : m.normal) {
+    const float l = norm(n);
+    n = l > 0 ? (1.0f / l) * n : Vec3{0, 0, 1};
+  }
+}
+
+void field_at_kernel(const Exec& ex, GridView fg, const float* rho, const Vec3* H, SimParams P,
+                     MagnetSet mags, const Vec3* p, int np, float* out) {
+  parallel_for(ex, "surface_field_magnitude", np, [=] FERRO_HD(int i) {
+    const SphKernel& K = P.kernel;
+    Vec3 h{0, 0, 0};
+    float w = 0.0f;
+    for_each_neighbor(fg, p[i], K.H * K.H, [&](int j, Vec3, float r2) {
+      const float c = P.mass / ldg(rho + j) * K.W(sqrtf(r2));
+      h += c * ldg(H + j);
+      w += c;
+    });
+    out[i] = w > 0.0f ? norm((1.0f / w) * h) : norm(external_field(mags, p[i]));
+  });
+}
+
+std::vector<float> field_magnitude_at(const Simulation& sim, const std::vector<Vec3>& p) {
+  const MagneticsState* g = sim.magnetics();
+  if (!g || p.empty()) return std::vector<float>(p.size(), 0.0f);
+  const FluidState& f = const_cast<Simulation&>(sim).fluid();
+  Buffer<Vec3> pts;
+  pts.from_host(sim.backend(), p);
+  Buffer<float> out(sim.backend(), p.size());
+  field_at_kernel(sim.exec(), f.grid.view(f.x.data()), f.rho.data(), g->H.data(), sim.params(),
+                  g->now, pts.data(), int(p.size()), out.data());
+  return out.to_host();
+}
+
+PointCloud spiked_surface_cloud(const Simulation& sim, float cube, float iso,
+                                PointCloud* undisplaced, SpikeMapStats* stats) {
+  SurfaceMesh m = sim.surface_mesh(cube, iso);
+  const SeedState* S = sim.seeds();
+  const std::vector<SpikeSeed> seeds =
+      S ? spike_seeds(seeds_to_host(*S), sim.params()) : std::vector<SpikeSeed>{};
+  refine_near_spikes(m, seeds, sim.params().spike_refine, stats);
+  const std::vector<float> H = field_magnitude_at(sim, m.vertex);
+  if (undisplaced) {
+    *undisplaced = surface_cloud(m);
+    undisplaced->arrays.push_back(PointArray{"|H|", 1, H, {}, false});
+  }
+  const std::vector<float> disp = displace_spikes(m, seeds, stats);
+  PointCloud pc = surface_cloud(m);
+  pc.arrays.push_back(PointArray{"displacement", 1, disp, {}, false});
+  pc.arrays.push_back(PointArray{"|H|", 1, H, {}, false});
+  return pc;
+}
+
+}  // namespace ferro

@@ -1,0 +1,50 @@
+// Spike mapping (paper Sec. 3.2, Ishikawa et al. 2013): the reconstructed liquid surface is
+// refined near each seed and displaced along the field there by the height field of Eq. 3-5
+// (kernels/spike_height.h). Built only for cases with [spikes] and [surface].
+#pragma once
+#include <vector>
+
+#include "engine/seeds.h"
+#include "engine/surface.h"
+#include "kernels/spike_height.h"
+
+namespace ferro {
+
+class Simulation;
+
+// The seeds as the mapping sees them (weight > 0 and a field): direction of H turned out of
+// the liquid, u toward the nearest other seed, C0 = w beta |H|, d its nearest distance.
+std::vector<SpikeSeed> spike_seeds(const SeedHost& h, const SimParams& P);
+
+struct SpikeMapStats {
+  int seeds = 0;
+  int passes = 0;
+  size_t split_edges = 0;
+  size_t displaced_vertices = 0;
+  double max_displacement = 0;  // m
+};
+
+// Splits, in passes, every edge longer than d / refine whose midpoint lies within reach of a
+// seed's disc (d that seed's wavelength). A split edge is split in both its triangles (the
+// decision depends on the edge alone), so the mesh stays closed and manifold.
+void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, float refine,
+                        SpikeMapStats* stats = nullptr, int max_passes = 10);
+
+// Moves every vertex by the sum of the seeds' displacements along their directions and
+// recomputes the normals; returns each vertex's displacement (m, signed along the field).
+std::vector<float> displace_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds,
+                                   SpikeMapStats* stats = nullptr);
+
+// Area-weighted vertex normals.
+void recompute_normals(SurfaceMesh& m);
+
+// |H| (A/m) at points near the fluid: Shepard interpolation of the particles' field, the
+// magnets' field where no particle is within the support. On the simulation's backend.
+std::vector<float> field_magnitude_at(const Simulation& sim, const std::vector<Vec3>& p);
+
+// The frame's surface with spikes: DIR/surface.pvd's cloud (arrays normal, displacement, |H|);
+// `undisplaced`, if given, receives the surface before mapping (arrays normal, |H|).
+PointCloud spiked_surface_cloud(const Simulation& sim, float cube, float iso,
+                                PointCloud* undisplaced = nullptr, SpikeMapStats* stats = nullptr);
+
+}  // namespace ferro
