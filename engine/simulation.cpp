@@ -220,6 +220,9 @@ Simulation::Simulation(const Case& c, Backend backend) {
     throw std::runtime_error("backend cuda requested but no CUDA device is available");
   const FluidSample fs = sample_fluid(c);  // once: the parameters and the particles need it
   params_ = derive_params(c, &fs.x);
+  surface_.mode =
+      c.surface.mode == "anisotropic" ? SurfaceMode::Anisotropic : SurfaceMode::Isotropic;
+  surface_.smoothing = float(c.surface.smoothing);
   auto it = solver_registry().find(c.sph.solver);
   if (it == solver_registry().end()) throw std::runtime_error("unknown solver " + c.sph.solver);
   if (params_.magnetics) {
@@ -267,8 +270,11 @@ PointCloud Simulation::surface_cloud(float cube, float iso) const {
 
 SurfaceMesh Simulation::surface_mesh(float cube, float iso) const {
   const GridView g = fluid_.grid.view(fluid_.x.data());
+  SurfaceOptions o = surface_;
+  o.cube = cube;
+  o.iso = iso;
   return reconstruct_surface(exec_, g, fluid_.x.data(), fluid_.rho.data(), fluid_.n, params_.mass,
-                             params_.kernel, cube, iso);
+                             params_.kernel, o);
 }
 
 FluidDipoles Simulation::fluid_dipoles() const {

@@ -126,7 +126,8 @@ class Simulation {
   // The fluid as smoothed dipoles for field evaluation away from the particles (field lines,
   // field grids); empty unless the solver is mutual (not "none").
   FluidDipoles fluid_dipoles() const;
-  // The free surface of the fluid now (engine/surface.h): cube in m, iso of the colour field.
+  // The free surface of the fluid now (engine/surface.h): cube in m, iso of the colour field;
+  // mode and smoothing from the case's [surface].
   PointCloud surface_cloud(float cube, float iso) const;
   SurfaceMesh surface_mesh(float cube, float iso) const;
   // Everything the next step reads (particles in their current order, magnetization, time,
@@ -151,6 +152,7 @@ class Simulation {
 
   Exec exec_;
   SimParams params_;
+  SurfaceOptions surface_;  // [surface] mode and smoothing (cube and iso come per call)
   FluidState fluid_;
   BoundaryState boundary_;
   std::unique_ptr<MagneticsState> mag_;
