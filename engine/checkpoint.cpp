@@ -43,6 +43,7 @@ CheckpointData Simulation::checkpoint() const {
   if (mag_) {
     d.f32["mag_m"] = flat(mag_->m.to_host());
     d.f32["mag_H"] = flat(mag_->H.to_host());
+    if (mag_->mutual.size() == size_t(fluid_.n)) d.f32["mag_mutual"] = flat(mag_->mutual.to_host());
     d.scalars["mag_solves"] = double(mag_->solves);
     d.scalars["mag_unconverged"] = double(mag_->unconverged);
     d.scalars["mag_total_iterations"] = double(mag_->total_iterations);
@@ -116,6 +117,10 @@ void Simulation::restore(const CheckpointData& d) {
   if (mag_) {
     mag_->m.from_host(b, unflat(need(d, "mag_m", n3)));
     mag_->H.from_host(b, unflat(need(d, "mag_H", n3)));
+    if (d.f32.count("mag_mutual"))
+      mag_->mutual.from_host(b, unflat(need(d, "mag_mutual", n3)));
+    else
+      mag_->mutual.release();
     mag_->solves = static_cast<long long>(d.scalar("mag_solves"));
     mag_->unconverged = static_cast<long long>(d.scalar("mag_unconverged"));
     mag_->total_iterations = static_cast<long long>(d.scalar("mag_total_iterations"));

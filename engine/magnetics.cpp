@@ -338,6 +338,11 @@ SolveResult MagnetizationSolver::solve(const Exec& ex, const Vec3* x, const Grid
   return res;
 }
 
+void MagnetizationSolver::external_force(const Exec& ex, int n, const MagnetSet& mags,
+                                         const Vec3* x, const Vec3* m, Vec3* F) {
+  if (n > 0) mag_external_force(ex, mags, x, m, n, F);
+}
+
 void MagnetizationSolver::force(const Exec& ex, const Vec3* x, const GridView& g, int n,
                                 const MagnetSet& mags, const Vec3* m, Vec3* F) {
   if (n <= 0) return;

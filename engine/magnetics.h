@@ -71,6 +71,9 @@ class MagnetizationSolver {
   // is "none", the smoothed dipole forces of all other particles.
   void force(const Exec& ex, const Vec3* x, const GridView& g, int n, const MagnetSet& mags,
              const Vec3* m, Vec3* F);
+  // F: out, mu0 (m . grad) H_ext alone (the magnets' part of force()).
+  void external_force(const Exec& ex, int n, const MagnetSet& mags, const Vec3* x, const Vec3* m,
+                      Vec3* F);
   // out = K m: the field of all particles' smoothed dipoles at each particle, self included.
   void apply_K(const Exec& ex, const Vec3* x, const GridView& g, int n, const Vec3* m, Vec3* out);
   const DipoleFieldMethod& field_method() const { return *field_; }
@@ -108,6 +111,10 @@ struct MagneticsState {
   Buffer<Vec3> m;      // moments, A m^2, in particle (sorted) order; follows the particles
   Buffer<Vec3> H;      // total field at the particles, A/m
   Buffer<Vec3> force;  // magnetic force, N
+  // The fluid's mutual part of the force (N) from the last solve: with update_every > 1 the
+  // moments are held between solves, and so is the force they exert on each other (the
+  // magnets' part is recomputed every step). Follows the particles.
+  Buffer<Vec3> mutual;
   long long solves = 0, unconverged = 0, total_iterations = 0;
   double max_residual = 0;
   std::vector<SolveRecord> history;  // one per solve

@@ -40,13 +40,30 @@ void stage_magnetization(Simulation& sim) {
   }
 }
 
+// out = a + s b
+void magnetics_axpy(const Exec& ex, const Vec3* a, float s, const Vec3* b, Vec3* out, int n) {
+  parallel_for(ex, "magnetic_force_mutual", n, [=] FERRO_HD(int i) { out[i] = a[i] + s * b[i]; });
+}
+
 void stage_magnetic_force(Simulation& sim) {
   MagneticsState& g = *sim.magnetics();
   FluidState& f = sim.fluid();
   const int n = f.n;
   if (n == 0) return;
-  g.solver.force(sim.exec(), f.x.data(), f.grid.view(f.x.data()), n, g.now, g.m.data(),
-                 g.force.data());
+  const MagneticsParams& P = g.solver.params();
+  const bool held = P.update_every > 1 && P.solver != MagSolver::None;
+  if (!held || g.steps_since_solve == 0 || g.mutual.size() != size_t(n)) {
+    g.solver.force(sim.exec(), f.x.data(), f.grid.view(f.x.data()), n, g.now, g.m.data(),
+                   g.force.data());
+    if (held) {  // keep the mutual part until the next solve
+      g.mutual.reset(sim.backend(), n);
+      g.solver.external_force(sim.exec(), n, g.now, f.x.data(), g.m.data(), f.tmp3.data());
+      magnetics_axpy(sim.exec(), g.force.data(), -1.0f, f.tmp3.data(), g.mutual.data(), n);
+    }
+  } else {
+    g.solver.external_force(sim.exec(), n, g.now, f.x.data(), g.m.data(), g.force.data());
+    magnetics_axpy(sim.exec(), g.force.data(), 1.0f, g.mutual.data(), g.force.data(), n);
+  }
   const float inv_mass = 1.0f / sim.params().mass;
   const Vec3* F = g.force.data();
   Vec3* a = f.a.data();

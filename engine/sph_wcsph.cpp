@@ -37,6 +37,10 @@ void stage_sort(Simulation& sim) {
     g->m.swap(f.tmp3);
     gather(ex, perm, g->H.data(), f.tmp3.data(), n);
     g->H.swap(f.tmp3);
+    if (g->mutual.size() == size_t(n)) {
+      gather(ex, perm, g->mutual.data(), f.tmp3.data(), n);
+      g->mutual.swap(f.tmp3);
+    }
   }
 }
 

@@ -1279,7 +1279,7 @@ Case Loader::build(const toml::table& root) {
                 "must be in (0, 1] (seed mass / particle mass) (got " + fmt(k.alpha) + ")");
     n = opt_number(t, "beta", p, k.beta);
     FERRO_CHECK(k.beta >= 0 && k.beta < 1e-5, n, p + ".beta",
-                "must be in [0, 1e-5) m^2/A (C0 = beta |H|; 1.5e-8 gives 1.5 mm at 1e5 A/m) "
+                "must be in [0, 1e-5) m^2/A (C0 = beta |H|; 5e-8 gives 1 mm at 2e4 A/m) "
                 "(got " +
                     fmt(k.beta) + ")");
     n = opt_number(t, "sigma", p, k.sigma);

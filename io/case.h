@@ -133,7 +133,7 @@ struct Case {
     bool enabled = false;
     std::string method = "dynamic";  // "dynamic" (Ishikawa 2013) | "fixed" (Ishikawa 2012)
     double alpha = 0.9;              // seed mass / fluid particle mass
-    double beta = 1.5e-8;            // m^2/A: spike amplitude C0 = beta |H| (Eq. 4)
+    double beta = 5e-8;              // m^2/A: spike amplitude C0 = beta |H| (Eq. 4)
     double sigma = 0;                // m, LJ sigma; 0 = a / sqrt(2), a the Rosensweig spacing
     double epsilon = 0;              // J, LJ depth; 0 = alpha m g sigma / 8 (force ~ seed weight)
     double attraction = -1;          // N/m, pull to the central field line; < 0 = alpha m g / a

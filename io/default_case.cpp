@@ -1,46 +1,71 @@
-// The case `ferro run` uses when no case file is given: a small dam break that runs in about a
-// minute on two CPU cores. Keys are documented in cases/README.md.
+// The case `ferro run` uses when no case file is given: spikes on a small ferrofluid layer as a
+// magnet rises under it, about a minute on two CPU cores. Keys are documented in cases/README.md.
 #include "io/case.h"
 
 namespace ferro {
 
 const char* default_case_text() {
-  return R"toml(# Built-in default case: a water column collapsing in a closed box (dam break).
-name = "default_dam_break"
+  return R"toml(# Built-in default case: spikes rising on a ferrofluid as a magnet approaches from below
+# (paper Fig. 7, at a size for two CPU cores: about a minute). The full-resolution scenes are in
+# cases/ (magnet_approach.toml and others, sized for a GPU).
+name = "default_spikes"
 gravity = [0, 0, -9.81]
 
 [time]
-end = 1.0        # s
+end = 0.35       # s
 dt_max = 1e-3    # s
 cfl = 0.4
 
 [output]
 # dir left empty: runs/<name>
-fps = 30
-fields = ["velocity", "density", "pressure"]
+fps = 20
+fields = ["velocity", "density", "H", "M"]
 format = "vtu"
 
 [domain]         # container interior, m
 min = [0, 0, 0]
-max = [0.6, 0.1, 0.3]
+max = [0.05, 0.05, 0.03]
 
-[fluid]          # water
-spacing = 0.01   # m: 20 x 10 x 25 = 5000 fluid particles
-density = 1000   # kg/m^3
-viscosity = 1e-3 # Pa*s
+[fluid]          # an oil-based ferrofluid (EFH-1-like)
+spacing = 0.002  # m: 25 x 25 x 3 = 1875 particles
+density = 1210   # kg/m^3
+viscosity = 0.006
+surface_tension = 0.029
 
-[[fluid.block]]  # the water column against the -x wall
-shape = "box"
+[[fluid.block]]
 min = [0, 0, 0]
-max = [0.2, 0.1, 0.25]
+max = [0.05, 0.05, 0.006]
 
-[sph]
-solver = "wcsph"
-kernel = "cubic"
-support = 2.0
-speed_of_sound = 0          # derived
-artificial_viscosity = 0.02
-max_density_error = 0.05
+[[magnet]]       # NdFeB bar under the container, rising
+kind = "bar"
+name = "rising"
+position = [0.025, 0.025, -0.09]
+size = [0.03, 0.03, 0.02]
+magnetization = [0, 0, 2e5]   # A/m
+
+[[magnet.key]]
+t = 0.02
+position = [0.025, 0.025, -0.09]
+
+[[magnet.key]]
+t = 0.25
+position = [0.025, 0.025, -0.011]   # top face 1 mm under the floor
+
+[magnetics]      # induced magnetization (all pairs, conjugate gradients) every 40 steps
+susceptibility = 1.6
+law = "langevin"
+saturation = 3.5e4
+solver = "cg"
+tolerance = 1e-3
+update_every = 40
+
+[fieldlines]
+count = 16
+
+[surface]        # the liquid surface, with spikes mapped onto it (surface.pvd)
+cube = 0.5
+
+[spikes]         # seeds (seeds.pvd): their count follows the Rosensweig critical field
 )toml";
 }
 

@@ -3,9 +3,12 @@
     xvfb-run -a -s "-screen 0 1280x720x24 -noreset" pvbatch scripts/render.py RUN_DIR \
         [--out DIR] [--frames all|last|N,M,...] [--color velocity|pressure|density]
 
-Particles are drawn as point sprites coloured by |velocity| (or the chosen array), the
-container's wall particles as a faint grey outline. Writes DIR/frame_NNNN.png (default
-RUN_DIR/render/). Later issues add the displaced surface, field lines and seeds here.
+Without a surface, particles are drawn as point sprites coloured by |velocity| (or the chosen
+array). With DIR/surface.pvd (the displaced surface when the case has [spikes]) the surface is
+drawn shaded instead, as a dark glossy liquid (--color surface, the default then) or coloured
+by |H| (--color H); --particles adds the particles. Seeds (seeds.pvd) are small red spheres,
+field lines (fieldlines.pvd) tubes coloured by |H| on a log scale, the container a grey
+outline. Writes DIR/frame_NNNN.png (default RUN_DIR/render/).
 """
 
 import argparse
@@ -18,7 +21,9 @@ def main():
     ap.add_argument("run")
     ap.add_argument("--out", default=None)
     ap.add_argument("--frames", default="last")
-    ap.add_argument("--color", default="velocity")
+    ap.add_argument("--color", default=None)
+    ap.add_argument("--particles", action="store_true")
+    ap.add_argument("--no-seeds", action="store_true")
     ap.add_argument("--size", default="1280x720")
     args = ap.parse_args()
     run = os.path.abspath(args.run)
@@ -43,10 +48,49 @@ def main():
 
     parts = pv.PVDReader(FileName=pvd)
     times = list(parts.TimestepValues) if parts.TimestepValues else [0.0]
+    surf_pvd = os.path.join(run, "surface.pvd")
+    surface = pv.PVDReader(FileName=surf_pvd) if os.path.isfile(surf_pvd) else None
+    if args.color is None:
+        args.color = "surface" if surface else "velocity"
+    lut = None
+    if surface:
+        # Smooth shading: point normals ParaView knows as such (feature angle 60 degrees keeps
+        # the spike tips sharp).
+        shaded = pv.GenerateSurfaceNormals(Input=surface)
+        shaded.FeatureAngle = 60
+        sd = pv.Show(shaded, view)
+        sd.Interpolation = "Gouraud"
+        sd.Specular = 0.35
+        sd.SpecularPower = 25
+        if args.color in ("surface", "particles"):
+            sd.ColorArrayName = ["POINTS", ""]
+            sd.DiffuseColor = sd.AmbientColor = [0.22, 0.24, 0.30]
+        else:
+            pv.ColorBy(sd, ("POINTS", "|H|"))
+            sl = pv.GetColorTransferFunction("|H|")
+            sl.ApplyPreset("Inferno (matplotlib)", True)
+    seeds_pvd = os.path.join(run, "seeds.pvd")
+    if os.path.isfile(seeds_pvd) and not args.no_seeds:
+        seeds = pv.PVDReader(FileName=seeds_pvd)
+        ed = pv.Show(seeds, view)
+        ed.SetRepresentationType("Points")
+        ed.PointSize = 7
+        ed.RenderPointsAsSpheres = 1
+        ed.ColorArrayName = ["POINTS", ""]
+        ed.DiffuseColor = ed.AmbientColor = [0.9, 0.15, 0.1]
+    if surface and not args.particles:
+        return_parts = None
+    else:
+        return_parts = parts
+    if return_parts is None:
+        render_frames(pv, view, run, out, parts, times, args, w, h, None, None, surface)
+        return
     disp = pv.Show(parts, view)
     disp.SetRepresentationType("Points")
     disp.PointSize = 4
     disp.RenderPointsAsSpheres = 1
+    if args.color == "surface":
+        args.color = "velocity"
     vector = args.color in ("velocity", "H", "M", "magnetic_force")
     pv.ColorBy(disp, ("POINTS", args.color, "Magnitude") if vector else ("POINTS", args.color))
     lut = pv.GetColorTransferFunction(args.color)
@@ -58,10 +102,13 @@ def main():
     bar.ComponentTitle = ""
     bar.TitleColor = bar.LabelColor = [0, 0, 0]
     disp.SetScalarBarVisibility(view, True)
+    render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surface)
 
+
+def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surface):
     for name in ("boundary.vtu", "boundary.vtp"):
         path = os.path.join(run, name)
-        if os.path.isfile(path):
+        if os.path.isfile(path) and surface is None:
             walls = pv.OpenDataFile(path)
             wd = pv.Show(pv.Outline(Input=walls), view)
             wd.DiffuseColor = wd.AmbientColor = [0.4, 0.4, 0.4]
@@ -92,7 +139,8 @@ def main():
         hb.Position = [0.02, 0.1]
         td.SetScalarBarVisibility(view, True)
 
-    # z is up in ferro (gravity -z): look from the front-left, slightly above.
+    # z is up in ferro (gravity -z): look from the front-left, slightly above (steeper at a
+    # surface, so the spikes show).
     parts.UpdatePipeline(times[0])
     b = parts.GetDataInformation().GetBounds()
     for name in ("boundary.vtu", "boundary.vtp"):
@@ -101,11 +149,20 @@ def main():
             b = pv.OpenDataFile(path).GetDataInformation().GetBounds()
     c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
     size = max(b[1] - b[0], b[3] - b[2], b[5] - b[4])
+    if surface is not None:  # frame the liquid, not the container and magnet bodies
+        surface.UpdatePipeline(times[-1])
+        b = surface.GetDataInformation().GetBounds()
+        c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
+        size = max(b[1] - b[0], b[3] - b[2], b[5] - b[4])
     view.CameraFocalPoint = c
-    view.CameraPosition = [c[0] - 0.5 * size, c[1] + 1.8 * size, c[2] + 0.9 * size]
+    up = 0.8 if surface is not None else 0.9
+    view.CameraPosition = [c[0] - 0.5 * size, c[1] + 1.8 * size, c[2] + up * size]
     view.CameraViewUp = [0, 0, 1]
-    view.ResetCamera()
-    view.GetActiveCamera().Zoom(1.25)
+    if surface is None:
+        view.ResetCamera()
+        view.GetActiveCamera().Zoom(1.25)
+    else:  # field lines reach far: frame the liquid alone
+        view.CameraPosition = [c[0] - 0.5 * size, c[1] - 1.3 * size, c[2] + 0.9 * size]
 
     if args.frames == "all":
         pick = list(range(len(times)))
@@ -116,9 +173,9 @@ def main():
     for k in pick:
         t = times[k]
         view.ViewTime = t
-        if args.color == "velocity":
+        if lut is not None and args.color == "velocity":
             lut.RescaleTransferFunction(0.0, 1.5)
-        else:
+        elif disp is not None:
             disp.RescaleTransferFunctionToDataRange(False, True)
         path = os.path.join(out, "frame_%04d.png" % k)
         pv.SaveScreenshot(path, view, ImageResolution=[w, h])

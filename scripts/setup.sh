@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
 # First command of the README: installs what is missing (Debian 12), builds ferro in build/ and
-# runs the built-in default case (a dam break) so there is something to open in ParaView.
+# runs the built-in default case (spikes rising on a ferrofluid as a magnet approaches) so there is something to open in ParaView.
 #   scripts/setup.sh            install, build, run
 #   scripts/setup.sh --no-run   install and build only
 # Idempotent: packages already installed are not touched, the build is incremental, and the run
-# overwrites runs/default_dam_break/.
+# overwrites runs/default_spikes/.
 set -euo pipefail
 
 run_case=1
@@ -70,7 +70,7 @@ fi
 
 # ---- First run: the embedded default case ----
 build/ferro run --overwrite
-out=runs/default_dam_break
+out=runs/default_spikes
 echo
 echo "setup.sh: done. Output of the default case: $PWD/$out"
 echo "Open it in ParaView with:"

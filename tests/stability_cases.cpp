@@ -9,6 +9,8 @@
 #include <cstdio>
 
 #include "engine/numerical_error.h"
+#include "engine/seeds.h"
+#include "io/case.h"
 #include "tests/sim_helpers.h"
 
 using namespace ferro;
@@ -182,4 +184,54 @@ TEST(Stability, MagnetMovingFastThroughItsKeyframes) {
   b.ke_max = 1.0;
   b.compression_max = 0.3;
   run_checked(sim, c, 0.05, b, 10);
+}
+
+TEST(Stability, ManySeedsPackedUnderAStrongField) {
+  // Seeds as densely as the rule allows: a strong uniform field over a 60 x 60 mm layer, a
+  // spawn every 10 ms with a short ramp, the LJ well 20x deeper than the default and the LJ
+  // sigma at half the spacing (seeds spawn inside each other's repulsive core). The seeds
+  // must stay finite, on the liquid (density of a fluid particle there > 0.3 rho0) and apart.
+  const std::string text = R"(name = "packed_seeds"
+[time]
+end = 0.2
+[domain]
+min = [0, 0, 0]
+max = [0.06, 0.06, 0.02]
+[fluid]
+spacing = 0.002
+density = 1210
+viscosity = 0.006
+surface_tension = 0.029
+[[fluid.block]]
+min = [0, 0, 0]
+max = [0.06, 0.06, 0.004]
+[[magnet]]
+kind = "uniform"
+field = [0, 0, 6e4]
+[magnetics]
+susceptibility = 1.6
+law = "langevin"
+saturation = 3.5e4
+solver = "none"
+[spikes]
+update_interval = 0.01
+ramp_time = 0.005
+sigma = 0.004
+epsilon = 4e-8
+)";
+  const Case c = load_case_text(text, "packed.toml");
+  Simulation sim(c, Backend::Cpu);
+  Bounds b;
+  b.ke_max = 1.0;
+  b.compression_max = 0.3;
+  run_checked(sim, c, 0.2, b, 10);
+  const SeedHost h = seeds_to_host(*sim.seeds());
+  ASSERT_GT(h.n(), 20);
+  double closest = 1e9;
+  for (int i = 0; i < h.n(); ++i) {
+    EXPECT_GT(h.rho[i], 0.3 * c.fluid.density) << "seed " << h.id[i] << " left the liquid";
+    for (int k = i + 1; k < h.n(); ++k) closest = std::min(closest, double(norm(h.x[i] - h.x[k])));
+  }
+  std::printf("  %d seeds, closest pair %.2f mm (LJ sigma 4 mm)\n", h.n(), 1e3 * closest);
+  EXPECT_GT(closest, 0.5 * 0.004);
 }

@@ -147,12 +147,13 @@ TEST(Case, ExampleDroplet) {
 
 TEST(Case, DefaultCase) {
   const Case c = load_case_text(ferro::default_case_text(), "<embedded>");
-  EXPECT_EQ(c.name, "default_dam_break");
+  EXPECT_EQ(c.name, "default_spikes");
   EXPECT_EQ(c.source_path, "<embedded>");
   EXPECT_EQ(c.source_text, ferro::default_case_text());
   EXPECT_TRUE(c.output.dir.empty());
-  EXPECT_DOUBLE_EQ(c.output.fps, 30);
-  EXPECT_NEAR(c.time.end, 1.0, 0.25);
+  EXPECT_DOUBLE_EQ(c.output.fps, 20);
+  EXPECT_NEAR(c.time.end, 0.35, 1e-12);
+  EXPECT_TRUE(c.spikes.enabled && c.surface.enabled && c.fieldlines.enabled);
   ASSERT_EQ(c.fluid.blocks.size(), 1u);
   const auto e = ferro::estimate_particles(c);
   EXPECT_GT(e.fluid, 1000);
@@ -1200,8 +1201,9 @@ TEST(Case, CodePointsTheTomlLibraryMisreadsAreRefused) {
     s += char(0x80 | (c & 0x3F));
     return s;
   };
-  const std::string head = "name = \"u\"\n[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n[fluid]\n"
-                           "spacing = 0.1\n[output]\ndir = \"runs/";
+  const std::string head =
+      "name = \"u\"\n[domain]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n[fluid]\n"
+      "spacing = 0.1\n[output]\ndir = \"runs/";
   for (uint32_t c : {0xE9u, 0x499u, 0x2C60u, 0x3030u, 0xFC00u}) {
     try {
       ferro::load_case_text(head + utf8(c) + "\"\n", "u.toml");
