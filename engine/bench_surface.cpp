@@ -11,6 +11,7 @@
 
 #include "engine/bench.h"
 #include "engine/neighbor_search.h"
+#include "engine/spikes.h"
 #include "engine/state.h"
 #include "engine/surface.h"
 #include "git_rev.h"
@@ -71,7 +72,24 @@ int run_bench_surface(const BenchOptions& o) {
         Buffer<float> rho(b, n);
         rho.from_host(b, std::vector<float>(n, rho0));
         const float mass = rho0 * s * s * s;
-        for (SurfaceMode mode : {SurfaceMode::Isotropic, SurfaceMode::Anisotropic}) {
+        // Spikes for the "+spikes" row: seeds on a hexagonal lattice of spacing d = 12 s over
+        // the block's top, C0 = s, along +z (the mapping of Sec. 3.2 at the usual density).
+        std::vector<SpikeSeed> seeds;
+        const float d = 12 * s;
+        for (int q = 0;; ++q) {
+          const float y = lo.y + 0.5f * d + q * 0.8660254f * d;
+          if (y > hi.y) break;
+          for (float xx = lo.x + 0.5f * d + (q % 2) * 0.5f * d; xx < hi.x; xx += d) {
+            SpikeSeed sd;
+            sd.x = {xx, y, hi.z};
+            sd.C0 = s;
+            sd.d = d;
+            seeds.push_back(sd);
+          }
+        }
+        for (int pass = 0; pass < 3; ++pass) {
+          const bool spikes = pass == 2;
+          const SurfaceMode mode = pass == 1 ? SurfaceMode::Anisotropic : SurfaceMode::Isotropic;
           SurfaceOptions so;
           so.mode = mode;
           so.cube = 0.5f * s;
@@ -87,6 +105,10 @@ int run_bench_surface(const BenchOptions& o) {
             synchronize(b);
             const auto t0 = std::chrono::steady_clock::now();
             m = reconstruct_surface(ex, grid.view(x.data()), x.data(), rho.data(), n, mass, K, so);
+            if (spikes) {
+              refine_near_spikes(m, seeds, 16);
+              displace_spikes(m, seeds);
+            }
             synchronize(b);
             ms.push_back(
                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
@@ -94,7 +116,8 @@ int run_bench_surface(const BenchOptions& o) {
           }
           std::sort(ms.begin(), ms.end());
           const double med = ms[ms.size() / 2];
-          const char* mn = mode == SurfaceMode::Isotropic ? "isotropic" : "anisotropic";
+          const char* mn = spikes ? "iso+spikes"
+                                  : (mode == SurfaceMode::Isotropic ? "isotropic" : "anisotropic");
           const Vec3 ext = hi - lo;
           const double pad = 2 * (K.H + so.cube);
           const long nodes = long(std::ceil((ext.x + pad) / so.cube) + 1) *

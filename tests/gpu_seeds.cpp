@@ -1,7 +1,9 @@
-// CPU vs CUDA: seeds (spawned by the count rule, moved by LJ, the spring and the fluid) and the
-// fluid under them agree after 200 steps of a bar magnet under a layer. Stated tolerance:
-// seed positions within 1e-4 m (0.05 spacings; float sums in another order grow over 200
-// steps), the same seed count. Skipped without a CUDA device.
+// CPU vs CUDA: seeds (moved by the fluid, LJ and the central-line spring, their mass scattered
+// into the fluid density) agree after 200 steps of a bar magnet under a layer. Both backends
+// start from one state with the seeds already spawned (a CPU run's checkpoint after its first
+// count update): the count rule is host code, the same for both, but its spawn order ranks
+// particles by |M|, and on a symmetric layer near-ties fall differently with float rounding.
+// Stated tolerance: seed positions within 1e-4 m (0.05 spacings). Skipped without a device.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -41,24 +43,25 @@ saturation = 3.5e4
 solver = "cg"
 update_every = 5
 [spikes]
-update_interval = 0.002
+update_interval = 5
 )";
   const Case c = load_case_text(text, "gpu_seeds.toml");
+  Simulation first(c, Backend::Cpu);
+  first.step(1.0);  // spawns (the next update is 5 s away)
+  const CheckpointData start = first.checkpoint();
   SeedHost h[2];
   for (int k = 0; k < 2; ++k) {
     Simulation sim(c, k ? Backend::Cuda : Backend::Cpu);
+    sim.restore(start);
     for (int s = 0; s < 200; ++s) sim.step(1.0);
     h[k] = seeds_to_host(*sim.seeds());
   }
   ASSERT_EQ(h[0].n(), h[1].n());
   ASSERT_GT(h[0].n(), 2);
   double worst = 0;
-  // Matched by nearest position: a near tie in the spawn order (|M| equal to float rounding)
-  // may number the same seeds differently.
   for (int i = 0; i < h[0].n(); ++i) {
-    double best = 1e9;
-    for (int j = 0; j < h[1].n(); ++j) best = std::min(best, double(norm(h[0].x[i] - h[1].x[j])));
-    worst = std::max(worst, best);
+    EXPECT_EQ(h[0].id[i], h[1].id[i]);
+    worst = std::max(worst, double(norm(h[0].x[i] - h[1].x[i])));
   }
   std::printf("%d seeds, largest CPU-CUDA position difference %.3e m\n", h[0].n(), worst);
   EXPECT_LT(worst, 1e-4);
