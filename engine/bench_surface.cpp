@@ -106,8 +106,8 @@ int run_bench_surface(const BenchOptions& o) {
             const auto t0 = std::chrono::steady_clock::now();
             m = reconstruct_surface(ex, grid.view(x.data()), x.data(), rho.data(), n, mass, K, so);
             if (spikes) {
-              refine_near_spikes(m, seeds, 16);
-              displace_spikes(m, seeds);
+              refine_near_spikes(m, seeds, 16, nullptr, 10, ex);
+              displace_spikes(m, seeds, nullptr, ex);
             }
             synchronize(b);
             ms.push_back(

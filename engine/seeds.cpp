@@ -422,12 +422,16 @@ PointCloud seed_cloud(const Simulation& sim) {
     H.f32.insert(H.f32.end(), {h.H[k].x, h.H[k].y, h.H[k].z});
     Hn.f32.push_back(norm(h.H[k]));
     M.f32.push_back(h.Mrel[k]);
-    C.f32.push_back(h.w[k] * P.spike_beta * norm(h.H[k]));
+    C.f32.push_back(spike_amplitude(h.w[k], norm(h.H[k]), dmin[k], P));
     D.f32.push_back(dmin[k]);
     id.i32.push_back(h.id[k]);
   }
   pc.arrays = {w, H, Hn, M, C, D, id};
   return pc;
+}
+
+float spike_amplitude(float w, float H, float d, const SimParams& P) {
+  return w * std::min(P.spike_beta * H, P.spike_aspect * d / 3.0f);
 }
 
 std::vector<float> seed_nearest_distances(const SeedHost& h, const SimParams& P) {

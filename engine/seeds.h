@@ -65,6 +65,11 @@ void stage_seed_integrate(Simulation& sim);  // seeds move, weights ramp
 // seed gets sqrt(2) sigma, the LJ equilibrium spacing.
 std::vector<float> seed_nearest_distances(const SeedHost& h, const SimParams& P);
 
+// Spike amplitude C0 (m) of a seed: w beta |H| (Eq. 4), capped so that the tip 3 C0 stays within
+// spikes.aspect times its spacing d (observed Rosensweig spikes are about as tall as their
+// spacing; Eq. 4 alone grows without bound near a strong magnet).
+float spike_amplitude(float w, float H, float d, const SimParams& P);
+
 // Points with arrays weight, H, |H|, M_over_Mc, amplitude (C0, m), d_min (m), id.
 PointCloud seed_cloud(const Simulation& sim);
 

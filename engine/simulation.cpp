@@ -207,6 +207,7 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
     P.seed.up = norm(P.gravity) > 0 ? (-1.0f / norm(P.gravity)) * P.gravity : Vec3{0, 0, 1};
     P.spike_beta = float(c.spikes.beta);
     P.spike_refine = float(c.spikes.refine);
+    P.spike_aspect = float(c.spikes.aspect);
     P.seed_update_interval = float(c.spikes.update_interval);
     P.seed_max = c.spikes.max_seeds;
     P.seed_count = c.spikes.count;

@@ -53,6 +53,7 @@ struct SimParams {
   SeedParams seed;
   float spike_beta = 0;              // m^2/A, C0 = beta |H|
   float spike_refine = 16;           // edges per spike wavelength near a spike
+  float spike_aspect = 0.8f;         // tip height cap / spacing
   float seed_update_interval = 0;    // s
   int seed_max = 0, seed_count = 0;  // cap; method "fixed": count (0 = the rule at t = 0)
 };

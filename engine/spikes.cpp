@@ -33,14 +33,17 @@ struct SeedBinsView {
   const int* start;
   const int* index;
   const SpikeSeed* seeds;
-  // Calls f(seed) for every seed in the 27 cells around p.
+  // Calls f(seed) for every seed binned within one cell edge (>= every seed's reach) of p: the
+  // cells overlapping the box p +- cell, 8 of them mostly.
   template <class F>
   FERRO_HD void each(Vec3 p, F&& f) const {
-    const int ci = int(floorf((p.x - lo.x) * inv)), cj = int(floorf((p.y - lo.y) * inv)),
-              ck = int(floorf((p.z - lo.z) * inv));
-    for (int k = ck - 1; k <= ck + 1; ++k)
-      for (int j = cj - 1; j <= cj + 1; ++j)
-        for (int i = ci - 1; i <= ci + 1; ++i) {
+    const float x0 = (p.x - lo.x) * inv, y0 = (p.y - lo.y) * inv, z0 = (p.z - lo.z) * inv;
+    const int i0 = int(floorf(x0 - 1.0f)), i1 = int(floorf(x0 + 1.0f));
+    const int j0 = int(floorf(y0 - 1.0f)), j1 = int(floorf(y0 + 1.0f));
+    const int k0 = int(floorf(z0 - 1.0f)), k1 = int(floorf(z0 + 1.0f));
+    for (int k = k0; k <= k1; ++k)
+      for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i) {
           if (i < 0 || j < 0 || k < 0 || i >= nx || j >= ny || k >= nz) continue;
           const int c = (k * ny + j) * nx + i;
           for (int q = start[c]; q < start[c + 1]; ++q) f(seeds[index[q]]);
@@ -87,9 +90,18 @@ SeedBins bin_seeds(const std::vector<SpikeSeed>& s, float extra) {
   return b;
 }
 
-SeedBinsView view(const SeedBins& b, const std::vector<SpikeSeed>& s) {
-  return {b.lo, b.inv, b.nx, b.ny, b.nz, b.start.data(), b.index.data(), s.data()};
-}
+// The bins and seeds in the backend's memory, and a view of them for kernels.
+struct SeedBinsDev {
+  Buffer<int> start, index;
+  Buffer<SpikeSeed> seeds;
+  SeedBinsView v;
+  SeedBinsDev(Backend be, const SeedBins& b, const std::vector<SpikeSeed>& s) {
+    start.from_host(be, b.start);
+    index.from_host(be, b.index.empty() ? std::vector<int>{0} : b.index);
+    seeds.from_host(be, s);
+    v = {b.lo, b.inv, b.nx, b.ny, b.nz, start.data(), index.data(), seeds.data()};
+  }
+};
 }  // namespace
 
 std::vector<SpikeSeed> spike_seeds(const SeedHost& h, const SimParams& P) {
@@ -102,8 +114,8 @@ std::vector<SpikeSeed> spike_seeds(const SeedHost& h, const SimParams& P) {
     s.x = h.x[k];
     s.dir = (1.0f / Hn) * h.H[k];
     if (dot(s.dir, h.normal[k]) < 0) s.dir = -s.dir;  // out of the liquid
-    s.C0 = h.w[k] * P.spike_beta * Hn;
     s.d = d[k];
+    s.C0 = spike_amplitude(h.w[k], Hn, s.d, P);
     // u: toward the nearest other seed, in the plane normal to dir.
     Vec3 u{0, 0, 0};
     float best = INFINITY;
@@ -142,18 +154,26 @@ void spike_split_marks(const Exec& ex, SeedBinsView sb, const Vec3* v, const int
 }
 
 void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, float refine,
-                        SpikeMapStats* stats, int max_passes) {
+                        SpikeMapStats* stats, int max_passes, const Exec& ex) {
   if (seeds.empty() || m.tri.empty()) return;
+  // Bin margin: half the longest edge (an edge is tested at its midpoint).
   float longest = 0;
-  for (const SpikeSeed& s : seeds) longest = std::max(longest, s.d);
-  const SeedBins bins = bin_seeds(seeds, longest);  // margin: an edge's half length
-  const Exec host{Backend::Cpu};
+  for (size_t t = 0; t < m.triangles(); ++t)
+    for (int e = 0; e < 3; ++e)
+      longest = std::max(longest,
+                         norm2(m.vertex[m.tri[3 * t + e]] - m.vertex[m.tri[3 * t + (e + 1) % 3]]));
+  const SeedBinsDev bins(ex.backend, bin_seeds(seeds, 0.5f * std::sqrt(longest)), seeds);
   std::vector<uint8_t> mask;
+  Buffer<Vec3> dv;
+  Buffer<int32_t> dt;
+  Buffer<uint8_t> dm;
   for (int pass = 0; pass < max_passes; ++pass) {
     const int nt = int(m.triangles());
-    mask.assign(nt, 0);
-    spike_split_marks(host, view(bins, seeds), m.vertex.data(), m.tri.data(), nt, refine,
-                      mask.data());
+    dv.from_host(ex.backend, m.vertex);
+    dt.from_host(ex.backend, m.tri);
+    dm.reset(ex.backend, nt);
+    spike_split_marks(ex, bins.v, dv.data(), dt.data(), nt, refine, dm.data());
+    mask = dm.to_host();
     std::unordered_map<uint64_t, int32_t> mid;
     const auto midpoint = [&](int32_t a, int32_t b) {
       const uint64_t key = (uint64_t(uint32_t(std::min(a, b))) << 32) | uint32_t(std::max(a, b));
@@ -207,30 +227,57 @@ void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, flo
   }
 }
 
-void spike_displace_kernel(const Exec& ex, SeedBinsView sb, Vec3* v, const Vec3* n, int nv,
+void spike_displace_kernel(const Exec& ex, SeedBinsView sb, Vec3* v, Vec3* n, int nv, float eps,
                            float* disp) {
   parallel_for(ex, "spike_displace", nv, [=] FERRO_HD(int i) {
     const Vec3 p = v[i], ni = n[i];
-    Vec3 shift{0, 0, 0};
+    // The displaced point D(q) = q + sum_s h_s(q) dir_s, with this vertex's normal.
+    const auto D = [&](Vec3 q, float* along) {
+      Vec3 shift{0, 0, 0};
+      float a = 0.0f;
+      sb.each(q, [&](const SpikeSeed& s) {
+        const float h = spike_displacement(s, q, ni);
+        shift += h * s.dir;
+        a += h;
+      });
+      if (along) *along = a;
+      return q + shift;
+    };
     float along = 0.0f;
-    sb.each(p, [&](const SpikeSeed& s) {
-      const float h = spike_displacement(s, p, ni);
-      shift += h * s.dir;
-      along += h;
-    });
-    v[i] = p + shift;
+    const Vec3 q = D(p, &along);
     disp[i] = along;
+    if (along == 0.0f) return;
+    // Normal of the displaced surface from its tangents (central differences along two
+    // directions in the undisplaced tangent plane): smooth, and per vertex.
+    Vec3 t1 = (ni.x * ni.x < 0.81f) ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+    t1 = t1 - dot(t1, ni) * ni;
+    t1 = (1.0f / norm(t1)) * t1;
+    const Vec3 t2{ni.y * t1.z - ni.z * t1.y, ni.z * t1.x - ni.x * t1.z, ni.x * t1.y - ni.y * t1.x};
+    const Vec3 a = D(p + eps * t1, nullptr) - D(p - eps * t1, nullptr);
+    const Vec3 b = D(p + eps * t2, nullptr) - D(p - eps * t2, nullptr);
+    Vec3 nn{a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+    const float l = norm(nn);
+    if (l > 0.0f) n[i] = (dot(nn, ni) < 0.0f ? -1.0f / l : 1.0f / l) * nn;
+    v[i] = q;
   });
 }
 
 std::vector<float> displace_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds,
-                                   SpikeMapStats* stats) {
+                                   SpikeMapStats* stats, const Exec& ex) {
   std::vector<float> disp(m.vertex.size(), 0.0f);
   if (seeds.empty() || m.vertex.empty()) return disp;
-  const SeedBins bins = bin_seeds(seeds, 0.0f);
-  spike_displace_kernel(Exec{Backend::Cpu}, view(bins, seeds), m.vertex.data(), m.normal.data(),
-                        int(m.vertex.size()), disp.data());
-  recompute_normals(m);
+  const SeedBinsDev bins(ex.backend, bin_seeds(seeds, 0.0f), seeds);
+  float dmin = seeds[0].d;
+  for (const SpikeSeed& s : seeds) dmin = std::min(dmin, s.d);
+  Buffer<Vec3> dv, dn;
+  dv.from_host(ex.backend, m.vertex);
+  dn.from_host(ex.backend, m.normal);
+  Buffer<float> dd(ex.backend, m.vertex.size());
+  spike_displace_kernel(ex, bins.v, dv.data(), dn.data(), int(m.vertex.size()), 1e-3f * dmin,
+                        dd.data());
+  m.vertex = dv.to_host();
+  m.normal = dn.to_host();
+  disp = dd.to_host();
   if (stats) {
     stats->seeds = int(seeds.size());
     for (float d : disp) {
@@ -289,13 +336,13 @@ PointCloud spiked_surface_cloud(const Simulation& sim, float cube, float iso,
   const SeedState* S = sim.seeds();
   const std::vector<SpikeSeed> seeds =
       S ? spike_seeds(seeds_to_host(*S), sim.params()) : std::vector<SpikeSeed>{};
-  refine_near_spikes(m, seeds, sim.params().spike_refine, stats);
+  refine_near_spikes(m, seeds, sim.params().spike_refine, stats, 10, sim.exec());
   const std::vector<float> H = field_magnitude_at(sim, m.vertex);
   if (undisplaced) {
     *undisplaced = surface_cloud(m);
     undisplaced->arrays.push_back(PointArray{"|H|", 1, H, {}, false});
   }
-  const std::vector<float> disp = displace_spikes(m, seeds, stats);
+  const std::vector<float> disp = displace_spikes(m, seeds, stats, sim.exec());
   PointCloud pc = surface_cloud(m);
   pc.arrays.push_back(PointArray{"displacement", 1, disp, {}, false});
   pc.arrays.push_back(PointArray{"|H|", 1, H, {}, false});

@@ -6,6 +6,7 @@
 
 #include "engine/seeds.h"
 #include "engine/surface.h"
+#include "kernels/exec.h"
 #include "kernels/spike_height.h"
 
 namespace ferro {
@@ -13,7 +14,7 @@ namespace ferro {
 class Simulation;
 
 // The seeds as the mapping sees them (weight > 0 and a field): direction of H turned out of
-// the liquid, u toward the nearest other seed, C0 = w beta |H|, d its nearest distance.
+// the liquid, u toward the nearest other seed, C0 = spike_amplitude(), d its nearest distance.
 std::vector<SpikeSeed> spike_seeds(const SeedHost& h, const SimParams& P);
 
 struct SpikeMapStats {
@@ -27,13 +28,17 @@ struct SpikeMapStats {
 // Splits, in passes, every edge longer than d / refine whose midpoint lies within reach of a
 // seed's disc (d that seed's wavelength). A split edge is split in both its triangles (the
 // decision depends on the edge alone), so the mesh stays closed and manifold.
+// The per-edge marks and the displacement run on ex's backend (the mesh travels there and back).
 void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, float refine,
-                        SpikeMapStats* stats = nullptr, int max_passes = 10);
+                        SpikeMapStats* stats = nullptr, int max_passes = 10,
+                        const Exec& ex = Exec{});
 
-// Moves every vertex by the sum of the seeds' displacements along their directions and
-// recomputes the normals; returns each vertex's displacement (m, signed along the field).
+// Moves every vertex by the sum of the seeds' displacements along their directions, and gives
+// each moved vertex the normal of the displaced surface (from central differences of the
+// mapping in its tangent plane; the others keep theirs). Returns each vertex's displacement
+// (m, signed along the field).
 std::vector<float> displace_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds,
-                                   SpikeMapStats* stats = nullptr);
+                                   SpikeMapStats* stats = nullptr, const Exec& ex = Exec{});
 
 // Area-weighted vertex normals.
 void recompute_normals(SurfaceMesh& m);

@@ -141,6 +141,7 @@ const Spec& schema() {
             {"max_seeds", Kind::Value, {}},
             {"count", Kind::Value, {}},
             {"refine", Kind::Value, {}},
+            {"aspect", Kind::Value, {}},
             {"undisplaced", Kind::Value, {}}}},
           {"fieldlines",
            Kind::Table,
@@ -1310,6 +1311,9 @@ Case Loader::build(const toml::table& root) {
     n = opt_number(t, "refine", p, k.refine);
     FERRO_CHECK(k.refine >= 1 && k.refine <= 64, n, p + ".refine",
                 "must be in [1, 64] edges per spike wavelength (got " + fmt(k.refine) + ")");
+    n = opt_number(t, "aspect", p, k.aspect);
+    FERRO_CHECK(k.aspect > 0 && k.aspect <= 10, n, p + ".aspect",
+                "must be in (0, 10] (spike height / spacing) (got " + fmt(k.aspect) + ")");
     if (const toml::node* u = t->get("undisplaced")) {
       const auto b = u->as_boolean();
       FERRO_CHECK(b != nullptr, u, p + ".undisplaced",

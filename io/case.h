@@ -136,12 +136,13 @@ struct Case {
     double beta = 5e-8;              // m^2/A: spike amplitude C0 = beta |H| (Eq. 4)
     double sigma = 0;                // m, LJ sigma; 0 = a / sqrt(2), a the Rosensweig spacing
     double epsilon = 0;              // J, LJ depth; 0 = alpha m g sigma / 8 (force ~ seed weight)
-    double attraction = -1;          // N/m, pull to the central field line; < 0 = alpha m g / a
+    double attraction = -1;          // N/m, pull to the central field line; < 0 = 0.1 alpha m g / a
     double ramp_time = 0.05;         // s, a seed's weight ramps in and out over this
     double update_interval = 0.01;   // s between seed count updates (spawn / retire)
     int max_seeds = 4096;            // hard cap
     int count = 0;                   // method "fixed": number of seeds; 0 = the rule at t = 0
     double refine = 16;              // surface edges near a spike <= wavelength / refine
+    double aspect = 0.8;             // cap: spike tip height 3 C0 <= aspect * its spacing d
     bool undisplaced = false;        // also write DIR/surface_undisplaced.pvd
   } spikes;
 
