@@ -63,9 +63,11 @@ update_every = 40
 count = 16
 
 [surface]        # the liquid surface, with spikes mapped onto it (surface.pvd)
+mode = "anisotropic"   # Yu & Turk kernels: a smoother base at this coarse spacing
 cube = 0.5
 
 [spikes]         # seeds (seeds.pvd): their count follows the Rosensweig critical field
+beta = 1.2e-7    # m^2/A, spike amplitude per |H| (an artistic scale, paper Eq. 4): tall spikes
 )toml";
 }
 
