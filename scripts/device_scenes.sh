@@ -8,7 +8,7 @@ set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out=${OUT:-device-out}
 mkdir -p "$out" /tmp/scenes
-scenes=${*:-"magnet_below:0.5 magnet_approach:0.8 strength_sweep:0.8 magnet_recede:0.35 artwork:0.6 fieldlines:0.5"}
+scenes=${*:-"magnet_below:0.5 magnet_approach:0.8 strength_sweep:0.8 magnet_recede:0.45 artwork:0.6 fieldlines:0.5"}
 for s in $scenes; do
   name=${s%%:*}
   t=${s##*:}
