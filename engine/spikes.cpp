@@ -153,27 +153,42 @@ void spike_split_marks(const Exec& ex, SeedBinsView sb, const Vec3* v, const int
   });
 }
 
+void spike_longest_edges(const Exec& ex, const Vec3* v, const int32_t* tri, int nt, float* out) {
+  parallel_for(ex, "spike_edge_lengths", nt, [=] FERRO_HD(int t) {
+    float l = 0.0f;
+    for (int e = 0; e < 3; ++e) {
+      const float q = norm2(v[tri[3 * t + (e + 1) % 3]] - v[tri[3 * t + e]]);
+      l = q > l ? q : l;
+    }
+    out[t] = l;
+  });
+}
+
 void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, float refine,
                         SpikeMapStats* stats, int max_passes, const Exec& ex) {
   if (seeds.empty() || m.tri.empty()) return;
-  // Bin margin: half the longest edge (an edge is tested at its midpoint).
-  float longest = 0;
-  for (size_t t = 0; t < m.triangles(); ++t)
-    for (int e = 0; e < 3; ++e)
-      longest = std::max(longest,
-                         norm2(m.vertex[m.tri[3 * t + e]] - m.vertex[m.tri[3 * t + (e + 1) % 3]]));
-  const SeedBinsDev bins(ex.backend, bin_seeds(seeds, 0.5f * std::sqrt(longest)), seeds);
-  std::vector<uint8_t> mask;
+  // The whole mesh is marked once on the backend. An unmarked triangle's edges stay as they are
+  // (an edge is split in both its triangles or in neither), so later passes test only the
+  // triangles the previous pass made, on the host.
+  int nt = int(m.triangles());
   Buffer<Vec3> dv;
   Buffer<int32_t> dt;
-  Buffer<uint8_t> dm;
-  for (int pass = 0; pass < max_passes; ++pass) {
-    const int nt = int(m.triangles());
-    dv.from_host(ex.backend, m.vertex);
-    dt.from_host(ex.backend, m.tri);
-    dm.reset(ex.backend, nt);
-    spike_split_marks(ex, bins.v, dv.data(), dt.data(), nt, refine, dm.data());
-    mask = dm.to_host();
+  dv.from_host(ex.backend, m.vertex);
+  dt.from_host(ex.backend, m.tri);
+  Buffer<float> len(ex.backend, nt);
+  spike_longest_edges(ex, dv.data(), dt.data(), nt, len.data());
+  const float longest = std::sqrt(reduce_max(ex, len.data(), nt));
+  // Bin margin: half the longest edge (an edge is tested at its midpoint).
+  const SeedBins bins = bin_seeds(seeds, 0.5f * longest);
+  const SeedBinsDev dbins(ex.backend, bins, seeds);
+  Buffer<uint8_t> dm(ex.backend, nt);
+  spike_split_marks(ex, dbins.v, dv.data(), dt.data(), nt, refine, dm.data());
+  std::vector<uint8_t> mask = dm.to_host();
+  std::vector<int> todo;  // triangles to split this pass
+  for (int t = 0; t < nt; ++t)
+    if (mask[t]) todo.push_back(t);
+  const SeedBinsDev hbins(Backend::Cpu, bins, seeds);
+  for (int pass = 0; pass < max_passes && !todo.empty(); ++pass) {
     std::unordered_map<uint64_t, int32_t> mid;
     const auto midpoint = [&](int32_t a, int32_t b) {
       const uint64_t key = (uint64_t(uint32_t(std::min(a, b))) << 32) | uint32_t(std::max(a, b));
@@ -187,43 +202,52 @@ void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, flo
       mid.emplace(key, id);
       return id;
     };
-    std::vector<int32_t> out;
-    out.reserve(m.tri.size());
-    size_t splits = 0;
-    for (int t = 0; t < nt; ++t) {
-      const int32_t* v = &m.tri[3 * t];
-      const uint8_t k = mask[t];
-      if (!k) {
-        out.insert(out.end(), {v[0], v[1], v[2]});
-        continue;
+    std::vector<int> made;  // the children, to test in the next pass
+    // The first child takes the parent's slot, the others are appended.
+    const auto emit = [&](int slot, std::initializer_list<int32_t> tris) {
+      auto it = tris.begin();
+      std::copy(it, it + 3, m.tri.begin() + 3 * slot);
+      made.push_back(slot);
+      for (it += 3; it != tris.end(); it += 3) {
+        m.tri.insert(m.tri.end(), it, it + 3);
+        made.push_back(int(m.triangles()) - 1);
       }
+    };
+    for (int t : todo) {
+      const uint8_t k = mask[t];
+      const int32_t v[3] = {m.tri[3 * t], m.tri[3 * t + 1], m.tri[3 * t + 2]};
       const int cnt = (k & 1) + ((k >> 1) & 1) + ((k >> 2) & 1);
       if (cnt == 3) {
         const int32_t m0 = midpoint(v[0], v[1]), m1 = midpoint(v[1], v[2]),
                       m2 = midpoint(v[2], v[0]);
-        out.insert(out.end(), {v[0], m0, m2, m0, v[1], m1, m2, m1, v[2], m0, m1, m2});
+        emit(t, {v[0], m0, m2, m0, v[1], m1, m2, m1, v[2], m0, m1, m2});
+        continue;
+      }
+      // Rotate so that edge 0 (r0 -> r1) is split and, for two, edge 1 too.
+      const int r = cnt == 1 ? ((k & 1) ? 0 : ((k & 2) ? 1 : 2))
+                             : (!(k & 4) ? 0 : (!(k & 1) ? 1 : 2));  // unsplit edge -> edge 2
+      const int32_t a = v[r], b = v[(r + 1) % 3], c = v[(r + 2) % 3];
+      const int32_t mab = midpoint(a, b);
+      if (cnt == 1) {
+        emit(t, {a, mab, c, mab, b, c});
       } else {
-        // Rotate so that edge 0 (r0 -> r1) is split and, for two, edge 1 too.
-        int r = 0;
-        if (cnt == 1) {
-          r = (k & 1) ? 0 : ((k & 2) ? 1 : 2);
-        } else {
-          r = !(k & 4) ? 0 : (!(k & 1) ? 1 : 2);  // the unsplit edge becomes edge 2
-        }
-        const int32_t a = v[r], b = v[(r + 1) % 3], c = v[(r + 2) % 3];
-        const int32_t mab = midpoint(a, b);
-        if (cnt == 1) {
-          out.insert(out.end(), {a, mab, c, mab, b, c});
-        } else {
-          const int32_t mbc = midpoint(b, c);
-          out.insert(out.end(), {mab, b, mbc, a, mab, mbc, a, mbc, c});
-        }
+        const int32_t mbc = midpoint(b, c);
+        emit(t, {mab, b, mbc, a, mab, mbc, a, mbc, c});
       }
     }
-    splits = mid.size();
-    m.tri.swap(out);
-    if (stats) stats->split_edges += splits, stats->passes = pass + 1;
-    if (splits == 0) break;
+    if (stats) stats->split_edges += mid.size(), stats->passes = pass + 1;
+    // Marks of the new triangles (few) on the host.
+    nt = int(m.triangles());
+    mask.assign(nt, 0);
+    std::vector<int32_t> sub(3 * made.size());
+    for (size_t q = 0; q < made.size(); ++q)
+      std::copy(m.tri.begin() + 3 * made[q], m.tri.begin() + 3 * made[q] + 3, sub.begin() + 3 * q);
+    std::vector<uint8_t> sm(made.size());
+    spike_split_marks(Exec{Backend::Cpu}, hbins.v, m.vertex.data(), sub.data(), int(made.size()),
+                      refine, sm.data());
+    todo.clear();
+    for (size_t q = 0; q < made.size(); ++q)
+      if (sm[q]) mask[made[q]] = sm[q], todo.push_back(made[q]);
   }
 }
 
