@@ -73,9 +73,12 @@ double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x) 
                                   : std::log(std::sinh(xi) / xi);
     return mu0 * Ms * Ms / (3 * chi) * lnsh;
   };
-  // The Kelvin force is the gradient of that pressure: what drives the fluid is its
-  // difference across the fluid at one instant (none in a uniform field), the largest along
-  // the magnets' paths.
+  // With the magnets' field alone (solver "none") the force is mu0 (m . grad) H_ext, the
+  // gradient of that pressure: what drives the fluid is its difference across the fluid at one
+  // instant (none in a uniform field), the largest along the magnets' paths. With a mutual
+  // solve the fluid's own field adds the surface traction mu0 M^2 / 2 even in a uniform field,
+  // so the whole pressure up to the strongest field counts.
+  const bool mutual = c.magnetics.solver != "none";
   double pmax = 0;
   for (double t : times) {
     const MagnetSet set = sys.at(t);
@@ -85,7 +88,7 @@ double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x) 
       hmin = std::min(hmin, h);
       hmax = std::max(hmax, h);
     }
-    if (hmax > 0) pmax = std::max(pmax, pressure(hmax) - pressure(hmin));
+    if (hmax > 0) pmax = std::max(pmax, pressure(hmax) - (mutual ? 0.0 : pressure(hmin)));
   }
   return pmax;
 }
