@@ -187,10 +187,11 @@ TEST(Stability, MagnetMovingFastThroughItsKeyframes) {
 }
 
 TEST(Stability, ManySeedsPackedUnderAStrongField) {
-  // Seeds as densely as the rule allows: a strong uniform field over a 60 x 60 mm layer, a
-  // spawn every 10 ms with a short ramp, the LJ well 20x deeper than the default and the LJ
-  // sigma at half the spacing (seeds spawn inside each other's repulsive core). The seeds
-  // must stay finite, on the liquid (density of a fluid particle there > 0.3 rho0) and apart.
+  // Seeds as densely as the rule allows: a strong uniform field over a 60 x 60 mm layer, a count
+  // update every 10 ms with a 5 ms ramp, and an LJ sigma of 4 mm (the default is a/sqrt2 = 8 mm):
+  // the LJ minimum, 5.7 mm, is well inside the 9.1 mm spawn gap, so the attraction pulls the
+  // pattern tight while new seeds keep arriving. The seeds must stay finite, on the liquid
+  // (density of a fluid particle there > 0.3 rho0) and apart.
   const std::string text = R"(name = "packed_seeds"
 [time]
 end = 0.2
