@@ -218,7 +218,8 @@ void stage_seed_count(Simulation& sim) {
     int alive = 0;
     for (int k = 0; k < h.n(); ++k) {
       if (h.rate[k] < 0) continue;
-      if (h.Mrel[k] < 0.9f || h.rho[k] < 0.5f * P.rho0) {  // 0.9: hysteresis
+      const bool sunk = norm2(h.normal[k]) == 0.0f && h.w[k] > 0.0f;  // not at a free surface
+      if (h.Mrel[k] < 0.9f || h.rho[k] < 0.5f * P.rho0 || sunk) {     // 0.9: hysteresis
         h.rate[k] = -1.0f / P.seed.ramp_time;
         up.retired++;
       } else {
@@ -239,12 +240,13 @@ void stage_seed_count(Simulation& sim) {
       }
       alive = keep;
     }
-    // Spawn: strongest candidates away from every seed not retiring.
+    // Spawn: strongest candidates away from every seed, retiring ones included (they still
+    // push with their weight until it reaches 0).
     const float gap2 = 0.64f * P.seed.spacing * P.seed.spacing;
     for (int i : cand) {
       if (alive >= want) break;
       bool free = true;
-      for (int k = 0; k < h.n() && free; ++k) free = h.rate[k] < 0 || dist2(h.x[k], fx[i]) >= gap2;
+      for (int k = 0; k < h.n() && free; ++k) free = dist2(h.x[k], fx[i]) >= gap2;
       if (free && spawn(i, fx[i])) ++alive;
     }
   }
@@ -346,8 +348,10 @@ void seed_force_kernel(const Exec& ex, GridView fg, GridView bg, const float* ps
     sa[i] = a;
     sH[i] = shep > 0.0f ? (1.0f / shep) * Hs : external_field(mags, xi);
     sMrel[i] = shep > 0.0f ? Ms / (shep * P.mag.volume * P.seed.Mc) : 0.0f;
+    // Outward normal, or 0 for a seed that is not at a free surface (|grad c| H below 0.05:
+    // sunk under the liquid or off it), which maps no spike and is retired at the next update.
     const float g = norm(gc);
-    snrm[i] = g > 0.0f ? (-1.0f / g) * gc : P.seed.up;
+    snrm[i] = g * K.H > 0.05f ? (-1.0f / g) * gc : Vec3{0, 0, 0};
     srho[i] = rho;
   });
 }

@@ -109,7 +109,7 @@ std::vector<SpikeSeed> spike_seeds(const SeedHost& h, const SimParams& P) {
   std::vector<SpikeSeed> out;
   for (int k = 0; k < h.n(); ++k) {
     const float Hn = norm(h.H[k]);
-    if (h.w[k] <= 0 || Hn <= 0) continue;
+    if (h.w[k] <= 0 || Hn <= 0 || norm2(h.normal[k]) == 0) continue;  // no spike off the surface
     SpikeSeed s;
     s.x = h.x[k];
     s.dir = (1.0f / Hn) * h.H[k];

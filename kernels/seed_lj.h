@@ -25,14 +25,18 @@ FERRO_HD inline float seed_lj_potential(const SeedLJ& P, float d) {
 }
 
 // Force (N) on seed i from seed j at offset d = x_i - x_j: -dU/dr along d, so positive
-// (outward) up close. Zero beyond the cutoff and for coincident seeds.
+// (outward) up close. Zero beyond the cutoff and for coincident seeds. Below sigma/2 the
+// magnitude is held at its value there (56x the force at sigma): a soft core, so two seeds
+// that meet (a surface folding over) part without a 1/d^5 kick.
 FERRO_HD inline Vec3 seed_lj_force(const SeedLJ& P, Vec3 d) {
   const float r2 = norm2(d);
   if (r2 >= P.cutoff * P.cutoff || r2 <= 0.0f) return Vec3{0, 0, 0};
-  const float s2 = P.sigma * P.sigma / r2;
-  // -dU/dr / r = 4 eps (4 s^4/r^6 - 2 s^2/r^4) = (4 eps / r^2)(4 s2^2 - 2 s2)
-  const float f_over_r = 4.0f * P.eps * (4.0f * s2 * s2 - 2.0f * s2) / r2;
-  return f_over_r * d;
+  const float rc2 = 0.25f * P.sigma * P.sigma;
+  const float q2 = r2 > rc2 ? r2 : rc2;
+  const float s2 = P.sigma * P.sigma / q2;
+  // |F| = -dU/dr = (4 eps / r)(4 s2^2 - 2 s2), at max(r, sigma/2)
+  const float f = 4.0f * P.eps * (4.0f * s2 * s2 - 2.0f * s2) / sqrtf(q2);
+  return (f / sqrtf(r2)) * d;
 }
 
 // Rosensweig instability of a flat ferrofluid layer in a normal field (Cowley & Rosensweig
