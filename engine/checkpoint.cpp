@@ -153,6 +153,10 @@ void Simulation::restore(const CheckpointData& d) {
     if (sid == d.i32.end() || sid->second.size() != k)
       throw CheckpointError("checkpoint array 'seed_id' is missing or has the wrong size");
     h.id = sid->second;
+    if (h.n() > seeds_->capacity)
+      throw CheckpointError(
+          "checkpoint holds " + std::to_string(h.n()) +
+          " seeds, more than spikes.max_seeds = " + std::to_string(seeds_->capacity));
     seeds_from_host(*seeds_, b, h);
     seeds_->next_id = int(d.scalar("seed_next_id"));
     seeds_->next_update = d.scalar("seed_next_update");

@@ -16,6 +16,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <stdexcept>
+#include <string>
 
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
@@ -67,6 +69,10 @@ SeedHost seeds_to_host(const SeedState& s) {
 }
 
 void seeds_from_host(SeedState& s, Backend b, const SeedHost& h) {
+  if (h.n() > s.capacity)
+    throw std::runtime_error(
+        "restoring " + std::to_string(h.n()) +
+        " seeds into room for spikes.max_seeds = " + std::to_string(s.capacity));
   s.n = h.n();
   auto put = [&](auto& buf, auto v) {
     v.resize(s.capacity);
@@ -397,6 +403,7 @@ void seed_integrate_kernel(const Exec& ex, SimParams P, int ns, float dt, Vec3* 
     if (P.seed.fixed) {  // keep the lateral place: move along up only
       const Vec3 r = x[i] - anchor[i];
       x[i] = anchor[i] + dot(r, P.seed.up) * P.seed.up;
+      v[i] = dot(v[i], P.seed.up) * P.seed.up;
     }
   });
 }

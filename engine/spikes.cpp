@@ -169,7 +169,7 @@ void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, flo
   if (seeds.empty() || m.tri.empty()) return;
   // The whole mesh is marked once on the backend. An unmarked triangle's edges stay as they are
   // (an edge is split in both its triangles or in neither), so later passes test only the
-  // triangles the previous pass made, on the host.
+  // triangles the previous pass made.
   int nt = int(m.triangles());
   Buffer<Vec3> dv;
   Buffer<int32_t> dt;
@@ -187,7 +187,6 @@ void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, flo
   std::vector<int> todo;  // triangles to split this pass
   for (int t = 0; t < nt; ++t)
     if (mask[t]) todo.push_back(t);
-  const SeedBinsDev hbins(Backend::Cpu, bins, seeds);
   for (int pass = 0; pass < max_passes && !todo.empty(); ++pass) {
     std::unordered_map<uint64_t, int32_t> mid;
     const auto midpoint = [&](int32_t a, int32_t b) {
@@ -242,9 +241,15 @@ void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, flo
     std::vector<int32_t> sub(3 * made.size());
     for (size_t q = 0; q < made.size(); ++q)
       std::copy(m.tri.begin() + 3 * made[q], m.tri.begin() + 3 * made[q] + 3, sub.begin() + 3 * q);
-    std::vector<uint8_t> sm(made.size());
-    spike_split_marks(Exec{Backend::Cpu}, hbins.v, m.vertex.data(), sub.data(), int(made.size()),
-                      refine, sm.data());
+    // On the same backend as the first pass: an edge a child inherits whole from its parent
+    // is tested again, and must get the same answer (fast math on the GPU could differ from
+    // the host at a borderline length and leave a T-junction).
+    dv.from_host(ex.backend, m.vertex);
+    Buffer<int32_t> dsub;
+    dsub.from_host(ex.backend, sub);
+    Buffer<uint8_t> dsm(ex.backend, made.size());
+    spike_split_marks(ex, dbins.v, dv.data(), dsub.data(), int(made.size()), refine, dsm.data());
+    const std::vector<uint8_t> sm = dsm.to_host();
     todo.clear();
     for (size_t q = 0; q < made.size(); ++q)
       if (sm[q]) mask[made[q]] = sm[q], todo.push_back(made[q]);
