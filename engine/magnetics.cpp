@@ -332,6 +332,7 @@ SolveResult MagnetizationSolver::solve(const Exec& ex, const Vec3* x, const Grid
     mag_secant_chi(ex, P_.law, P_.volume, H, n, cv_.data());
     mag_abs_diff(ex, cv_.data(), prev, n, s1_.data());
     const double change = reduce_max(ex, s1_.data(), n) / (P_.law.chi * P_.volume);
+    res.chi_change = change;
     if (change <= P_.tolerance) break;
     res.converged = false;  // until the outer loop settles
   }

@@ -32,6 +32,10 @@ struct SolveResult {
   int iterations = 0;   // applications of the interaction matrix
   double residual = 0;  // final relative residual (recomputed, not the recursive one)
   bool converged = true;
+  // Langevin law: the last Picard step's change of the secant susceptibility (relative to
+  // chi V); the solve is unconverged when this stays above the tolerance after 30 steps even
+  // though every linear solve met it. 0 for the linear law.
+  double chi_change = 0;
 };
 
 // The O(N^2) part behind one interface, so a tree or multipole method can replace it

@@ -32,11 +32,19 @@ void stage_magnetization(Simulation& sim) {
   g.max_residual = std::max(g.max_residual, r.residual);
   if (!r.converged) {
     // Reported, never silently used: counted in run.json, and said on stderr.
-    if (g.unconverged++ < 5)
-      std::fprintf(stderr,
-                   "ferro: warning: step %lld: magnetization solve stopped at residual %.3g after "
-                   "%d iterations (tolerance %.3g)\n",
-                   sim.steps(), r.residual, r.iterations, double(P.tolerance));
+    if (g.unconverged++ < 5) {
+      if (r.residual <= P.tolerance && r.chi_change > P.tolerance)  // the linear solves met it
+        std::fprintf(stderr,
+                     "ferro: warning: step %lld: the Langevin susceptibility did not settle: "
+                     "last Picard change %.3g > tolerance %.3g after %d iterations (linear "
+                     "residual %.3g)\n",
+                     sim.steps(), r.chi_change, double(P.tolerance), r.iterations, r.residual);
+      else
+        std::fprintf(stderr,
+                     "ferro: warning: step %lld: magnetization solve stopped at residual %.3g "
+                     "after %d iterations (tolerance %.3g)\n",
+                     sim.steps(), r.residual, r.iterations, double(P.tolerance));
+    }
   }
 }
 
