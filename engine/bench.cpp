@@ -52,17 +52,7 @@ int run_bench(const BenchOptions& o) {
       for (long n : o.particles) {
         Simulation sim(dam_break_bench_case(n, sup, o.kernel), b);
         for (int i = 0; i < o.warmup; ++i) sim.step(1e9);
-        std::vector<double> ms;
-        for (int i = 0; i < o.steps; ++i) {
-          synchronize(b);
-          const auto t0 = std::chrono::steady_clock::now();
-          sim.step(1e9);
-          synchronize(b);
-          ms.push_back(
-              std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                  .count());
-        }
-        std::sort(ms.begin(), ms.end());
+        const std::vector<double> ms = timed_ms(b, o.steps, [&] { sim.step(1e9); });
         const double med = ms[ms.size() / 2];
         const int nf = sim.fluid_count();
         const double nbrs = 4.0 / 3.0 * 3.14159265 * std::pow(sup, 3);  // lattice estimate

@@ -1,5 +1,7 @@
 // `ferro bench`: the fluid-only dam break at given sizes on each backend.
 #pragma once
+#include <algorithm>
+#include <chrono>
 #include <string>
 #include <vector>
 
@@ -20,6 +22,22 @@ struct BenchOptions {
 };
 
 int run_bench(const BenchOptions& o);
+// Wall times (ms) of `reps` calls of f, each between device synchronisations, sorted (the
+// median is the middle one). No warm-up: callers run theirs first.
+template <class F>
+std::vector<double> timed_ms(Backend b, int reps, F&& f) {
+  std::vector<double> ms;
+  for (int r = 0; r < reps; ++r) {
+    synchronize(b);
+    const auto t0 = std::chrono::steady_clock::now();
+    f();
+    synchronize(b);
+    ms.push_back(
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::sort(ms.begin(), ms.end());
+  return ms;
+}
 // The backends a bench runs on: the named one, or the CPU and (when present) CUDA.
 std::vector<Backend> bench_backends(const std::string& name);
 int run_bench_magnetics(const BenchOptions& o);

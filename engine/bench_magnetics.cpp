@@ -16,17 +16,8 @@ namespace ferro {
 namespace {
 template <class F>
 double median_ms(Backend b, int reps, F&& f) {
-  std::vector<double> ms;
   f();  // warm-up (and first-touch allocation)
-  synchronize(b);
-  for (int r = 0; r < reps; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
-    f();
-    synchronize(b);
-    ms.push_back(
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-  }
-  std::sort(ms.begin(), ms.end());
+  const std::vector<double> ms = timed_ms(b, reps, f);
   return ms[ms.size() / 2];
 }
 }  // namespace

@@ -100,21 +100,13 @@ int run_bench_surface(const BenchOptions& o) {
                                               mass, K, so);  // warm-up
           const size_t peak = mem::peak_bytes(b) - base;
           const int reps = std::max(1, o.steps);
-          std::vector<double> ms;
-          for (int r = 0; r < reps; ++r) {
-            synchronize(b);
-            const auto t0 = std::chrono::steady_clock::now();
+          const std::vector<double> ms = timed_ms(b, reps, [&] {
             m = reconstruct_surface(ex, grid.view(x.data()), x.data(), rho.data(), n, mass, K, so);
             if (spikes) {
               refine_near_spikes(m, seeds, 16, nullptr, 10, ex);
               displace_spikes(m, seeds, nullptr, ex);
             }
-            synchronize(b);
-            ms.push_back(
-                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
-                    .count());
-          }
-          std::sort(ms.begin(), ms.end());
+          });
           const double med = ms[ms.size() / 2];
           const char* mn = spikes ? "iso+spikes"
                                   : (mode == SurfaceMode::Isotropic ? "isotropic" : "anisotropic");

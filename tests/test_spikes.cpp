@@ -16,6 +16,7 @@
 #include "engine/surface.h"
 #include "io/case.h"
 #include "kernels/spike_height.h"
+#include "tests/mesh_checks.h"
 #include "tests/sim_helpers.h"
 
 using namespace ferro;
@@ -67,19 +68,6 @@ int alive(const SeedHost& h) {
   int n = 0;
   for (int k = 0; k < h.n(); ++k) n += h.rate[k] >= 0;
   return n;
-}
-
-// Every undirected edge in exactly two triangles, once in each direction.
-int bad_edges(const SurfaceMesh& m) {
-  std::map<std::pair<int, int>, int> directed;
-  for (size_t t = 0; t < m.triangles(); ++t)
-    for (int e = 0; e < 3; ++e) directed[{m.tri[3 * t + e], m.tri[3 * t + (e + 1) % 3]}]++;
-  int bad = 0;
-  for (const auto& [e, count] : directed) {
-    const auto rev = directed.find({e.second, e.first});
-    if (count != 1 || rev == directed.end() || rev->second != 1) ++bad;
-  }
-  return bad;
 }
 
 }  // namespace
@@ -253,7 +241,7 @@ TEST(Spikes, MappedSurfaceIsClosedAndResolved) {
         f[(size_t(kk) * n + j) * n + i] = c;
       }
   SurfaceMesh m = extract_isosurface(f, lo, cube, dims, 0.5f);
-  ASSERT_EQ(bad_edges(m), 0);
+  ASSERT_EQ(unpaired_edges(m), 0);
   const long euler0 = long(m.vertex.size()) - long(m.triangles()) * 3 / 2 + long(m.triangles());
   std::vector<SpikeSeed> seeds;
   for (float x : {-0.004f, 0.0f, 0.004f}) {
@@ -269,7 +257,7 @@ TEST(Spikes, MappedSurfaceIsClosedAndResolved) {
   }
   SpikeMapStats st;
   refine_near_spikes(m, seeds, 16, &st);
-  EXPECT_EQ(bad_edges(m), 0);
+  EXPECT_EQ(unpaired_edges(m), 0);
   float longest = 0;
   for (size_t t = 0; t < m.triangles(); ++t)
     for (int e = 0; e < 3; ++e) {
@@ -281,7 +269,7 @@ TEST(Spikes, MappedSurfaceIsClosedAndResolved) {
               st.passes, st.split_edges, 1e3 * longest, 1e3 * 0.004 / 16);
   EXPECT_LE(longest, 0.004f / 16 * 1.0001f);
   const std::vector<float> disp = displace_spikes(m, seeds, &st);
-  EXPECT_EQ(bad_edges(m), 0);
+  EXPECT_EQ(unpaired_edges(m), 0);
   const long euler1 = long(m.vertex.size()) - long(m.triangles()) * 3 / 2 + long(m.triangles());
   EXPECT_EQ(euler0, euler1);
   EXPECT_NEAR(st.max_displacement, 3 * 5e-4, 0.15 * 3 * 5e-4);  // tip near 3 C0

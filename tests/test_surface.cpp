@@ -8,24 +8,12 @@
 
 #include "engine/surface.h"
 #include "tests/mag_helpers.h"
+#include "tests/mesh_checks.h"
 
 using namespace ferro;
 
 namespace {
 constexpr double kPi = 3.14159265358979;
-// Every undirected edge in exactly two triangles, used once in each direction (closed,
-// manifold, consistently oriented).
-void expect_closed_oriented(const SurfaceMesh& m) {
-  std::map<std::pair<int, int>, int> directed;
-  for (size_t t = 0; t < m.triangles(); ++t)
-    for (int e = 0; e < 3; ++e) directed[{m.tri[3 * t + e], m.tri[3 * t + (e + 1) % 3]}]++;
-  int bad = 0;
-  for (const auto& [e, count] : directed) {
-    const auto rev = directed.find({e.second, e.first});
-    if (count != 1 || rev == directed.end() || rev->second != 1) ++bad;
-  }
-  EXPECT_EQ(bad, 0) << "edges not shared by exactly two opposite triangles";
-}
 }  // namespace
 
 TEST(Surface, SphereOfParticlesGivesAClosedSphere) {
