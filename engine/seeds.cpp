@@ -16,7 +16,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <stdexcept>
 #include <string>
 
 #include "engine/numerical_error.h"
@@ -69,10 +68,7 @@ SeedHost seeds_to_host(const SeedState& s) {
 }
 
 void seeds_from_host(SeedState& s, Backend b, const SeedHost& h) {
-  if (h.n() > s.capacity)
-    throw std::runtime_error(
-        "restoring " + std::to_string(h.n()) +
-        " seeds into room for spikes.max_seeds = " + std::to_string(s.capacity));
+  // h.n() <= capacity: spawns stop at max_seeds, a restore checks it (Simulation::restore).
   s.n = h.n();
   auto put = [&](auto& buf, auto v) {
     v.resize(s.capacity);
@@ -89,6 +85,8 @@ void seeds_from_host(SeedState& s, Backend b, const SeedHost& h) {
   put(s.rho, h.rho);
   put(s.id, h.id);
   s.a.reset(b, s.capacity);  // written by the forces stage before it is read
+  s.speed.reset(b, s.capacity);
+  s.accel.reset(b, s.capacity);
 }
 
 // Per fluid particle: colour gradient (walls count as liquid), area element and the
@@ -373,18 +371,18 @@ void stage_seed_forces(Simulation& sim) {
                     f.v.data(), f.rho.data(), f.a.data(), g.H.data(), g.m.data(), g.now,
                     sim.params(), S.n, S.x.data(), S.v.data(), S.w.data(), S.a.data(), S.H.data(),
                     S.normal.data(), S.Mrel.data(), S.rho.data());
-  // The seeds' own time-step bound (a few hundred values: read on the host), and the guard.
-  std::vector<Vec3> a = S.a.to_host(), v = S.v.to_host();
-  const std::vector<int32_t> id = S.id.to_host();
+  // The seeds' own time-step bound, and the guard (as for the fluid, on the backend).
   double amax = 0, vmax = 0;
-  for (int k = 0; k < S.n; ++k) {
-    const double ak = norm(a[k]), vk = norm(v[k]);
-    if (!std::isfinite(ak) || !std::isfinite(vk))
-      throw NumericalError(
-          sim.steps(), sim.time(), id[k], "seed",
-          std::isfinite(ak) ? "non-finite seed velocity" : "non-finite seed acceleration");
-    amax = std::max(amax, ak);
-    vmax = std::max(vmax, vk);
+  max_speed_and_accel(sim.exec(), S.v.data(), S.a.data(), S.n, S.speed.data(), S.accel.data(), vmax,
+                      amax);
+  if (!std::isfinite(amax) || !std::isfinite(vmax)) {
+    const std::vector<float> hv = S.speed.to_host(), ha = S.accel.to_host();
+    const std::vector<int32_t> id = S.id.to_host();
+    for (int k = 0; k < S.n; ++k)
+      if (!std::isfinite(hv[k]) || !std::isfinite(ha[k]))
+        throw NumericalError(
+            sim.steps(), sim.time(), id[k], "seed",
+            std::isfinite(ha[k]) ? "non-finite seed velocity" : "non-finite seed acceleration");
   }
   const SimParams& P = sim.params();
   const double h = 0.5 * P.kernel.H;

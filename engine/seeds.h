@@ -28,6 +28,7 @@ struct SeedState {
   Buffer<float> w, rate;       // weight in [0, 1] and its rate (1/s)
   Buffer<float> Mrel;          // |M| / M_c at the seed (interpolated)
   Buffer<float> rho;           // the seed's density as a fluid particle would see it, kg/m^3
+  Buffer<float> speed, accel;  // scratch of the time-step bound: |v|, |a| (m/s, m/s^2)
   Buffer<int32_t> id;          // creation order
   Buffer<uint32_t> rho_fixed;  // per fluid particle: the seeds' density (kSeedRhoFixed units)
   int next_id = 0;

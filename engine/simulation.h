@@ -187,6 +187,10 @@ const std::map<std::string, SolverFactory>& solver_registry();
 // Magnetics stages (engine/magnetics_stages.cpp), built only for cases with magnets.
 void stage_sort(Simulation& sim);     // engine/sph_wcsph.cpp
 void stage_density(Simulation& sim);  // engine/sph_wcsph.cpp
+// Largest |v| and |a| of n particles (+inf if any is not finite); sv, sa: n floats of scratch
+// that then hold each particle's |v| and |a|. engine/sph_wcsph.cpp.
+void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, float* sv, float* sa,
+                         double& vmax, double& amax);
 void stage_magnet_motion(Simulation& sim);
 void stage_magnetization(Simulation& sim);
 void stage_magnetic_force(Simulation& sim);

@@ -146,24 +146,27 @@ void stage_surface_tension(Simulation& sim) {
   });
 }
 
+void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, float* sv, float* sa,
+                         double& vmax, double& amax) {
+  parallel_for(ex, "timestep_norms", n, [=] FERRO_HD(int i) {
+    const float s = norm(v[i]), t = norm(a[i]);
+    // NaN compares false in max(): map non-finite values to +inf so the guard sees them.
+    sv[i] = is_finite(s) ? s : INFINITY;
+    sa[i] = is_finite(t) ? t : INFINITY;
+  });
+  vmax = reduce_max(ex, sv, n);
+  amax = reduce_max(ex, sa, n);
+}
+
 void stage_timestep(Simulation& sim) {
   FluidState& f = sim.fluid();
   const SimParams& P = sim.params();
   double dt = sim.dt_limit();
   if (const SeedState* seeds = sim.seeds()) dt = std::min(dt, seeds->dt_bound);
   if (f.n > 0) {
-    const Vec3* v = f.v.data();
-    const Vec3* a = f.a.data();
-    float* sv = f.scratch1.data();
-    float* sa = f.scratch2.data();
-    parallel_for(sim.exec(), "timestep_norms", f.n, [=] FERRO_HD(int i) {
-      const float s = norm(v[i]), t = norm(a[i]);
-      // NaN compares false in max(): map non-finite values to +inf so the guard sees them.
-      sv[i] = is_finite(s) ? s : INFINITY;
-      sa[i] = is_finite(t) ? t : INFINITY;
-    });
-    const double vmax = reduce_max(sim.exec(), sv, f.n);
-    const double amax = reduce_max(sim.exec(), sa, f.n);
+    double vmax = 0, amax = 0;
+    max_speed_and_accel(sim.exec(), f.v.data(), f.a.data(), f.n, f.scratch1.data(),
+                        f.scratch2.data(), vmax, amax);
     if (!std::isfinite(vmax) || !std::isfinite(amax)) {
       const std::vector<float> hv = f.scratch1.to_host(), ha = f.scratch2.to_host();
       const std::vector<int32_t> id = f.id.to_host();

@@ -13,9 +13,6 @@
 namespace ferro {
 
 namespace {
-Vec3 cross3(Vec3 a, Vec3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
 
 // Seeds binned on a coarse grid (cell >= the largest reach), flat arrays for parallel_for.
 struct SeedBins {
@@ -315,21 +312,6 @@ std::vector<float> displace_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>&
     }
   }
   return disp;
-}
-
-void recompute_normals(SurfaceMesh& m) {
-  m.normal.assign(m.vertex.size(), Vec3{0, 0, 0});
-  for (size_t t = 0; t < m.triangles(); ++t) {
-    const int32_t a = m.tri[3 * t], b = m.tri[3 * t + 1], c = m.tri[3 * t + 2];
-    const Vec3 n = cross3(m.vertex[b] - m.vertex[a], m.vertex[c] - m.vertex[a]);
-    m.normal[a] += n;
-    m.normal[b] += n;
-    m.normal[c] += n;
-  }
-  for (Vec3& n : m.normal) {
-    const float l = norm(n);
-    n = l > 0 ? (1.0f / l) * n : Vec3{0, 0, 1};
-  }
 }
 
 void field_at_kernel(const Exec& ex, GridView fg, const float* rho, const Vec3* H, SimParams P,

@@ -40,9 +40,6 @@ void refine_near_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds, flo
 std::vector<float> displace_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>& seeds,
                                    SpikeMapStats* stats = nullptr, const Exec& ex = Exec{});
 
-// Area-weighted vertex normals.
-void recompute_normals(SurfaceMesh& m);
-
 // |H| (A/m) at points near the fluid: Shepard interpolation of the particles' field, the
 // magnets' field where no particle is within the support. On the simulation's backend.
 std::vector<float> field_magnitude_at(const Simulation& sim, const std::vector<Vec3>& p);
