@@ -19,6 +19,9 @@ struct BenchOptions {
   std::string kernel = "cubic";
   bool magnetics = false;  // time the all-pairs sweeps and a solve instead of the dam break
   bool surface = false;    // time the surface reconstruction instead (engine/bench_surface.cpp)
+  bool tree = false;       // time the Barnes-Hut field against all-pairs (bench_tree.cpp)
+  std::vector<double> theta{0.15, 0.2, 0.3, 0.5};
+  long all_pairs_max = 300000;  // --tree: above this, all-pairs time is extrapolated
 };
 
 int run_bench(const BenchOptions& o);
@@ -42,6 +45,7 @@ std::vector<double> timed_ms(Backend b, int reps, F&& f) {
 std::vector<Backend> bench_backends(const std::string& name);
 int run_bench_magnetics(const BenchOptions& o);
 int run_bench_surface(const BenchOptions& o);
+int run_bench_tree(const BenchOptions& o);
 // The particle set of the surface bench (jittered block, spacing s, about `particles`).
 std::vector<Vec3> surface_bench_particles(long particles, float s);
 

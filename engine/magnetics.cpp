@@ -6,7 +6,9 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "engine/dipole_tree.h"
 #include "kernels/all_pairs.h"
+#include "kernels/dipole_ops.h"
 #include "kernels/magnet_set.h"
 
 namespace ferro {
@@ -34,58 +36,6 @@ const char* mag_solver_stage_name(MagSolver s) {
 
 // ---- All-pairs sweeps ----
 
-FERRO_HD inline DipoleSource dipole_source(const Vec3* x, const Vec3* m, int j) {
-  const Vec3 p = ldg(x + j), q = ldg(m + j);
-  return {p.x, p.y, p.z, 0.0f, q.x, q.y, q.z, 0.0f};
-}
-FERRO_HD inline DipoleSource null_dipole_source() {  // far away, zero moment: adds nothing
-  return {1e15f, 1e15f, 1e15f, 0, 0, 0, 0, 0};
-}
-
-struct FieldSweepOp {
-  struct Target {
-    float x, y, z;
-  };
-  using Source = DipoleSource;
-  using Acc = FieldAcc;
-  const Vec3* x;
-  const Vec3* m;
-  Vec3* out;
-  FERRO_HD Target target(int i) const {
-    const Vec3 p = x[i];
-    return {p.x, p.y, p.z};
-  }
-  FERRO_HD Source source(int j) const { return dipole_source(x, m, j); }
-  FERRO_HD static Source null_source() { return null_dipole_source(); }
-  template <bool Safe>
-  FERRO_HD FERRO_INLINE void pair(const Target& t, const Source& s, Acc& a) const {
-    field_pair<Safe>(t.x, t.y, t.z, s, a);
-  }
-  FERRO_HD void finish(int i, const Acc& a) const { out[i] = field_result(a); }
-};
-
-struct ForceSweepOp {
-  struct Target {
-    float x, y, z, mx, my, mz;
-  };
-  using Source = DipoleSource;
-  using Acc = ForceAcc;
-  const Vec3* x;
-  const Vec3* m;
-  Vec3* out;
-  FERRO_HD Target target(int i) const {
-    const Vec3 p = x[i], q = m[i];
-    return {p.x, p.y, p.z, q.x, q.y, q.z};
-  }
-  FERRO_HD Source source(int j) const { return dipole_source(x, m, j); }
-  FERRO_HD static Source null_source() { return null_dipole_source(); }
-  template <bool Safe>
-  FERRO_HD FERRO_INLINE void pair(const Target& t, const Source& s, Acc& a) const {
-    force_pair<Safe>(t.x, t.y, t.z, t.mx, t.my, t.mz, s, a);
-  }
-  FERRO_HD void finish(int i, const Acc& a) const { out[i] = force_result(a); }
-};
-
 void DipoleField_AllPairs::field(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* H) {
   all_pairs(ex, "dipole_field_all_pairs", n, FieldSweepOp{x, m, H});
 }
@@ -94,8 +44,9 @@ void DipoleField_AllPairs::force(const Exec& ex, const Vec3* x, const Vec3* m, i
   all_pairs(ex, "dipole_force_all_pairs", n, ForceSweepOp{x, m, F});
 }
 
-std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name) {
+std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name, float theta) {
   if (name == "all_pairs") return std::make_unique<DipoleField_AllPairs>();
+  if (name == "tree") return std::make_unique<DipoleField_BarnesHut>(theta);
   throw std::runtime_error("unknown field method " + name);
 }
 
@@ -203,7 +154,7 @@ void mag_external_force(const Exec& ex, MagnetSet mags, const Vec3* x, const Vec
 // ---- MagnetizationSolver ----
 
 MagnetizationSolver::MagnetizationSolver(const MagneticsParams& P, const std::string& field_method)
-    : P_(P), field_(make_field_method(field_method)) {}
+    : P_(P), field_(make_field_method(field_method, P.theta)) {}
 
 void MagnetizationSolver::ensure(Backend b, int n) {
   if (n == n_ && b == b_) return;
@@ -315,6 +266,7 @@ SolveResult MagnetizationSolver::solve(const Exec& ex, const Vec3* x, const Grid
     mag_set_external_only(ex, h_.data(), cv_.data(), n, m, H);
     return res;
   }
+  field_->prepare(ex, x, n);
   // Secant chi from the last field (warm start) or, the first time, from the external one.
   mag_secant_chi(ex, P_.law, P_.volume, (langevin && H) ? H : h_.data(), n, cv_.data());
   // Linear law: one SPD solve. Langevin: Picard iterations on the secant chi (each an SPD
@@ -352,6 +304,7 @@ void MagnetizationSolver::force(const Exec& ex, const Vec3* x, const GridView& g
     mag_external_force(ex, mags, x, m, n, F);
     return;
   }
+  field_->prepare(ex, x, n);
   field_->force(ex, x, m, n, F);
   mag_near_force(ex, g, P_.kernel, x, m, n, F);
   mag_external_force(ex, mags, x, m, n, q_.data());

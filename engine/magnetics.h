@@ -24,7 +24,8 @@ struct MagneticsParams {
   float tolerance = 1e-4f;  // relative residual |H_ext - A m| / |H_ext|
   int max_iterations = 200;
   int update_every = 1;
-  float volume = 0;  // m^3, magnetized volume of one particle (m / rho0)
+  float volume = 0;    // m^3, magnetized volume of one particle (m / rho0)
+  float theta = 0.5f;  // opening angle of field_method "tree"
   DipoleKernel kernel;
 };
 
@@ -44,6 +45,9 @@ class DipoleFieldMethod {
  public:
   virtual ~DipoleFieldMethod() = default;
   virtual const char* name() const = 0;
+  // The positions of the following field and force calls (a tree builds here); call again
+  // after they move. A method may also rebuild when x or n differ from the last call.
+  virtual void prepare(const Exec& ex, const Vec3* x, int n) { (void)ex, (void)x, (void)n; }
   // H_far[i] = sum_{j != i} point-dipole field of m[j] at x[i] (A/m).
   virtual void field(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* H_far) = 0;
   // F[i] = sum_{j != i} force of point dipole m[j] on point dipole m[i] (N).
@@ -59,7 +63,8 @@ class DipoleField_AllPairs final : public DipoleFieldMethod {
   void force(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* F) override;
 };
 
-std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name);
+// name: "all_pairs" or "tree" (theta: the tree's opening angle).
+std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name, float theta = 0.5f);
 
 // Solves (1/(chi V) - K) m = H_ext for the particles' moments m (A m^2), K the smoothed
 // dipole interaction (SPD system, see dipole_interaction.h), warm-started from m.

@@ -60,6 +60,13 @@ int main(int argc, char** argv) {
                   "time the surface reconstruction (isotropic, anisotropic) of a jittered block "
                   "instead; --steps is the number of timed frames");
 
+  bench->add_flag("--tree", bo.tree,
+                  "time the Barnes-Hut dipole field (build, field, force, error) against "
+                  "all-pairs on a magnetized layer instead");
+  bench->add_option("--theta", bo.theta, "--tree: opening angles")->expected(1, -1);
+  bench->add_option("--all-pairs-max", bo.all_pairs_max,
+                    "--tree: largest size at which all-pairs is timed (above: extrapolated)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -88,8 +95,9 @@ int main(int argc, char** argv) {
       return run_case(load(case_path, sets), ro);
     }
     if (*bench)
-      return bo.surface ? run_bench_surface(bo)
-                        : (bo.magnetics ? run_bench_magnetics(bo) : run_bench(bo));
+      return bo.tree      ? run_bench_tree(bo)
+             : bo.surface ? run_bench_surface(bo)
+                          : (bo.magnetics ? run_bench_magnetics(bo) : run_bench(bo));
   } catch (const CaseError& e) {
     std::cerr << e.what() << "\n";
     return kExitBadInput;

@@ -177,6 +177,7 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
     P.mag.tolerance = float(c.magnetics.tolerance);
     P.mag.max_iterations = c.magnetics.max_iterations;
     P.mag.update_every = c.magnetics.update_every;
+    P.mag.theta = float(c.magnetics.theta);
     P.mag.volume = P.mass / P.rho0;  // the particle's share of the fluid volume, m^3
     P.mag.kernel = DipoleKernel::make(P.kernel.H);
     MagnetSystem sys(c.magnets);

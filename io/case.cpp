@@ -127,7 +127,8 @@ const Spec& schema() {
             {"tolerance", Kind::Value, {}},
             {"max_iterations", Kind::Value, {}},
             {"update_every", Kind::Value, {}},
-            {"field_method", Kind::Value, {}}}},
+            {"field_method", Kind::Value, {}},
+            {"theta", Kind::Value, {}}}},
           {"spikes",
            Kind::Table,
            {{"method", Kind::Value, {}},
@@ -1252,7 +1253,10 @@ Case Loader::build(const toml::table& root) {
                 "must be <= 2147483647 (got " + std::to_string(every) + ")");
     g.update_every = static_cast<int>(every);
     n = opt_string(t, "field_method", p, g.field_method);
-    one_of(n, p + ".field_method", g.field_method, {"all_pairs"});
+    one_of(n, p + ".field_method", g.field_method, {"all_pairs", "tree"});
+    n = opt_number(t, "theta", p, g.theta);
+    FERRO_CHECK(g.theta > 0 && g.theta <= 1, n, p + ".theta",
+                "must be in (0, 1] (got " + fmt(g.theta) + ")");
   }
 
   // [fieldlines]: present = enabled; there must be a magnet whose field the lines trace.

@@ -115,7 +115,8 @@ struct Case {
     double tolerance = 1e-4;                 // relative residual of the magnetization solve
     int max_iterations = 200;                // per solve
     int update_every = 1;                    // steps between solves (warm-started)
-    std::string field_method = "all_pairs";  // "all_pairs" (a tree method is issue 6)
+    std::string field_method = "all_pairs";  // "all_pairs" | "tree" (Barnes-Hut)
+    double theta = 0.5;                      // tree: opening angle (smaller = more accurate)
   } magnetics;
 
   // Free-surface reconstruction for output (DIR/surface.pvd); present = on.

@@ -20,6 +20,7 @@
 #if defined(FERRO_HAVE_CUDA)
 #include <cuda_runtime.h>
 
+#include <cub/device/device_radix_sort.cuh>
 #include <cub/device/device_reduce.cuh>
 #include <cub/device/device_scan.cuh>
 #endif
@@ -318,6 +319,46 @@ void exclusive_scan(const Exec& ex, const uint32_t* in, uint32_t* out, int n) {
     s += in[i];
   }
   out[n] = s;
+}
+
+void sort_pairs_u32(const Exec& ex, const uint32_t* keys_in, const uint32_t* vals_in,
+                    uint32_t* keys_out, uint32_t* vals_out, int n, int bits) {
+  if (n <= 0) return;
+  bits = std::max(1, std::min(bits, 32));
+#if defined(FERRO_HAVE_CUDA)
+  if (ex.cuda()) {
+    size_t bytes = 0;
+    cub::DeviceRadixSort::SortPairs(nullptr, bytes, keys_in, keys_out, vals_in, vals_out, n, 0,
+                                    bits);
+    cub::DeviceRadixSort::SortPairs(scratch().reserve(bytes), bytes, keys_in, keys_out, vals_in,
+                                    vals_out, n, 0, bits);
+    cuda_check(cudaGetLastError(), "sort_pairs_u32");
+    return;
+  }
+#endif
+  (void)ex;
+  // 8-bit digits, ping-pong between the outputs and a host scratch copy.
+  std::vector<uint32_t> k2(n), v2(n);
+  std::memcpy(keys_out, keys_in, sizeof(uint32_t) * n);
+  std::memcpy(vals_out, vals_in, sizeof(uint32_t) * n);
+  uint32_t *ka = keys_out, *va = vals_out, *kb = k2.data(), *vb = v2.data();
+  int passes = 0;
+  for (int shift = 0; shift < bits; shift += 8, ++passes) {
+    uint32_t count[257] = {0};
+    for (int i = 0; i < n; ++i) ++count[((ka[i] >> shift) & 0xffu) + 1];
+    for (int d = 0; d < 256; ++d) count[d + 1] += count[d];
+    for (int i = 0; i < n; ++i) {
+      const uint32_t slot = count[(ka[i] >> shift) & 0xffu]++;
+      kb[slot] = ka[i];
+      vb[slot] = va[i];
+    }
+    std::swap(ka, kb);
+    std::swap(va, vb);
+  }
+  if (passes % 2 == 1) {  // the result lies in the scratch copy
+    std::memcpy(keys_out, ka, sizeof(uint32_t) * n);
+    std::memcpy(vals_out, va, sizeof(uint32_t) * n);
+  }
 }
 
 }  // namespace ferro

@@ -68,6 +68,10 @@ float reduce_max(const Exec& ex, const float* data, int n);
 double reduce_sum(const Exec& ex, const float* data, int n);
 // out[i] = sum_{k<i} in[k]; out has n+1 entries (out[n] = total).
 void exclusive_scan(const Exec& ex, const uint32_t* in, uint32_t* out, int n);
+// Stable sort of (key, value) pairs by the low `bits` bits of the keys (LSD radix sort; CUB's
+// on CUDA): keys_out/vals_out get the sorted pairs. Inputs are left unchanged.
+void sort_pairs_u32(const Exec& ex, const uint32_t* keys_in, const uint32_t* vals_in,
+                    uint32_t* keys_out, uint32_t* vals_out, int n, int bits);
 
 // ---- Memory in the backend's space ----
 namespace mem {

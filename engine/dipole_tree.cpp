@@ -1,0 +1,248 @@
+// Barnes-Hut dipole tree: build from Morton-sorted particles, level by level, with the same
+// parallel_for code on both backends (a CUDA translation unit: ferro_device_sources).
+//
+// Level l (0 = root) divides the particles' bounding cube into 2^l cells a side; after the
+// Morton sort each non-empty cell is a contiguous run of slots, found by flagging where the
+// key's top 3l bits change and scanning the flags. Children of a level-l node are the
+// level-(l+1) nodes of its slot range, consecutive in the same order. Moments then go bottom
+// up, each node from at most 8 children. Cost: one radix sort and O(levels) passes over n.
+#include "engine/dipole_tree.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "kernels/dipole_ops.h"
+
+namespace ferro {
+
+FERRO_HD inline uint32_t tree_spread_bits(uint32_t v) {  // 10 bits -> every third bit
+  v &= 0x3ffu;
+  v = (v | (v << 16)) & 0x030000ffu;
+  v = (v | (v << 8)) & 0x0300f00fu;
+  v = (v | (v << 4)) & 0x030c30c3u;
+  v = (v | (v << 2)) & 0x09249249u;
+  return v;
+}
+
+void tree_axis_extent(const Exec& ex, const Vec3* x, int n, int axis, float sign, float* s) {
+  parallel_for(ex, "tree_extent", n, [=] FERRO_HD(int i) {
+    const Vec3 p = x[i];
+    s[i] = sign * (axis == 0 ? p.x : (axis == 1 ? p.y : p.z));
+  });
+}
+
+void tree_keys(const Exec& ex, const Vec3* x, int n, Vec3 lo, float cells_per_m, int cells,
+               uint32_t* key, uint32_t* idx) {
+  parallel_for(ex, "tree_keys", n, [=] FERRO_HD(int i) {
+    const Vec3 p = x[i];
+    const int qx = clampi(static_cast<int>((p.x - lo.x) * cells_per_m), 0, cells - 1);
+    const int qy = clampi(static_cast<int>((p.y - lo.y) * cells_per_m), 0, cells - 1);
+    const int qz = clampi(static_cast<int>((p.z - lo.z) * cells_per_m), 0, cells - 1);
+    key[i] = tree_spread_bits(uint32_t(qx)) | (tree_spread_bits(uint32_t(qy)) << 1) |
+             (tree_spread_bits(uint32_t(qz)) << 2);
+    idx[i] = static_cast<uint32_t>(i);
+  });
+}
+
+void tree_level_flags(const Exec& ex, const uint32_t* ks, int n, int shift, uint32_t* flag) {
+  parallel_for(ex, "tree_level_flags", n, [=] FERRO_HD(int i) {
+    flag[i] = (i == 0 || (ks[i] >> shift) != (ks[i - 1] >> shift)) ? 1u : 0u;
+  });
+}
+
+// scan: the exclusive scan of level l's flags (n + 1 entries); a slot starting a node writes
+// the node's begin.
+void tree_level_begins(const Exec& ex, const uint32_t* scan, int n, int base, TreeNode* topo) {
+  parallel_for(ex, "tree_level_begins", n, [=] FERRO_HD(int i) {
+    if (scan[i + 1] != scan[i]) topo[base + static_cast<int>(scan[i])].begin = i;
+  });
+}
+
+// fine: the next level's scan (nullptr on the finest level); fine_base: its first node.
+void tree_level_links(const Exec& ex, int count, int n, int base, const uint32_t* fine,
+                      int fine_base, TreeNode* topo) {
+  parallel_for(ex, "tree_level_links", count, [=] FERRO_HD(int k) {
+    // Only begin is read across threads (the next node's), and only begin is left unwritten.
+    TreeNode& t = topo[base + k];
+    const int begin = t.begin;
+    const int end = k + 1 < count ? topo[base + k + 1].begin : n;
+    t.count = end - begin;
+    const int child = fine ? fine_base + static_cast<int>(fine[begin + 1]) - 1 : 0;
+    t.child = child;
+    t.nchild = fine ? fine_base + static_cast<int>(fine[end]) - child : 0;
+  });
+}
+
+void tree_gather_leaves(const Exec& ex, const uint32_t* perm, const Vec3* x, const Vec3* m, int n,
+                        DipoleSource* leaf) {
+  parallel_for(ex, "tree_gather_leaves", n, [=] FERRO_HD(int s) {
+    const int i = static_cast<int>(perm[s]);
+    leaf[s] = DipoleSource{x[i].x, x[i].y, x[i].z, 0.0f, m[i].x, m[i].y, m[i].z, 0.0f};
+  });
+}
+
+void tree_finest_moments(const Exec& ex, int count, int base, const TreeNode* topo,
+                         const DipoleSource* leaf, DipoleSource* node, TreeMoments* mom, float* w) {
+  parallel_for(ex, "tree_leaf_moments", count, [=] FERRO_HD(int k) {
+    tree_leaf_moments(leaf, topo[base + k], node[base + k], mom[base + k], w[base + k]);
+  });
+}
+
+void tree_level_moments(const Exec& ex, int count, int base, const TreeNode* topo,
+                        DipoleSource* node, TreeMoments* mom, float* w) {
+  parallel_for(ex, "tree_inner_moments", count, [=] FERRO_HD(int k) {
+    tree_inner_moments(node, mom, w, topo, topo[base + k], node[base + k], mom[base + k],
+                       w[base + k]);
+  });
+}
+
+void tree_field_sweep(const Exec& ex, DipoleTreeView t, const Vec3* x, Vec3* H) {
+  const TreeFieldOp op{x, H};
+  parallel_for(ex, "dipole_field_tree", t.n, [=] FERRO_HD(int s) { tree_sweep_slot(t, op, s); });
+}
+
+void tree_force_sweep(const Exec& ex, DipoleTreeView t, const Vec3* x, const Vec3* m, Vec3* F) {
+  const TreeForceOp op{x, m, F};
+  parallel_for(ex, "dipole_force_tree", t.n, [=] FERRO_HD(int s) { tree_sweep_slot(t, op, s); });
+}
+
+// ---- DipoleTree ----
+
+void DipoleTree::build(const Exec& ex, const Vec3* x, int n) {
+  const Backend b = ex.backend;
+  b_ = b;
+  n_ = n;
+  nodes_ = 0;
+  levels_ = 0;
+  level_base_.clear();
+  level_count_.clear();
+  if (n <= 0) return;
+  // Bounding cube, a little larger so that the largest coordinate stays inside.
+  box_.reset(b, n);
+  float ext[6];
+  for (int a = 0; a < 3; ++a)
+    for (int s = 0; s < 2; ++s) {
+      tree_axis_extent(ex, x, n, a, s ? -1.0f : 1.0f, box_.data());
+      ext[2 * a + s] = (s ? -1.0f : 1.0f) * reduce_max(ex, box_.data(), n);  // max, then min
+    }
+  const Vec3 lo{ext[1], ext[3], ext[5]};
+  float size = std::max({ext[0] - ext[1], ext[2] - ext[3], ext[4] - ext[5]});
+  size = std::max(size * (1.0f + 1e-5f), 1e-12f);
+  // Finest level: about one particle per cell for a filled cube, more levels for flat or
+  // sparse clouds; leaves of kTreeLeaf particles stop the traversal above it anyway.
+  const int L =
+      std::clamp(int(std::lround(std::log(double(n)) / std::log(8.0))) + 1, 1, kTreeMaxLevel);
+  levels_ = L + 1;
+  const int cells = 1 << L;
+  key_.reset(b, n);
+  idx_.reset(b, n);
+  key_sorted_.reset(b, n);
+  perm_.reset(b, n);
+  tree_keys(ex, x, n, lo, float(cells) / size, cells, key_.data(), idx_.data());
+  sort_pairs_u32(ex, key_.data(), idx_.data(), key_sorted_.data(), perm_.data(), n, 3 * L);
+  // One exclusive scan of each level's flags; the totals are the level sizes.
+  const size_t stride = size_t(n) + 1;
+  scan_.reset(b, stride * levels_);
+  for (int l = 0; l <= L; ++l) {
+    uint32_t* sc = scan_.data() + stride * l;
+    tree_level_flags(ex, key_sorted_.data(), n, 3 * (L - l), key_.data());
+    exclusive_scan(ex, key_.data(), sc, n);
+    uint32_t total = 0;
+    mem::to_host(&total, sc + n, sizeof total, b);
+    level_base_.push_back(nodes_);
+    level_count_.push_back(int(total));
+    nodes_ += int(total);
+  }
+  topo_.reset(b, nodes_);
+  node_.reset(b, nodes_);
+  mom_.reset(b, nodes_);
+  w_.reset(b, nodes_);
+  for (int l = 0; l <= L; ++l)
+    tree_level_begins(ex, scan_.data() + stride * l, n, level_base_[l], topo_.data());
+  for (int l = 0; l <= L; ++l) {
+    const uint32_t* fine = l < L ? scan_.data() + stride * (l + 1) : nullptr;
+    tree_level_links(ex, level_count_[l], n, level_base_[l], fine, l < L ? level_base_[l + 1] : 0,
+                     topo_.data());
+  }
+}
+
+void DipoleTree::set_moments(const Exec& ex, const Vec3* x, const Vec3* m) {
+  if (n_ <= 0) return;
+  leaf_.reset(b_, n_);
+  tree_gather_leaves(ex, perm_.data(), x, m, n_, leaf_.data());
+  const int L = levels_ - 1;
+  tree_finest_moments(ex, level_count_[L], level_base_[L], topo_.data(), leaf_.data(), node_.data(),
+                      mom_.data(), w_.data());
+  for (int l = L - 1; l >= 0; --l)
+    tree_level_moments(ex, level_count_[l], level_base_[l], topo_.data(), node_.data(), mom_.data(),
+                       w_.data());
+}
+
+DipoleTreeView DipoleTree::view(float theta) const {
+  DipoleTreeView v;
+  v.node = node_.data();
+  v.topo = topo_.data();
+  v.mom = mom_.data();
+  v.leaf = leaf_.data();
+  v.perm = perm_.data();
+  v.n = n_;
+  v.nodes = nodes_;
+  v.theta2 = theta * theta;
+  return v;
+}
+
+size_t DipoleTree::bytes() const {
+  return key_.size() * 4 + key_sorted_.size() * 4 + idx_.size() * 4 + perm_.size() * 4 +
+         scan_.size() * 4 + box_.size() * 4 + w_.size() * 4 + topo_.size() * sizeof(TreeNode) +
+         node_.size() * sizeof(DipoleSource) + mom_.size() * sizeof(TreeMoments) +
+         leaf_.size() * sizeof(DipoleSource);
+}
+
+// ---- DipoleField_BarnesHut ----
+
+void DipoleField_BarnesHut::prepare(const Exec& ex, const Vec3* x, int n) {
+  tree_.build(ex, x, n);
+  x_ = x;
+  b_ = ex.backend;
+}
+
+void DipoleField_BarnesHut::ensure(const Exec& ex, const Vec3* x, int n) {
+  if (x != x_ || n != tree_.particles() || ex.backend != b_) prepare(ex, x, n);
+}
+
+void DipoleField_BarnesHut::field(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* H) {
+  if (n <= 0) return;
+  ensure(ex, x, n);
+  tree_.set_moments(ex, x, m);
+  tree_field_sweep(ex, tree_.view(theta_), x, H);
+}
+
+void DipoleField_BarnesHut::force(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* F) {
+  if (n <= 0) return;
+  ensure(ex, x, n);
+  tree_.set_moments(ex, x, m);
+  tree_force_sweep(ex, tree_.view(theta_), x, m, F);
+}
+
+void dipole_field_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,
+                            const int32_t* targets, int nt, Vec3* H) {
+  parallel_for(ex, "dipole_field_direct_at", nt, [=] FERRO_HD(int k) {
+    const Vec3 p = x[targets[k]];
+    FieldAcc acc;
+    for (int j = 0; j < n; ++j) field_pair<true>(p.x, p.y, p.z, dipole_source(x, m, j), acc);
+    H[k] = field_result(acc);
+  });
+}
+
+void dipole_force_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,
+                            const int32_t* targets, int nt, Vec3* F) {
+  parallel_for(ex, "dipole_force_direct_at", nt, [=] FERRO_HD(int k) {
+    const Vec3 p = x[targets[k]], q = m[targets[k]];
+    ForceAcc acc;
+    for (int j = 0; j < n; ++j)
+      force_pair<true>(p.x, p.y, p.z, q.x, q.y, q.z, dipole_source(x, m, j), acc);
+    F[k] = force_result(acc);
+  });
+}
+
+}  // namespace ferro

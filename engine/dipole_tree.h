@@ -1,0 +1,64 @@
+// The Barnes-Hut dipole tree on either backend (kernels/dipole_tree.h has the per-node work)
+// and the field method that uses it: [magnetics] field_method = "tree", theta = opening angle.
+#pragma once
+#include <vector>
+
+#include "engine/magnetics.h"
+#include "kernels/buffer.h"
+#include "kernels/dipole_tree.h"
+
+namespace ferro {
+
+class DipoleTree {
+ public:
+  // Sorts the n positions by Morton key in their bounding cube and builds the octree levels
+  // (topology and particle order; moments come with set_moments).
+  void build(const Exec& ex, const Vec3* x, int n);
+  // Moments m (A m^2, particle order) into the leaves and, bottom up, every node.
+  void set_moments(const Exec& ex, const Vec3* x, const Vec3* m);
+  DipoleTreeView view(float theta) const;
+  int particles() const { return n_; }
+  int nodes() const { return nodes_; }
+  int levels() const { return levels_; }
+  size_t bytes() const;
+
+ private:
+  int n_ = 0, nodes_ = 0, levels_ = 0;
+  Backend b_ = Backend::Cpu;
+  std::vector<int> level_base_, level_count_;  // nodes of level l: [base, base + count)
+  Buffer<uint32_t> key_, key_sorted_, idx_, perm_, scan_;
+  Buffer<float> box_, w_;
+  Buffer<TreeNode> topo_;
+  Buffer<DipoleSource> node_, leaf_;
+  Buffer<TreeMoments> mom_;
+};
+
+// Barnes-Hut with dipole moments ([magnetics] field_method = "tree"): O(N log N) per sweep,
+// error set by theta (docs/accuracy.md has the measured error against all-pairs).
+class DipoleField_BarnesHut final : public DipoleFieldMethod {
+ public:
+  explicit DipoleField_BarnesHut(float theta) : theta_(theta) {}
+  const char* name() const override { return "DipoleField_BarnesHut"; }
+  void prepare(const Exec& ex, const Vec3* x, int n) override;
+  void field(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* H_far) override;
+  void force(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* F) override;
+  float theta() const { return theta_; }
+  const DipoleTree& tree() const { return tree_; }
+
+ private:
+  void ensure(const Exec& ex, const Vec3* x, int n);
+  float theta_;
+  DipoleTree tree_;
+  const Vec3* x_ = nullptr;  // positions of the last build
+  Backend b_ = Backend::Cpu;
+};
+
+// Reference for tests and benchmarks: H[k] = the all-pairs point-dipole field (A/m) at particle
+// targets[k], summed over all n particles (self excluded), one target per thread.
+void dipole_field_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,
+                            const int32_t* targets, int nt, Vec3* H);
+// The same for the force (N) on the target particles' dipoles.
+void dipole_force_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,
+                            const int32_t* targets, int nt, Vec3* F);
+
+}  // namespace ferro

@@ -1,0 +1,235 @@
+// Barnes-Hut dipole tree (engine/dipole_tree.h) against direct summation: the reference is the
+// all-pairs point-dipole sum (DipoleField_AllPairs), exact up to float rounding.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "engine/dipole_tree.h"
+#include "kernels/dipole_tree.h"
+#include "kernels/magnet_field.h"
+#include "tests/mag_helpers.h"
+
+using namespace ferro;
+
+namespace {
+
+struct Cloud {
+  std::vector<Vec3> x, m;
+};
+
+// Random positions in a cube with random moment directions: no alignment to help the tree.
+Cloud random_cloud(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-1, 1);
+  Cloud c;
+  for (int i = 0; i < n; ++i) {
+    c.x.push_back({0.05f * u(rng), 0.05f * u(rng), 0.05f * u(rng)});
+    c.m.push_back({1e-6f * u(rng), 1e-6f * u(rng), 1e-6f * u(rng)});
+  }
+  return c;
+}
+
+// A jittered fluid layer (100 x 100 x 10 mm at spacing s) magnetized by a dipole below: the
+// locally aligned, smoothly varying moments of the magnet cases.
+Cloud fluid_layer(float s, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(-0.1f, 0.1f);
+  Cloud c;
+  const Vec3 pole{0.0f, 0.0f, -0.03f}, mu{0, 0, 2.0f};  // dipole moment, A m^2
+  const float V = s * s * s;
+  for (float z = 0.5f * s; z < 0.01f; z += s)
+    for (float y = -0.05f + 0.5f * s; y < 0.05f; y += s)
+      for (float x = -0.05f + 0.5f * s; x < 0.05f; x += s) {
+        const Vec3 p{x + s * u(rng), y + s * u(rng), z + s * u(rng)};
+        const Vec3 d = p - pole;
+        const float r = norm(d);
+        const Vec3 H = (1.0f / (kFourPi * r * r * r)) * ((3.0f * dot(mu, d) / (r * r)) * d - mu);
+        c.x.push_back(p);
+        c.m.push_back((V * 1.5f) * H);  // chi = 1.5
+      }
+  return c;
+}
+
+// The same layer with one moment everywhere (on a lattice, or jittered by jit spacings).
+Cloud uniform_layer(float s, float jit) {
+  Cloud c = fluid_layer(s, 1);
+  std::mt19937 rng(4);
+  std::uniform_real_distribution<float> u(-1, 1);
+  int i = 0;
+  for (float z = 0.5f * s; z < 0.01f; z += s)
+    for (float y = -0.05f + 0.5f * s; y < 0.05f; y += s)
+      for (float x = -0.05f + 0.5f * s; x < 0.05f; x += s) {
+        c.x[i] = {x + jit * s * u(rng), y + jit * s * u(rng), z + jit * s * u(rng)};
+        c.m[i++] = {0, 0, 1e-6f};
+      }
+  return c;
+}
+
+struct Errors {
+  double rms = 0, max = 0;  // relative to the reference's RMS magnitude
+};
+
+Errors compare(const std::vector<Vec3>& a, const std::vector<Vec3>& ref) {
+  double num = 0, den = 0, mx = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    num += norm2(a[i] - ref[i]);
+    den += norm2(ref[i]);
+    mx = std::max(mx, double(norm2(a[i] - ref[i])));
+  }
+  const double rms_ref = std::sqrt(den / a.size());
+  return {std::sqrt(num / den), std::sqrt(mx) / rms_ref};
+}
+
+struct Sums {
+  std::vector<Vec3> H, F;
+};
+
+Sums sums(DipoleFieldMethod& method, const Cloud& c) {
+  const Exec ex{Backend::Cpu};
+  const int n = int(c.x.size());
+  Buffer<Vec3> x, m, H(Backend::Cpu, n), F(Backend::Cpu, n);
+  x.from_host(Backend::Cpu, c.x);
+  m.from_host(Backend::Cpu, c.m);
+  method.prepare(ex, x.data(), n);
+  method.field(ex, x.data(), m.data(), n, H.data());
+  method.force(ex, x.data(), m.data(), n, F.data());
+  return {H.to_host(), F.to_host()};
+}
+
+}  // namespace
+
+TEST(DipoleTree, TopologyPartitionsTheParticles) {
+  const Cloud c = random_cloud(3000, 3);
+  const Exec ex{Backend::Cpu};
+  Buffer<Vec3> x, m;
+  x.from_host(Backend::Cpu, c.x);
+  m.from_host(Backend::Cpu, c.m);
+  DipoleTree t;
+  t.build(ex, x.data(), 3000);
+  t.set_moments(ex, x.data(), m.data());
+  const DipoleTreeView v = t.view(0.5f);
+  std::vector<int> seen(3000, 0);
+  for (int s = 0; s < 3000; ++s) seen.at(v.perm[s])++;
+  for (int k : seen) EXPECT_EQ(k, 1);  // a permutation
+  EXPECT_EQ(v.topo[0].begin, 0);
+  EXPECT_EQ(v.topo[0].count, 3000);
+  Vec3 total{0, 0, 0};
+  for (const Vec3& q : c.m) total += q;
+  EXPECT_NEAR(v.node[0].mx, total.x, 1e-5 * 1e-6 * 3000);
+  for (int k = 0; k < v.nodes; ++k) {
+    const TreeNode n = v.topo[k];
+    if (n.nchild == 0) continue;
+    int sum = 0, next = n.begin;
+    for (int ch = n.child; ch < n.child + n.nchild; ++ch) {
+      EXPECT_EQ(v.topo[ch].begin, next);  // children tile the parent's range in order
+      next += v.topo[ch].count;
+      sum += v.topo[ch].count;
+    }
+    EXPECT_EQ(sum, n.count);
+    // Every particle of the node lies within bmax of its centre.
+    const DipoleSource s = v.node[k];
+    for (int q = n.begin; q < n.begin + n.count; ++q) {
+      const DipoleSource p = v.leaf[q];
+      const float d = std::sqrt((p.x - s.x) * (p.x - s.x) + (p.y - s.y) * (p.y - s.y) +
+                                (p.z - s.z) * (p.z - s.z));
+      EXPECT_LE(d, s.pad0 * (1 + 1e-5f) + 1e-9f);
+    }
+  }
+}
+
+// Error against all-pairs per opening angle (relative RMS over the particles, and the largest
+// error over the RMS magnitude); prints the table that docs/accuracy.md quotes.
+TEST(DipoleTree, ErrorAgainstAllPairsFallsWithTheta) {
+  // theta_1e3: an opening angle at which the field error must be <= 1e-3 (measured, CPU:
+  // random 6.0e-4 at 0.3; the layers 1.1e-3 at 0.2, below 1e-3 at 0.15). The force, one
+  // derivative more singular, errs more: bounded at theta 0.2 by force_at_02.
+  struct Case {
+    const char* name;
+    Cloud c;
+    float theta_1e3;
+    double force_at_02;
+  };
+  const Case cases[] = {{"random cube, random moments", random_cloud(6000, 7), 0.3f, 2e-4},
+                        {"fluid layer under a dipole", fluid_layer(2.5e-3f, 11), 0.15f, 2e-2},
+                        {"uniform layer, lattice", uniform_layer(2.5e-3f, 0.0f), 0.15f, 1e-1},
+                        {"uniform layer, jittered", uniform_layer(2.5e-3f, 0.1f), 0.15f, 3e-2}};
+  for (const Case& k : cases) {
+    DipoleField_AllPairs ap;
+    const Sums ref = sums(ap, k.c);
+    double last_h = 0, last_f = 0;
+    for (float theta : {0.1f, 0.15f, 0.2f, 0.3f, 0.5f, 0.7f}) {
+      DipoleField_BarnesHut bh(theta);
+      const Sums s = sums(bh, k.c);
+      const Errors eh = compare(s.H, ref.H), ef = compare(s.F, ref.F);
+      std::printf("%-28s n=%zu theta %.2f  field rms %.2e max %.2e  force rms %.2e max %.2e\n",
+                  k.name, k.c.x.size(), theta, eh.rms, eh.max, ef.rms, ef.max);
+      EXPECT_GE(eh.rms, 0.5 * last_h) << theta;  // grows with theta (up to noise)
+      EXPECT_GE(ef.rms, 0.5 * last_f) << theta;
+      last_h = eh.rms, last_f = ef.rms;
+      if (theta <= k.theta_1e3 + 1e-6f) {
+        EXPECT_LE(eh.rms, 1e-3) << k.name << " theta " << theta;
+      }
+      if (std::fabs(theta - 0.2f) < 1e-6f) {
+        EXPECT_LE(ef.rms, k.force_at_02) << k.name;
+      }
+      EXPECT_LT(eh.rms, 0.5) << k.name << " theta " << theta;
+    }
+  }
+}
+
+// Coincident and clustered particles: the finest cell holds many; the self pair and exact
+// duplicates add nothing, as in the all-pairs sum.
+TEST(DipoleTree, ClusteredAndCoincidentParticles) {
+  Cloud c = random_cloud(500, 5);
+  for (int i = 0; i < 200; ++i) {
+    c.x.push_back({0.01f, 0.01f, 0.01f});  // 200 on one point
+    c.m.push_back({0, 0, 1e-6f});
+  }
+  for (int i = 0; i < 300; ++i) {  // a tight cluster far from the rest
+    c.x.push_back({0.3f + 1e-7f * i, 0.3f, 0.3f});
+    c.m.push_back({1e-6f, 0, 0});
+  }
+  DipoleField_AllPairs ap;
+  DipoleField_BarnesHut bh(0.3f);
+  const Sums ref = sums(ap, c), s = sums(bh, c);
+  for (size_t i = 0; i < c.x.size(); ++i) {
+    ASSERT_TRUE(std::isfinite(s.H[i].x) && std::isfinite(s.F[i].z)) << i;
+  }
+  EXPECT_LE(compare(s.H, ref.H).rms, 1e-3);
+  EXPECT_LE(compare(s.F, ref.F).rms, 1e-3);
+}
+
+// The magnetization solve with the tree against the solve with all-pairs (same solver and
+// tolerance): the solved moments differ by about the tree's field error.
+TEST(DipoleTree, SolveMatchesAllPairs) {
+  const float s = 2.5e-3f;
+  const Cloud c = fluid_layer(s, 3);
+  MagnetSet mags;
+  mags.n = 1;
+  mags.m[0].kind = MagnetKind::Bar;
+  mags.m[0].bar.center = {0, 0, -0.03f};
+  mags.m[0].bar.half = {0.01f, 0.01f, 0.02f};
+  mags.m[0].bar.magnetization = {0, 0, 9e5f};
+  std::vector<Vec3> res[2];
+  for (int k = 0; k < 2; ++k) {
+    SortedCloud cloud(Backend::Cpu, c.x, 2 * s);
+    MagneticsParams P = mag_params(1.5f, s, MagSolver::CG, 1e-5f);
+    P.theta = 0.2f;
+    MagnetizationSolver sol(P, k == 0 ? "all_pairs" : "tree");
+    Buffer<Vec3> m(Backend::Cpu, cloud.n), H(Backend::Cpu, cloud.n);
+    m.zero();
+    const SolveResult r =
+        sol.solve(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), H.data());
+    EXPECT_TRUE(r.converged) << k;
+    res[k] = H.to_host();
+  }
+  const Errors e = compare(res[1], res[0]);
+  std::printf(
+      "solve, %zu particles: total field with the tree (theta 0.2) vs all-pairs: rms %.2e "
+      "max %.2e\n",
+      c.x.size(), e.rms, e.max);
+  EXPECT_LE(e.rms, 1e-3);
+}
