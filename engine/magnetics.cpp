@@ -311,4 +311,9 @@ void MagnetizationSolver::force(const Exec& ex, const Vec3* x, const GridView& g
   mag_axpy(ex, 1.0f, q_.data(), F, n);
 }
 
+MagneticsState::MagneticsState(const std::vector<MagnetSpec>& specs, const MagneticsParams& P,
+                               const std::string& field_method)
+    : system(specs), solver(P, field_method) {}
+MagneticsState::~MagneticsState() = default;
+
 }  // namespace ferro

@@ -41,6 +41,8 @@ struct SolveResult {
 
 // The O(N^2) part behind one interface, so a tree or multipole method can replace it
 // (issue 6): point-dipole field and force sums over all other particles.
+class DipoleTree;
+
 class DipoleFieldMethod {
  public:
   virtual ~DipoleFieldMethod() = default;
@@ -112,8 +114,8 @@ struct SolveRecord {
 
 struct MagneticsState {
   MagneticsState(const std::vector<MagnetSpec>& specs, const MagneticsParams& P,
-                 const std::string& field_method)
-      : system(specs), solver(P, field_method) {}
+                 const std::string& field_method);
+  ~MagneticsState();  // out of line: DipoleTree is complete in magnetics.cpp
   MagnetSystem system;
   MagnetSet now;  // magnets at the current time
   MagnetizationSolver solver;
@@ -127,6 +129,9 @@ struct MagneticsState {
   long long solves = 0, unconverged = 0, total_iterations = 0;
   double max_residual = 0;
   std::vector<SolveRecord> history;  // one per solve
+  // field_method "tree": the tree of the current positions for field lines and field grids
+  // (built on request; mutable: output reads a const Simulation).
+  mutable std::unique_ptr<DipoleTree> output_tree;
   int steps_since_solve = 1 << 30;
 };
 

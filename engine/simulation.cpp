@@ -5,6 +5,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "engine/dipole_tree.h"
 #include "engine/neighbor_search.h"
 #include "engine/scene.h"
 #include "engine/surface.h"
@@ -289,6 +290,13 @@ FluidDipoles Simulation::fluid_dipoles() const {
   d.m = mag_->m.data();
   d.n = fluid_.n;
   d.k = params_.mag.kernel;
+  // The tree of the solve may predate this step's motion: a tree of the positions now.
+  if (const auto* bh = dynamic_cast<const DipoleField_BarnesHut*>(&mag_->solver.field_method())) {
+    if (!mag_->output_tree) mag_->output_tree = std::make_unique<DipoleTree>();
+    mag_->output_tree->build(exec_, d.x, d.n);
+    mag_->output_tree->set_moments(exec_, d.x, d.m);
+    d.tree = mag_->output_tree->view(bh->theta());
+  }
   return d;
 }
 

@@ -4,6 +4,7 @@
 // per thread on either backend.
 #pragma once
 #include "kernels/dipole_interaction.h"
+#include "kernels/dipole_tree.h"
 #include "kernels/magnet_set.h"
 
 namespace ferro {
@@ -14,10 +15,12 @@ struct FluidDipoles {
   const Vec3* m = nullptr;  // A m^2
   int n = 0;
   DipoleKernel k;
+  DipoleTreeView tree;  // with field_method "tree": the fluid's sum through it (tree.nodes > 0)
 };
 
 FERRO_HD inline Vec3 total_field(const MagnetSet& s, const FluidDipoles& f, Vec3 p) {
   Vec3 h = external_field(s, p);
+  if (f.tree.nodes > 0) return h + tree_smoothed_field_at(f.tree, f.k, p);
   for (int j = 0; j < f.n; ++j) h += smoothed_dipole_field(f.k, p - ldg(f.x + j), ldg(f.m + j));
   return h;
 }
