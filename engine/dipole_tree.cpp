@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "kernels/dipole_ops.h"
 
@@ -188,6 +189,13 @@ DipoleTreeView DipoleTree::view(float theta) const {
   v.n = n_;
   v.nodes = nodes_;
   v.theta2 = theta * theta;
+  // FERRO_TREE_LEAF overrides the direct-sum size (benchmarking), as FERRO_ALLPAIRS the tiles.
+  static const int leaf = [] {
+    const char* e = std::getenv("FERRO_TREE_LEAF");
+    const int k = e ? std::atoi(e) : 0;
+    return k >= 1 && k <= 256 ? k : kTreeLeaf;
+  }();
+  v.leaf_size = leaf;
   return v;
 }
 

@@ -24,7 +24,7 @@
 
 namespace ferro {
 
-constexpr int kTreeLeaf = 8;       // particles summed directly instead of opening further
+constexpr int kTreeLeaf = 8;       // default: particles summed directly, not opened further
 constexpr int kTreeMaxLevel = 10;  // 3 x 10 bits of Morton key
 constexpr int kTreeStack = 96;     // >= 1 + 7 kTreeMaxLevel pending nodes
 
@@ -53,7 +53,8 @@ struct DipoleTreeView {
   const uint32_t* perm = nullptr;  // Morton slot -> particle index
   int n = 0;                       // particles
   int nodes = 0;
-  float theta2 = 0.25f;  // squared opening angle
+  float theta2 = 0.25f;       // squared opening angle
+  int leaf_size = kTreeLeaf;  // nodes of at most this many particles are summed directly
 };
 
 // S_b as a symmetric matrix times a vector: (S_b y)_c = sum_d S_b,cd y_d.
@@ -312,7 +313,7 @@ FERRO_HD inline void tree_sweep_slot(const DipoleTreeView& t, const Op& op, int 
       continue;
     }
     const TreeNode n = t.topo[k];
-    if (n.nchild == 0 || n.count <= kTreeLeaf) {
+    if (n.nchild == 0 || n.count <= t.leaf_size) {
       for (int q = n.begin; q < n.begin + n.count; ++q) op.template pair<true>(tg, t.leaf[q], acc);
       continue;
     }
@@ -343,7 +344,7 @@ FERRO_HD inline Vec3 tree_smoothed_field_at(const DipoleTreeView& t, const Dipol
       continue;
     }
     const TreeNode n = t.topo[kk];
-    if (n.nchild == 0 || n.count <= kTreeLeaf) {
+    if (n.nchild == 0 || n.count <= t.leaf_size) {
       for (int q = n.begin; q < n.begin + n.count; ++q) {
         const DipoleSource l = t.leaf[q];
         near += smoothed_dipole_field(k, p - Vec3{l.x, l.y, l.z}, Vec3{l.mx, l.my, l.mz});

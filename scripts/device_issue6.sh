@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# One device call for the fast-field work (issue 6): build, the gpu-label tests, the tree
+# benchmark (size curve, opening angles, leaf sizes), magnet_below at 250k with each field
+# method, and the surface benchmark. Each part has its own time limit so one slow part cannot
+# take the call; logs go to $OUT.
+#   GIT_REV=<commit> bash scripts/device_issue6.sh [parts...]   parts: tests tree leaf mb surf
+set -uo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+out=${OUT:-device-out}
+mkdir -p "$out"
+parts=${*:-"tests tree leaf mb surf"}
+bash scripts/device_build.sh --build-only >"$out/build.log" 2>&1 || {
+  tail -40 "$out/build.log"
+  exit 1
+}
+nvidia-smi -L
+for p in $parts; do
+  case $p in
+    tests)
+      timeout 150 ctest --test-dir build-dev -L gpu --output-on-failure -j2 >"$out/gpu_tests.log" 2>&1
+      grep -E "tests passed|Failed|FAILED|cpu vs cuda|tree cpu" "$out/gpu_tests.log" | tail -20
+      ;;
+    tree)
+      FERRO_TREE_LEAF=${LEAF:-32} timeout 200 build-dev/ferro bench --tree --backend cuda \
+        --particles 100000 250000 500000 1000000 2000000 4000000 --theta ${THETAS:-0.2 0.3 0.4} \
+        --steps 5 2>&1 | tee "$out/tree.txt" | grep -v '^{'
+      ;;
+    leaf)
+      for L in 8 16 64; do
+        FERRO_TREE_LEAF=$L timeout 60 build-dev/ferro bench --tree --backend cuda \
+          --particles 1000000 --theta 0.3 --steps 5 2>&1 | grep '^cuda' | sed "s/^/leaf $L /"
+      done | tee "$out/leaf.txt"
+      ;;
+    mb)
+      for fm in tree all_pairs; do
+        FERRO_TREE_LEAF=${LEAF:-32} timeout 90 build-dev/ferro run cases/magnet_below.toml \
+          --backend cuda --out "/tmp/mb_$fm" --overwrite --quiet --set fluid.spacing=0.00042 \
+          --set time.end=0.0003 --set output.checkpoint_every=0 \
+          --set magnetics.field_method="\"$fm\"" --set magnetics.theta=${MB_THETA:-0.3}
+        cp "/tmp/mb_$fm/run.json" "$out/mb_$fm.json"
+        python3 -c "
+import json; j=json.load(open('/tmp/mb_$fm/run.json'))
+print('$fm', j['status'], j['particles']['fluid'], 'fluid', j['steps'], 'steps', round(j['wall_s'],2), 's')
+print({s['name']: round(1e3*s['seconds']/max(1,s['calls']),3) for s in j['stages']})"
+      done
+      ;;
+    surf)
+      timeout 90 build-dev/ferro bench --surface --backend cuda --particles 1000000 --steps 5 2>&1 |
+        grep -v '^{' | tee "$out/surface.txt"
+      ;;
+  esac
+done
