@@ -45,4 +45,17 @@ int run_bench_surface(const BenchOptions& o);
 // The particle set of the surface bench (jittered block, spacing s, about `particles`).
 std::vector<Vec3> surface_bench_particles(long particles, float s);
 
+// `ferro bench accuracy CASE` (engine/bench_accuracy.cpp; docs/accuracy.md).
+struct AccuracyOptions {
+  std::string backend;            // "" = cuda when a device is present
+  double end = 0.05;              // s simulated per run (or the case's time.end if smaller)
+  std::string out_dir;            // "" = runs/<case>-accuracy
+  std::string grid = "default";   // "default", "quick" or a grid file
+  std::vector<std::string> sets;  // --set overrides applied to every run
+  std::string command_line;       // for accuracy.md
+  bool plot = true;               // run scripts/accuracy_plot.py when matplotlib is there
+  bool quiet = false;
+};
+int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o);
+
 }  // namespace ferro

@@ -60,6 +60,22 @@ int main(int argc, char** argv) {
                   "time the surface reconstruction (isotropic, anisotropic) of a jittered block "
                   "instead; --steps is the number of timed frames");
 
+  AccuracyOptions ao;
+  CLI::App* accuracy = bench->add_subcommand(
+      "accuracy",
+      "Run CASE at a grid of settings (one knob changed per row) and report each row's error "
+      "against the most accurate settings beside its time (accuracy.csv, .md, .png)");
+  accuracy->add_option("case", case_path, "case file (TOML)")->required();
+  accuracy->add_option("--backend", ao.backend,
+                       "cpu or cuda (default: cuda when a GPU is present)");
+  accuracy->add_option("--end", ao.end, "simulated seconds per run (default 0.05, or time.end)");
+  accuracy->add_option("--out", ao.out_dir, "output directory (default runs/<case>-accuracy)");
+  accuracy->add_option("--grid", ao.grid, "default, quick, or a grid file (docs/accuracy.md)");
+  accuracy->add_option("--set", sets, "override a key on every run: key=value (repeatable)");
+  accuracy->add_flag("--quiet", ao.quiet, "no progress output");
+  bool no_plot = false;
+  accuracy->add_flag("--no-plot", no_plot, "do not run scripts/accuracy_plot.py");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -86,6 +102,12 @@ int main(int argc, char** argv) {
         return resume_run(resume_dir, ro);
       }
       return run_case(load(case_path, sets), ro);
+    }
+    if (*accuracy) {
+      ao.sets = sets;
+      ao.plot = !no_plot;
+      for (int i = 0; i < argc; ++i) ao.command_line += (i ? " " : "") + std::string(argv[i]);
+      return run_bench_accuracy(case_path, ao);
     }
     if (*bench)
       return bo.surface ? run_bench_surface(bo)
