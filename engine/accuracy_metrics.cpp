@@ -131,19 +131,26 @@ std::vector<double> vertex_distances(const SurfaceMesh& from, const SurfaceMesh&
     // Ring r: the cells at Chebyshev distance r from p's cell. Every cell beyond ring r is at
     // least r h from p, so the search stops once the best distance is within that.
     for (int r = 0; r <= rmax; ++r) {
+      auto visit = [&](int i, int j, int k) {
+        const size_t c = g.cell(i, j, k);
+        for (int s = g.start[c]; s < g.start[c + 1]; ++s) {
+          const int t = g.tris[size_t(s)];
+          const D3 x =
+              closest_on_triangle(p, d3(to.vertex[to.tri[3 * t]]), d3(to.vertex[to.tri[3 * t + 1]]),
+                                  d3(to.vertex[to.tri[3 * t + 2]]));
+          best2 = std::min(best2, dist2(p, x));
+        }
+      };
+      const int i0 = std::max(0, ci - r), i1 = std::min(g.dims[0] - 1, ci + r);
       for (int k = std::max(0, ck - r); k <= std::min(g.dims[2] - 1, ck + r); ++k)
-        for (int j = std::max(0, cj - r); j <= std::min(g.dims[1] - 1, cj + r); ++j)
-          for (int i = std::max(0, ci - r); i <= std::min(g.dims[0] - 1, ci + r); ++i) {
-            if (std::max({std::abs(i - ci), std::abs(j - cj), std::abs(k - ck)}) != r) continue;
-            const size_t c = g.cell(i, j, k);
-            for (int s = g.start[c]; s < g.start[c + 1]; ++s) {
-              const int t = g.tris[size_t(s)];
-              const D3 x = closest_on_triangle(p, d3(to.vertex[to.tri[3 * t]]),
-                                               d3(to.vertex[to.tri[3 * t + 1]]),
-                                               d3(to.vertex[to.tri[3 * t + 2]]));
-              best2 = std::min(best2, dist2(p, x));
-            }
+        for (int j = std::max(0, cj - r); j <= std::min(g.dims[1] - 1, cj + r); ++j) {
+          if (std::abs(k - ck) == r || std::abs(j - cj) == r) {
+            for (int i = i0; i <= i1; ++i) visit(i, j, k);  // a face of the shell: whole row
+          } else {
+            if (ci - r >= 0) visit(ci - r, j, k);  // inside: the row's two ends only
+            if (r > 0 && ci + r < g.dims[0]) visit(ci + r, j, k);
           }
+        }
       if (best2 <= double(r) * g.h * double(r) * g.h) break;
     }
     out[q] = std::sqrt(best2);

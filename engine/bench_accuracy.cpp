@@ -39,7 +39,6 @@ sph sph.max_density_error=0.003
 sph sph.max_density_error=0.03
 sph sph.solver=dfsph sph.density_tolerance=1e-3
 sph sph.solver=dfsph sph.density_tolerance=1e-4
-time time.cfl=0.1
 time time.cfl=0.2
 time time.cfl=0.6
 magnetics magnetics.solver=none
@@ -58,6 +57,10 @@ surface surface.mode=anisotropic
 surface surface.cube=1
 surface surface.cube=0.5
 surface surface.cube=0.25
+# The [quality] presets, as their overrides (io/case.cpp kPresets).
+preset quality.preset=preview
+preset quality.preset=balanced
+preset quality.preset=final
 )";
 
 // A handful of rows for CI (tests/test_accuracy.cpp): one per family.
@@ -359,8 +362,11 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
       double own = 0;
       surface_of(*s.sim, surface_options(c), own);  // the row's own surface cost
       r.surface_cost = own * fps;
+      // At the reference's surface settings, so that only the dynamics differ; a preset row is
+      // judged as a whole, at its own.
       double t_ref = 0;
-      const SurfaceMesh m = surface_of(*s.sim, ref_so, t_ref);
+      const SurfaceMesh m =
+          surface_of(*s.sim, r.family == "preset" ? surface_options(c) : ref_so, t_ref);
       const MeshDistance md = mesh_distance(m, ref_mesh);
       r.hausdorff = md.hausdorff, r.mesh_mean = md.mean;
       r.volume = m.volume() / ref_mesh.volume() - 1;
@@ -391,8 +397,20 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
   const Row* baseline = nullptr;
   size_t baseline_index = 0;
   const std::string base_knobs = knob_values(base);
-  for (const GridRow& g : todo) {
+  for (GridRow g : todo) {
     const std::string label = g.sets.empty() ? g.family : join(g.sets, " ");
+    // A preset row: the preset's values as overrides (the case's own keys would mask a
+    // quality.preset key), less those that do not apply to this case.
+    for (size_t k = 0; k < g.sets.size(); ++k)
+      if (starts_with(g.sets[k], "quality.preset=")) {
+        std::vector<std::string> expanded;
+        for (const std::string& s : quality_preset_overrides(g.sets[k].substr(15)))
+          if (not_applicable(base, {s}).empty()) expanded.push_back(s);
+        if (expanded.empty()) break;  // unknown preset: the parser says so below
+        g.sets.erase(g.sets.begin() + long(k));
+        g.sets.insert(g.sets.begin() + long(k), expanded.begin(), expanded.end());
+        break;
+      }
     const std::string na = not_applicable(base, g.sets);
     if (!na.empty()) {
       notes.push_back(label + ": skipped (" + na + ")");

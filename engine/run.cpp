@@ -69,6 +69,19 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
   j.set("case", c.name);
   j.set("case_file", c.source_path);
   j.set("overrides", c.overrides);
+  {
+    // The preset and the knob values in effect (the preset's, or the case's where it sets them).
+    Json q = Json::object();
+    q.set("preset", c.quality.preset.empty() ? Json() : Json(c.quality.preset));
+    q.set("time_cfl", c.time.cfl);
+    q.set("sph_max_density_error", c.sph.max_density_error);
+    q.set("magnetics_solver", c.magnetics.solver);
+    q.set("magnetics_tolerance", c.magnetics.tolerance);
+    q.set("magnetics_update_every", c.magnetics.update_every);
+    q.set("surface_mode", c.surface.mode);
+    q.set("surface_cube_spacings", c.surface.cube);
+    j.set("quality", q);
+  }
   j.set("output_dir", out_dir);
   j.set("backend", backend_name(sim.backend()));
   j.set("device", device_name(sim.backend()));

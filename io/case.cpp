@@ -54,6 +54,7 @@ const Spec& schema() {
       {
           {"name", Kind::Value, {}},
           {"gravity", Kind::Value, {}},
+          {"quality", Kind::Table, {{"preset", Kind::Value, {}}}},
           {"time",
            Kind::Table,
            {{"end", Kind::Value, {}}, {"dt_max", Kind::Value, {}}, {"cfl", Kind::Value, {}}}},
@@ -158,6 +159,34 @@ const Spec& schema() {
 const Spec* find_spec(const Spec& parent, std::string_view name) {
   for (const Spec& s : parent.children)
     if (s.name == name) return &s;
+  return nullptr;
+}
+
+// ---- [quality] presets ----
+
+// Defaults of the accuracy knobs per preset, taken from the Pareto front that
+// `ferro bench accuracy cases/magnet_below.toml` measured on the CPU (docs/accuracy.md gives
+// each preset's error and cost). They use the knobs this build has; when the tree field method
+// and the DFSPH solver land, the lead re-measures and adds magnetics.field_method/theta and
+// sph.solver/density_tolerance here (docs/accuracy.md, "Revisit").
+struct Preset {
+  const char* name;
+  double cfl;                // time.cfl
+  double max_density_error;  // sph.max_density_error
+  const char* mag_solver;    // magnetics.solver
+  double mag_tolerance;      // magnetics.tolerance
+  int update_every;          // magnetics.update_every
+  const char* surface_mode;  // surface.mode
+  double surface_cube;       // surface.cube, spacings
+};
+constexpr Preset kPresets[] = {
+    {"preview", 0.6, 0.03, "cg", 1e-2, 4, "isotropic", 1.0},
+    {"balanced", 0.6, 0.01, "cg", 1e-2, 2, "isotropic", 0.5},
+    {"final", 0.4, 0.003, "cg", 1e-4, 2, "anisotropic", 0.5},
+};
+const Preset* find_preset(const std::string& name) {
+  for (const Preset& p : kPresets)
+    if (name == p.name) return &p;
   return nullptr;
 }
 
@@ -1028,6 +1057,21 @@ Case Loader::build(const toml::table& root) {
 
   opt_vec3(&root, "gravity", "", c.gravity);
 
+  // [quality] first: its preset sets the defaults that the sections below may override.
+  if (const toml::table* t = table(&root, "quality", "quality")) {
+    const toml::node* n = require(t, "preset", "quality", "\"preview\", \"balanced\" or \"final\"");
+    c.quality.preset = string(*n, "quality.preset");
+    one_of(n, "quality.preset", c.quality.preset, {"preview", "balanced", "final"});
+    const Preset& p = *find_preset(c.quality.preset);
+    c.time.cfl = p.cfl;
+    c.sph.max_density_error = p.max_density_error;
+    c.magnetics.solver = p.mag_solver;
+    c.magnetics.tolerance = p.mag_tolerance;
+    c.magnetics.update_every = p.update_every;
+    c.surface.mode = p.surface_mode;
+    c.surface.cube = p.surface_cube;
+  }
+
   // [time]
   {
     const toml::table* t = table(&root, "time", "time");
@@ -1525,6 +1569,18 @@ bool read_file(const std::string& path, std::string& out, std::string& err) {
 }
 
 }  // namespace
+
+std::vector<std::string> quality_preset_overrides(const std::string& preset) {
+  const Preset* p = find_preset(preset);
+  if (!p) return {};
+  return {"time.cfl=" + fmt(p->cfl),
+          "sph.max_density_error=" + fmt(p->max_density_error),
+          std::string("magnetics.solver=") + p->mag_solver,
+          "magnetics.tolerance=" + fmt(p->mag_tolerance),
+          "magnetics.update_every=" + std::to_string(p->update_every),
+          std::string("surface.mode=") + p->surface_mode,
+          "surface.cube=" + fmt(p->surface_cube)};
+}
 
 std::array<Vec3d, 3> bar_local_axes(const Vec3d& axis) {
   Vec3d ez = axis;

@@ -57,6 +57,12 @@ struct Case {
   std::string source_text;             // the TOML text as read (before --set overrides)
   std::vector<std::string> overrides;  // the --set key=value strings applied, in order
 
+  // [quality] preset: defaults for the accuracy knobs (io/case.cpp kPresets; values measured in
+  // docs/accuracy.md). Keys set in the case or by --set override it. "" = no preset.
+  struct Quality {
+    std::string preset;
+  } quality;
+
   struct Time {
     double end = 1.0;      // s; 0 writes the initial frame only
     double dt_max = 1e-3;  // s, upper bound of the adaptive step
@@ -163,6 +169,11 @@ Case load_case(const std::string& path, const std::vector<std::string>& override
 // Same, from text (used for the embedded default case; `name_for_errors` stands for the file).
 Case load_case_text(const std::string& text, const std::string& name_for_errors,
                     const std::vector<std::string>& overrides = {});
+
+// The knob values a [quality] preset sets, as --set overrides ("time.cfl=0.6", ...), in the
+// order applied; empty for an unknown preset. `ferro bench accuracy` measures presets with them
+// (as overrides, so that the case's own keys do not mask the preset).
+std::vector<std::string> quality_preset_overrides(const std::string& preset);
 
 // A bar's local frame {ex, ey, ez} from its axis (ez): ex = normalize(y x ez), or
 // normalize(ez x x) when the axis is along y; an axis of +z gives the world axes.
