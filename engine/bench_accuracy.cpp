@@ -459,7 +459,13 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
       say(label + ": surface on the reference state");
     } else {
       say(label + ": running");
-      RunState s = simulate(c, backend, T);
+      RunState s;
+      try {
+        s = simulate(c, backend, T);
+      } catch (const std::exception& e) {  // e.g. gauss-seidel on the CUDA backend
+        notes.push_back(label + ": skipped (" + e.what() + ")");
+        continue;
+      }
       if (!s.ok) {
         r.status = "failed";
         r.note(s.why);

@@ -298,6 +298,7 @@ TEST(Case, ReadmeDocumentsEveryKey) {
       {"sph.speed_of_sound", "30"},
       {"sph.artificial_viscosity", "0.1"},
       {"sph.max_density_error", "0.01"},
+      {"quality.preset", "\"final\""},
   };
   for (const auto& [key, value] : keys) {
     SCOPED_TRACE(key);
@@ -458,6 +459,7 @@ const Bad kBadCases[] = {
      "missing required key"},
     {"magnetics_max_iterations_float.toml", 16, 18, "magnetics.max_iterations",
      "must be an integer (got float 2.5)"},
+    {"quality_unknown_preset.toml", 5, 10, "quality.preset", "must be one of \"preview\""},
     {"magnetics_unknown_solver.toml", 16, 10, "magnetics.solver",
      "must be one of \"none\", \"jacobi\", \"cg\", \"gauss-seidel\" (got \"sor\")"},
     {"fieldlines_without_magnet.toml", 11, 1, "fieldlines", "needs at least one [[magnet]]"},
