@@ -298,6 +298,7 @@ TEST(Case, ReadmeDocumentsEveryKey) {
       {"sph.speed_of_sound", "30"},
       {"sph.artificial_viscosity", "0.1"},
       {"sph.max_density_error", "0.01"},
+      {"quality.preset", "\"final\""},
   };
   for (const auto& [key, value] : keys) {
     SCOPED_TRACE(key);
@@ -330,6 +331,7 @@ TEST(Case, ReadmeDocumentsEveryKey) {
       {"magnetics.max_iterations", "50"},
       {"magnetics.update_every", "2"},
       {"magnetics.field_method", "\"all_pairs\""},
+      {"magnetics.theta", "0.3"},
       {"fieldlines.seeds", "[[0.5,0.5,0.5]]"},
       {"fieldlines.count", "4"},
       {"fieldlines.length", "1"},
@@ -458,6 +460,7 @@ const Bad kBadCases[] = {
      "missing required key"},
     {"magnetics_max_iterations_float.toml", 16, 18, "magnetics.max_iterations",
      "must be an integer (got float 2.5)"},
+    {"quality_unknown_preset.toml", 5, 10, "quality.preset", "must be one of \"preview\""},
     {"magnetics_unknown_solver.toml", 16, 10, "magnetics.solver",
      "must be one of \"none\", \"jacobi\", \"cg\", \"gauss-seidel\" (got \"sor\")"},
     {"fieldlines_without_magnet.toml", 11, 1, "fieldlines", "needs at least one [[magnet]]"},
@@ -879,7 +882,10 @@ const BadSet kBadMagnetOverrides[] = {
     {"magnetics.max_iterations=1e30", 26, "magnetics.max_iterations", "magnitude <= 2^53"},
     {"magnetics.update_every=0", 24, "magnetics.update_every", "must be >= 1 (got 0)"},
     {"magnetics.update_every=1e10", 24, "magnetics.update_every", "must be <= 2147483647"},
-    {"magnetics.field_method=tree", 24, "magnetics.field_method", "must be one of \"all_pairs\""},
+    {"magnetics.field_method=fmm", 24, "magnetics.field_method",
+     "must be one of \"all_pairs\", \"tree\""},
+    {"magnetics.theta=0", 17, "magnetics.theta", "must be in (0, 1] (got 0)"},
+    {"magnetics.theta=1.5", 17, "magnetics.theta", "must be in (0, 1] (got 1.5)"},
     {"magnetics=1", 11, "magnetics", "must be a table"},
     {"fieldlines=1", 12, "fieldlines", "must be a table"},
     {"fieldlines.count=-1", 18, "fieldlines.count", "must be in [0, 10000] (got -1)"},
