@@ -74,37 +74,90 @@ void tree_level_links(const Exec& ex, int count, int n, int base, const uint32_t
   });
 }
 
-void tree_gather_leaves(const Exec& ex, const uint32_t* perm, const Vec3* x, const Vec3* m, int n,
-                        DipoleSource* leaf) {
-  parallel_for(ex, "tree_gather_leaves", n, [=] FERRO_HD(int s) {
-    const int i = static_cast<int>(perm[s]);
-    leaf[s] = DipoleSource{x[i].x, x[i].y, x[i].z, 0.0f, m[i].x, m[i].y, m[i].z, 0.0f};
+void tree_gather_positions(const Exec& ex, const uint32_t* perm, const Vec3* x, int n,
+                           DipoleSource* leaf) {
+  parallel_for(ex, "tree_gather_positions", n, [=] FERRO_HD(int s) {
+    const Vec3 p = x[perm[s]];
+    leaf[s] = DipoleSource{p.x, p.y, p.z, 0.0f, 0.0f, 0.0f, 0.0f, 0.0f};
+  });
+}
+
+void tree_gather_moments(const Exec& ex, const uint32_t* perm, const Vec3* m, int n,
+                         DipoleSource* leaf) {
+  parallel_for(ex, "tree_gather_moments", n, [=] FERRO_HD(int s) {
+    const Vec3 q = m[perm[s]];
+    leaf[s].mx = q.x, leaf[s].my = q.y, leaf[s].mz = q.z;
+  });
+}
+
+void tree_finest_geometry(const Exec& ex, int count, int base, const TreeNode* topo,
+                          const DipoleSource* leaf, DipoleSource* node) {
+  parallel_for(ex, "tree_leaf_geometry", count,
+               [=] FERRO_HD(int k) { tree_leaf_geometry(leaf, topo[base + k], node[base + k]); });
+}
+
+void tree_level_geometry(const Exec& ex, int count, int base, const TreeNode* topo,
+                         DipoleSource* node) {
+  parallel_for(ex, "tree_inner_geometry", count, [=] FERRO_HD(int k) {
+    tree_inner_geometry(node, topo, topo[base + k], node[base + k]);
   });
 }
 
 void tree_finest_moments(const Exec& ex, int count, int base, const TreeNode* topo,
-                         const DipoleSource* leaf, DipoleSource* node, TreeMoments* mom, float* w) {
+                         const DipoleSource* leaf, DipoleSource* node, TreeMoments* mom) {
   parallel_for(ex, "tree_leaf_moments", count, [=] FERRO_HD(int k) {
-    tree_leaf_moments(leaf, topo[base + k], node[base + k], mom[base + k], w[base + k]);
+    tree_leaf_moments(leaf, topo[base + k], node[base + k], mom[base + k]);
   });
 }
 
 void tree_level_moments(const Exec& ex, int count, int base, const TreeNode* topo,
-                        DipoleSource* node, TreeMoments* mom, float* w) {
+                        DipoleSource* node, TreeMoments* mom) {
   parallel_for(ex, "tree_inner_moments", count, [=] FERRO_HD(int k) {
-    tree_inner_moments(node, mom, w, topo, topo[base + k], node[base + k], mom[base + k],
-                       w[base + k]);
+    tree_inner_moments(node, mom, topo[base + k], node[base + k], mom[base + k]);
   });
 }
 
-void tree_field_sweep(const Exec& ex, DipoleTreeView t, const Vec3* x, Vec3* H) {
-  const TreeFieldOp op{x, H};
-  parallel_for(ex, "dipole_field_tree", t.n, [=] FERRO_HD(int s) { tree_sweep_slot(t, op, s); });
+// Bounding box of each group of kTreeGroup Morton slots (lo, hi: 2 entries per group).
+void tree_group_boxes(const Exec& ex, DipoleTreeView t, int groups, Vec3* box) {
+  parallel_for(ex, "tree_group_boxes", groups, [=] FERRO_HD(int g) {
+    const int s0 = g * kTreeGroup, s1 = s0 + kTreeGroup < t.n ? s0 + kTreeGroup : t.n;
+    Vec3 lo{t.leaf[s0].x, t.leaf[s0].y, t.leaf[s0].z}, hi = lo;
+    for (int s = s0 + 1; s < s1; ++s) {
+      const DipoleSource p = t.leaf[s];
+      lo = {fminf(lo.x, p.x), fminf(lo.y, p.y), fminf(lo.z, p.z)};
+      hi = {fmaxf(hi.x, p.x), fmaxf(hi.y, p.y), fmaxf(hi.z, p.z)};
+    }
+    box[2 * g] = lo;
+    box[2 * g + 1] = hi;
+  });
 }
 
-void tree_force_sweep(const Exec& ex, DipoleTreeView t, const Vec3* x, const Vec3* m, Vec3* F) {
+void tree_list_counts(const Exec& ex, DipoleTreeView t, int groups, const Vec3* box, uint32_t* nfar,
+                      uint32_t* nnear) {
+  parallel_for(ex, "tree_list_counts", groups, [=] FERRO_HD(int g) {
+    tree_group_traverse(t, box[2 * g], box[2 * g + 1], nullptr, nullptr, nfar[g], nnear[g]);
+  });
+}
+
+void tree_list_fill(const Exec& ex, DipoleTreeView t, int groups, const Vec3* box,
+                    const uint32_t* far_start, const uint32_t* near_start, int32_t* far,
+                    int32_t* near) {
+  parallel_for(ex, "tree_list_fill", groups, [=] FERRO_HD(int g) {
+    uint32_t nf, nn;
+    tree_group_traverse(t, box[2 * g], box[2 * g + 1], far + far_start[g], near + near_start[g], nf,
+                        nn);
+  });
+}
+
+void tree_field_sweep(const Exec& ex, DipoleTreeView t, TreeLists L, const Vec3* x, Vec3* H) {
+  const TreeFieldOp op{x, H};
+  parallel_for(ex, "dipole_field_tree", t.n, [=] FERRO_HD(int s) { tree_list_slot(t, L, op, s); });
+}
+
+void tree_force_sweep(const Exec& ex, DipoleTreeView t, TreeLists L, const Vec3* x, const Vec3* m,
+                      Vec3* F) {
   const TreeForceOp op{x, m, F};
-  parallel_for(ex, "dipole_force_tree", t.n, [=] FERRO_HD(int s) { tree_sweep_slot(t, op, s); });
+  parallel_for(ex, "dipole_force_tree", t.n, [=] FERRO_HD(int s) { tree_list_slot(t, L, op, s); });
 }
 
 // ---- DipoleTree ----
@@ -157,7 +210,6 @@ void DipoleTree::build(const Exec& ex, const Vec3* x, int n) {
   topo_.reset(b, nodes_);
   node_.reset(b, nodes_);
   mom_.reset(b, nodes_);
-  w_.reset(b, nodes_);
   for (int l = 0; l <= L; ++l)
     tree_level_begins(ex, scan_.data() + stride * l, n, level_base_[l], topo_.data());
   for (int l = 0; l <= L; ++l) {
@@ -165,18 +217,58 @@ void DipoleTree::build(const Exec& ex, const Vec3* x, int n) {
     tree_level_links(ex, level_count_[l], n, level_base_[l], fine, l < L ? level_base_[l + 1] : 0,
                      topo_.data());
   }
+  // Leaf positions in Morton order, then node centres and radii bottom up.
+  leaf_.reset(b, n);
+  tree_gather_positions(ex, perm_.data(), x, n, leaf_.data());
+  tree_finest_geometry(ex, level_count_[L], level_base_[L], topo_.data(), leaf_.data(),
+                       node_.data());
+  for (int l = L - 1; l >= 0; --l)
+    tree_level_geometry(ex, level_count_[l], level_base_[l], topo_.data(), node_.data());
 }
 
 void DipoleTree::set_moments(const Exec& ex, const Vec3* x, const Vec3* m) {
+  (void)x;  // the positions of build()
   if (n_ <= 0) return;
-  leaf_.reset(b_, n_);
-  tree_gather_leaves(ex, perm_.data(), x, m, n_, leaf_.data());
+  tree_gather_moments(ex, perm_.data(), m, n_, leaf_.data());
   const int L = levels_ - 1;
   tree_finest_moments(ex, level_count_[L], level_base_[L], topo_.data(), leaf_.data(), node_.data(),
-                      mom_.data(), w_.data());
+                      mom_.data());
   for (int l = L - 1; l >= 0; --l)
-    tree_level_moments(ex, level_count_[l], level_base_[l], topo_.data(), node_.data(), mom_.data(),
-                       w_.data());
+    tree_level_moments(ex, level_count_[l], level_base_[l], topo_.data(), node_.data(),
+                       mom_.data());
+}
+
+void DipoleTree::make_lists(const Exec& ex, float theta) {
+  lists_theta_ = theta;
+  const int groups = (n_ + kTreeGroup - 1) / kTreeGroup;
+  if (n_ <= 0) return;
+  const DipoleTreeView v = view(theta);
+  gbox_.reset(b_, 2 * size_t(groups));
+  nfar_.reset(b_, groups);
+  nnear_.reset(b_, groups);
+  far_start_.reset(b_, groups + 1);
+  near_start_.reset(b_, groups + 1);
+  tree_group_boxes(ex, v, groups, gbox_.data());
+  tree_list_counts(ex, v, groups, gbox_.data(), nfar_.data(), nnear_.data());
+  exclusive_scan(ex, nfar_.data(), far_start_.data(), groups);
+  exclusive_scan(ex, nnear_.data(), near_start_.data(), groups);
+  uint32_t nf = 0, nn = 0;
+  mem::to_host(&nf, far_start_.data() + groups, sizeof nf, b_);
+  mem::to_host(&nn, near_start_.data() + groups, sizeof nn, b_);
+  far_.reset(b_, std::max<uint32_t>(nf, 1));
+  near_.reset(b_, std::max<uint32_t>(nn, 1));
+  tree_list_fill(ex, v, groups, gbox_.data(), far_start_.data(), near_start_.data(), far_.data(),
+                 near_.data());
+  list_entries_ = double(nf) + nn;
+}
+
+TreeLists DipoleTree::lists() const {
+  TreeLists L;
+  L.far_start = far_start_.data();
+  L.far = far_.data();
+  L.near_start = near_start_.data();
+  L.near = near_.data();
+  return L;
 }
 
 DipoleTreeView DipoleTree::view(float theta) const {
@@ -201,8 +293,10 @@ DipoleTreeView DipoleTree::view(float theta) const {
 
 size_t DipoleTree::bytes() const {
   return key_.size() * 4 + key_sorted_.size() * 4 + idx_.size() * 4 + perm_.size() * 4 +
-         scan_.size() * 4 + box_.size() * 4 + w_.size() * 4 + topo_.size() * sizeof(TreeNode) +
+         scan_.size() * 4 + box_.size() * 4 + topo_.size() * sizeof(TreeNode) +
          node_.size() * sizeof(DipoleSource) + mom_.size() * sizeof(TreeMoments) +
+         gbox_.size() * sizeof(Vec3) + (nfar_.size() + nnear_.size()) * 4 +
+         (far_start_.size() + near_start_.size() + far_.size() + near_.size()) * 4 +
          leaf_.size() * sizeof(DipoleSource);
 }
 
@@ -210,6 +304,7 @@ size_t DipoleTree::bytes() const {
 
 void DipoleField_BarnesHut::prepare(const Exec& ex, const Vec3* x, int n) {
   tree_.build(ex, x, n);
+  tree_.make_lists(ex, theta_);
   x_ = x;
   b_ = ex.backend;
 }
@@ -222,14 +317,14 @@ void DipoleField_BarnesHut::field(const Exec& ex, const Vec3* x, const Vec3* m, 
   if (n <= 0) return;
   ensure(ex, x, n);
   tree_.set_moments(ex, x, m);
-  tree_field_sweep(ex, tree_.view(theta_), x, H);
+  tree_field_sweep(ex, tree_.view(theta_), tree_.lists(), x, H);
 }
 
 void DipoleField_BarnesHut::force(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* F) {
   if (n <= 0) return;
   ensure(ex, x, n);
   tree_.set_moments(ex, x, m);
-  tree_force_sweep(ex, tree_.view(theta_), x, m, F);
+  tree_force_sweep(ex, tree_.view(theta_), tree_.lists(), x, m, F);
 }
 
 void dipole_field_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,

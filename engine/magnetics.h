@@ -25,7 +25,7 @@ struct MagneticsParams {
   int max_iterations = 200;
   int update_every = 1;
   float volume = 0;    // m^3, magnetized volume of one particle (m / rho0)
-  float theta = 0.5f;  // opening angle of field_method "tree"
+  float theta = 0.3f;  // opening angle of field_method "tree"
   DipoleKernel kernel;
 };
 
@@ -66,7 +66,7 @@ class DipoleField_AllPairs final : public DipoleFieldMethod {
 };
 
 // name: "all_pairs" or "tree" (theta: the tree's opening angle).
-std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name, float theta = 0.5f);
+std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name, float theta = 0.3f);
 
 // Solves (1/(chi V) - K) m = H_ext for the particles' moments m (A m^2), K the smoothed
 // dipole interaction (SPD system, see dipole_interaction.h), warm-started from m.

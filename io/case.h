@@ -122,7 +122,7 @@ struct Case {
     int max_iterations = 200;                // per solve
     int update_every = 1;                    // steps between solves (warm-started)
     std::string field_method = "all_pairs";  // "all_pairs" | "tree" (Barnes-Hut)
-    double theta = 0.5;                      // tree: opening angle (smaller = more accurate)
+    double theta = 0.3;                      // tree: opening angle (smaller = more accurate)
   } magnetics;
 
   // Free-surface reconstruction for output (DIR/surface.pvd); present = on.

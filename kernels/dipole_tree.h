@@ -10,7 +10,7 @@
 // Dn the n-th derivative tensor of 1/(4 pi r) at the offset d of the target from c. Dipole order
 // alone (M only) was measured first: 20-25% error at theta 0.5 in a fluid layer, whose field is
 // a small residue of cancelling neighbour shells; the second-order terms bring the error to
-// third order in bmax/r. c is the |m|-weighted centroid (Q vanishes for parallel moments).
+// third order in bmax/r. c is the particles' centroid (independent of the moments).
 // A node of radius bmax (all its particles within bmax of c) is accepted from a target at
 // distance r when bmax < theta r (Salmon & Warren 1994's criterion); otherwise its children are
 // visited, and a node of at most kTreeLeaf particles (or on the finest level) is summed
@@ -24,7 +24,7 @@
 
 namespace ferro {
 
-constexpr int kTreeLeaf = 8;       // default: particles summed directly, not opened further
+constexpr int kTreeLeaf = 32;      // default: particles summed directly, not opened further
 constexpr int kTreeMaxLevel = 10;  // 3 x 10 bits of Morton key
 constexpr int kTreeStack = 96;     // >= 1 + 7 kTreeMaxLevel pending nodes
 
@@ -76,66 +76,74 @@ FERRO_HD inline void tree_add_moments(TreeMoments& mo, Vec3 m, Vec3 s) {
   }
 }
 
-// Moments of a finest-level node from its particles: M = sum m, c = sum |m| x / sum |m| (the
-// plain centroid when every moment is zero), bmax = max |x - c|, Q and S about c.
-// w: sum |m| (A m^2).
-FERRO_HD inline void tree_leaf_moments(const DipoleSource* leaf, TreeNode t, DipoleSource& out,
-                                       TreeMoments& mo, float& w) {
-  double sx = 0, sy = 0, sz = 0, gx = 0, gy = 0, gz = 0, sw = 0;
-  float mx = 0, my = 0, mz = 0;
+// Geometry of a finest-level node from its particles: c = their centroid, bmax = max |x - c|
+// (into node.x/y/z and node.pad0). The centre does not depend on the moments, so the tree and
+// its interaction lists stay valid for every sweep of a solve (CG applies the matrix to search
+// directions, not to the moments); Q carries the first moment about it.
+FERRO_HD inline void tree_leaf_geometry(const DipoleSource* leaf, TreeNode t, DipoleSource& out) {
+  double sx = 0, sy = 0, sz = 0;
   for (int s = t.begin; s < t.begin + t.count; ++s) {
     const DipoleSource p = leaf[s];
-    const float a = sqrtf(p.mx * p.mx + p.my * p.my + p.mz * p.mz);
-    sw += a;
-    sx += double(a) * p.x, sy += double(a) * p.y, sz += double(a) * p.z;
-    gx += p.x, gy += p.y, gz += p.z;
-    mx += p.mx, my += p.my, mz += p.mz;
+    sx += p.x, sy += p.y, sz += p.z;
   }
-  const bool weighted = sw > 0;
-  const double iw = weighted ? 1.0 / sw : 1.0 / t.count;
-  const Vec3 c{float((weighted ? sx : gx) * iw), float((weighted ? sy : gy) * iw),
-               float((weighted ? sz : gz) * iw)};
-  TreeMoments m{};
+  const double iw = 1.0 / t.count;
+  const Vec3 c{float(sx * iw), float(sy * iw), float(sz * iw)};
   float b2 = 0;
   for (int s = t.begin; s < t.begin + t.count; ++s) {
     const DipoleSource p = leaf[s];
-    const Vec3 d = Vec3{p.x, p.y, p.z} - c;
-    b2 = fmaxf(b2, norm2(d));
-    tree_add_moments(m, Vec3{p.mx, p.my, p.mz}, d);
+    b2 = fmaxf(b2, norm2(Vec3{p.x, p.y, p.z} - c));
   }
-  out = DipoleSource{c.x, c.y, c.z, sqrtf(b2), mx, my, mz, 0.0f};
-  mo = m;
-  w = float(sw);
+  out = DipoleSource{c.x, c.y, c.z, sqrtf(b2), 0.0f, 0.0f, 0.0f, 0.0f};
 }
 
-// Moments of an inner node from its children (the same definitions; bmax is the bound
-// max(|c_child - c| + bmax_child); Q and S shifted from each child's centre:
-// Q += M' (x) e, S_b,cd += Q'_bc e_d + Q'_bd e_c + M'_b e_c e_d for the shift e = c' - c).
-FERRO_HD inline void tree_inner_moments(const DipoleSource* node, const TreeMoments* moms,
-                                        const float* wn, const TreeNode* topo, TreeNode t,
-                                        DipoleSource& out, TreeMoments& mo, float& w) {
-  double sx = 0, sy = 0, sz = 0, gx = 0, gy = 0, gz = 0, sw = 0;
-  float mx = 0, my = 0, mz = 0;
+// Geometry of an inner node from its children: the count-weighted centroid and the bound
+// bmax = max(|c_child - c| + bmax_child).
+FERRO_HD inline void tree_inner_geometry(const DipoleSource* node, const TreeNode* topo, TreeNode t,
+                                         DipoleSource& out) {
+  double sx = 0, sy = 0, sz = 0;
   for (int k = t.child; k < t.child + t.nchild; ++k) {
     const DipoleSource c = node[k];
-    const double a = wn[k], q = topo[k].count;
-    sw += a;
-    sx += a * c.x, sy += a * c.y, sz += a * c.z;
-    gx += q * c.x, gy += q * c.y, gz += q * c.z;
-    mx += c.mx, my += c.my, mz += c.mz;
+    const double q = topo[k].count;
+    sx += q * c.x, sy += q * c.y, sz += q * c.z;
   }
-  const bool weighted = sw > 0;
-  const double iw = weighted ? 1.0 / sw : 1.0 / t.count;
-  const Vec3 c{float((weighted ? sx : gx) * iw), float((weighted ? sy : gy) * iw),
-               float((weighted ? sz : gz) * iw)};
-  TreeMoments m{};
+  const double iw = 1.0 / t.count;
+  const Vec3 c{float(sx * iw), float(sy * iw), float(sz * iw)};
   float b = 0;
   for (int k = t.child; k < t.child + t.nchild; ++k) {
     const DipoleSource ch = node[k];
+    b = fmaxf(b, norm(Vec3{ch.x, ch.y, ch.z} - c) + ch.pad0);
+  }
+  out = DipoleSource{c.x, c.y, c.z, b, 0.0f, 0.0f, 0.0f, 0.0f};
+}
+
+// Moments of a finest-level node about its centre: M = sum m (into node.mx/my/mz), Q, S.
+FERRO_HD inline void tree_leaf_moments(const DipoleSource* leaf, TreeNode t, DipoleSource& node,
+                                       TreeMoments& mo) {
+  const Vec3 c{node.x, node.y, node.z};
+  TreeMoments m{};
+  float mx = 0, my = 0, mz = 0;
+  for (int s = t.begin; s < t.begin + t.count; ++s) {
+    const DipoleSource p = leaf[s];
+    tree_add_moments(m, Vec3{p.mx, p.my, p.mz}, Vec3{p.x, p.y, p.z} - c);
+    mx += p.mx, my += p.my, mz += p.mz;
+  }
+  node.mx = mx, node.my = my, node.mz = mz;
+  mo = m;
+}
+
+// Moments of an inner node from its children, shifted from each child's centre c' by
+// e = c' - c: Q += M' (x) e, S_b,cd += Q'_bc e_d + Q'_bd e_c + M'_b e_c e_d.
+FERRO_HD inline void tree_inner_moments(const DipoleSource* nodes, const TreeMoments* moms,
+                                        TreeNode t, DipoleSource& node, TreeMoments& mo) {
+  const Vec3 c{node.x, node.y, node.z};
+  TreeMoments m{};
+  float mx = 0, my = 0, mz = 0;
+  for (int k = t.child; k < t.child + t.nchild; ++k) {
+    const DipoleSource ch = nodes[k];
     const TreeMoments& cm = moms[k];
     const Vec3 e = Vec3{ch.x, ch.y, ch.z} - c;
-    b = fmaxf(b, norm(e) + ch.pad0);
     const float M[3] = {ch.mx, ch.my, ch.mz}, E[3] = {e.x, e.y, e.z};
+    mx += ch.mx, my += ch.my, mz += ch.mz;
     for (int bb = 0; bb < 3; ++bb) {
       const float* q = cm.q + 3 * bb;
       for (int cc = 0; cc < 3; ++cc) m.q[3 * bb + cc] += q[cc] + M[bb] * E[cc];
@@ -149,9 +157,8 @@ FERRO_HD inline void tree_inner_moments(const DipoleSource* node, const TreeMome
       }
     }
   }
-  out = DipoleSource{c.x, c.y, c.z, b, mx, my, mz, 0.0f};
+  node.mx = mx, node.my = my, node.mz = mz;
   mo = m;
-  w = float(sw);
 }
 
 // Radial derivative factors of 1/(4 pi r): g_k = ((1/r) d/dr)^k (1/(4 pi r)), so that
@@ -293,31 +300,69 @@ struct TreeForceOp {
   FERRO_HD void finish(int i, const Acc& acc) const { out[i] = force_result(acc.a) + acc.f; }
 };
 
-// Barnes-Hut sum for the target in Morton slot `slot` (TreeFieldOp or TreeForceOp). The
-// target's own slot is skipped through the Safe pair (r = 0).
-template <class Op>
-FERRO_HD inline void tree_sweep_slot(const DipoleTreeView& t, const Op& op, int slot) {
-  const int i = static_cast<int>(t.perm[slot]);
-  const typename Op::Target tg = op.target(i);
-  typename Op::Acc acc{};
+// ---- Group interaction lists (the sweeps of the solver) ----
+// Targets come in groups of kTreeGroup consecutive Morton slots (a GPU warp). One traversal
+// per group, with the opening criterion taken at the group's bounding box (bmax < theta times
+// the distance from the node's centre to the box: no target of the group is nearer), lists the
+// nodes the group uses whole and the leaf nodes it sums directly. The lists depend on the
+// positions only, so they are made once per solve; every sweep of the solve then runs a flat
+// loop per target over its group's lists, all threads of a warp reading the same entries.
+constexpr int kTreeGroup = 32;
+
+struct TreeLists {
+  const uint32_t* far_start = nullptr;   // groups + 1 offsets into far
+  const int32_t* far = nullptr;          // nodes used whole
+  const uint32_t* near_start = nullptr;  // groups + 1 offsets into near
+  const int32_t* near = nullptr;         // leaf nodes summed particle by particle
+};
+
+// Traverses for the group box [lo, hi]; writes the lists when far/near are given, and returns
+// their lengths in nf, nn.
+FERRO_HD inline void tree_group_traverse(const DipoleTreeView& t, Vec3 lo, Vec3 hi, int32_t* far,
+                                         int32_t* near, uint32_t& nf, uint32_t& nn) {
   int stack[kTreeStack];
   int sp = 0;
-  stack[sp++] = 0;  // the root
+  nf = nn = 0;
+  if (t.nodes > 0) stack[sp++] = 0;
   while (sp > 0) {
     const int k = stack[--sp];
     const DipoleSource s = t.node[k];
-    const Vec3 d{tg.x - s.x, tg.y - s.y, tg.z - s.z};
-    const float r2 = norm2(d);
-    if (s.pad0 * s.pad0 < t.theta2 * r2) {
-      op.node(tg, s, t.mom[k], d, r2, acc);
+    const float dx = fmaxf(fmaxf(lo.x - s.x, s.x - hi.x), 0.0f);
+    const float dy = fmaxf(fmaxf(lo.y - s.y, s.y - hi.y), 0.0f);
+    const float dz = fmaxf(fmaxf(lo.z - s.z, s.z - hi.z), 0.0f);
+    if (s.pad0 * s.pad0 < t.theta2 * (dx * dx + dy * dy + dz * dz)) {
+      if (far) far[nf] = k;
+      ++nf;
       continue;
     }
     const TreeNode n = t.topo[k];
     if (n.nchild == 0 || n.count <= t.leaf_size) {
-      for (int q = n.begin; q < n.begin + n.count; ++q) op.template pair<true>(tg, t.leaf[q], acc);
+      if (near) near[nn] = k;
+      ++nn;
       continue;
     }
     for (int c = n.child + n.nchild - 1; c >= n.child; --c) stack[sp++] = c;
+  }
+}
+
+// The sum for the target in Morton slot `slot` over its group's lists (TreeFieldOp or
+// TreeForceOp); the target's own slot is skipped through the Safe pair (r = 0).
+template <class Op>
+FERRO_HD inline void tree_list_slot(const DipoleTreeView& t, const TreeLists& L, const Op& op,
+                                    int slot) {
+  const int g = slot / kTreeGroup;
+  const int i = static_cast<int>(t.perm[slot]);
+  const typename Op::Target tg = op.target(i);
+  typename Op::Acc acc{};
+  for (uint32_t a = L.far_start[g]; a < L.far_start[g + 1]; ++a) {
+    const int k = L.far[a];
+    const DipoleSource s = t.node[k];
+    const Vec3 d{tg.x - s.x, tg.y - s.y, tg.z - s.z};
+    op.node(tg, s, t.mom[k], d, norm2(d), acc);
+  }
+  for (uint32_t a = L.near_start[g]; a < L.near_start[g + 1]; ++a) {
+    const TreeNode n = t.topo[L.near[a]];
+    for (int q = n.begin; q < n.begin + n.count; ++q) op.template pair<true>(tg, t.leaf[q], acc);
   }
   op.finish(i, acc);
 }

@@ -143,19 +143,20 @@ TEST(DipoleTree, TopologyPartitionsTheParticles) {
 // Error against all-pairs per opening angle (relative RMS over the particles, and the largest
 // error over the RMS magnitude); prints the table that docs/accuracy.md quotes.
 TEST(DipoleTree, ErrorAgainstAllPairsFallsWithTheta) {
-  // theta_1e3: an opening angle at which the field error must be <= 1e-3 (measured, CPU:
-  // random 6.0e-4 at 0.3; the layers 1.1e-3 at 0.2, below 1e-3 at 0.15). The force, one
-  // derivative more singular, errs more: bounded at theta 0.2 by force_at_02.
+  // theta_1e3: an opening angle at which the field error must be <= 1e-3 (measured, CPU, leaf
+  // 32 with group lists: random 1.8e-4 at 0.3; the layers 1.3e-4 to 2.4e-4 at 0.2 and 1.2e-3 to
+  // 1.9e-3 at 0.3). The force, one derivative more singular, errs more: bounded at theta 0.2 by
+  // force_at_02 (measured 6e-6, 4.4e-3, 1.6e-2, 4.4e-3).
   struct Case {
     const char* name;
     Cloud c;
     float theta_1e3;
     double force_at_02;
   };
-  const Case cases[] = {{"random cube, random moments", random_cloud(6000, 7), 0.3f, 2e-4},
-                        {"fluid layer under a dipole", fluid_layer(2.5e-3f, 11), 0.15f, 2e-2},
-                        {"uniform layer, lattice", uniform_layer(2.5e-3f, 0.0f), 0.15f, 1e-1},
-                        {"uniform layer, jittered", uniform_layer(2.5e-3f, 0.1f), 0.15f, 3e-2}};
+  const Case cases[] = {{"random cube, random moments", random_cloud(6000, 7), 0.3f, 5e-5},
+                        {"fluid layer under a dipole", fluid_layer(2.5e-3f, 11), 0.2f, 1e-2},
+                        {"uniform layer, lattice", uniform_layer(2.5e-3f, 0.0f), 0.2f, 4e-2},
+                        {"uniform layer, jittered", uniform_layer(2.5e-3f, 0.1f), 0.2f, 1e-2}};
   for (const Case& k : cases) {
     DipoleField_AllPairs ap;
     const Sums ref = sums(ap, k.c);
