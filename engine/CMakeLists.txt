@@ -1,8 +1,8 @@
-set(FERRO_ENGINE_SOURCES neighbor_search.cpp sph_wcsph.cpp simulation.cpp scene.cpp run.cpp
+set(FERRO_ENGINE_SOURCES neighbor_search.cpp sph_wcsph.cpp sph_dfsph.cpp simulation.cpp scene.cpp run.cpp
   bench.cpp bench_surface.cpp magnets.cpp magnetics.cpp magnetics_stages.cpp fieldlines.cpp bench_magnetics.cpp
   checkpoint.cpp surface.cpp seeds.cpp spikes.cpp)
 add_library(ferro_engine STATIC ${FERRO_ENGINE_SOURCES})
-ferro_device_sources(neighbor_search.cpp sph_wcsph.cpp magnetics.cpp magnetics_stages.cpp
+ferro_device_sources(neighbor_search.cpp sph_wcsph.cpp sph_dfsph.cpp magnetics.cpp magnetics_stages.cpp
   fieldlines.cpp surface.cpp seeds.cpp spikes.cpp)
 target_link_libraries(ferro_engine PUBLIC ferro_io ferro_kernels ferro_options)
 add_dependencies(ferro_engine ferro_git_rev)

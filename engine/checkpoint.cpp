@@ -61,6 +61,18 @@ CheckpointData Simulation::checkpoint() const {
     d.f64["solve_residual"] = res;
     d.f64["solve_converged"] = conv;
   }
+  if (dfsph_) {  // the warm start (bit-exact restore) and the solves' statistics
+    d.f32["dfsph_kappa"] = dfsph_->kappa.to_host();
+    d.f32["dfsph_kappa_v"] = dfsph_->kappa_v.to_host();
+    for (const auto& [name, st] :
+         {std::pair<const char*, const PressureSolveStats*>{"dfsph_density", &dfsph_->density},
+          {"dfsph_divergence", &dfsph_->divergence}}) {
+      const std::string k(name);
+      d.f64[k + "_stats"] = {double(st->solves),      double(st->total_iterations),
+                             double(st->unconverged), double(st->most_iterations),
+                             st->sum_error,           st->max_error};
+    }
+  }
   if (seeds_) {  // seeds and their count rule's state
     const SeedHost h = seeds_to_host(*seeds_);
     d.scalars["seed_n"] = h.n();
@@ -136,6 +148,30 @@ void Simulation::restore(const CheckpointData& d) {
           {static_cast<long long>(st[k]), static_cast<int>(it[k]), res[k], conv[k] != 0});
     mag_->now = mag_->system.at(t_);
     move_bodies(t_);
+  }
+  if (dfsph_) {  // a checkpoint of another solver restores with a cold start
+    const size_t n = size_t(fluid_.n);
+    if (d.f32.count("dfsph_kappa")) {
+      dfsph_->kappa.from_host(b, need(d, "dfsph_kappa", n));
+      dfsph_->kappa_v.from_host(b, need(d, "dfsph_kappa_v", n));
+    } else {
+      dfsph_->kappa.zero();
+      dfsph_->kappa_v.zero();
+    }
+    for (auto [name, st] :
+         {std::pair<const char*, PressureSolveStats*>{"dfsph_density_stats", &dfsph_->density},
+          {"dfsph_divergence_stats", &dfsph_->divergence}}) {
+      auto it = d.f64.find(name);
+      *st = PressureSolveStats{};
+      if (it == d.f64.end() || it->second.size() != 6) continue;
+      const std::vector<double>& v = it->second;
+      st->solves = static_cast<long long>(v[0]);
+      st->total_iterations = static_cast<long long>(v[1]);
+      st->unconverged = static_cast<long long>(v[2]);
+      st->most_iterations = static_cast<int>(v[3]);
+      st->sum_error = v[4];
+      st->max_error = v[5];
+    }
   }
   if (seeds_) {
     const size_t k = size_t(d.scalar("seed_n"));

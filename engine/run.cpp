@@ -102,6 +102,28 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     stages.push_back(s);
   }
   j.set("stages", stages);
+  if (const DfsphState* d = sim.dfsph()) {
+    // Per solve kind: iterations and final average relative errors (kernels/dfsph.h).
+    Json df = Json::object();
+    df.set("density_tolerance", c.sph.density_tolerance);
+    df.set("divergence_tolerance", c.sph.divergence_tolerance);
+    df.set("max_iterations", static_cast<long long>(c.sph.max_iterations));
+    df.set("divergence_solve", c.sph.divergence_solve);
+    for (const auto& [name, st] :
+         {std::pair<const char*, const PressureSolveStats*>{"density", &d->density},
+          {"divergence", &d->divergence}}) {
+      if (st->solves == 0) continue;
+      Json o = Json::object();
+      o.set("solves", st->solves);
+      o.set("average_iterations", double(st->total_iterations) / st->solves);
+      o.set("max_iterations", static_cast<long long>(st->most_iterations));
+      o.set("unconverged_solves", st->unconverged);
+      o.set("average_error", st->sum_error / st->solves);
+      o.set("max_error", st->max_error);
+      df.set(name, o);
+    }
+    j.set("dfsph", df);
+  }
   if (const MagneticsState* g = sim.magnetics()) {
     Json m = Json::object();
     m.set("solver", c.magnetics.solver);

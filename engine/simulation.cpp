@@ -168,6 +168,14 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
   P.dt_max = float(c.time.dt_max);
   P.max_speed = float(c.solver.max_speed) * P.c;
   P.max_compression = float(c.solver.max_compression);
+  P.dfsph.density_tolerance = float(c.sph.density_tolerance);
+  P.dfsph.divergence_tolerance = float(c.sph.divergence_tolerance);
+  P.dfsph.max_iterations = c.sph.max_iterations;
+  P.dfsph.divergence_solve = c.sph.divergence_solve;
+  // alpha's denominator of a particle with no neighbours is 0; one full neighbour term is
+  // about (m sigma / H)^2: below a millionth of that, alpha = 0.
+  const float g1 = P.mass * P.kernel.sigma * P.kernel.inv_H;
+  P.dfsph.alpha_eps = 1e-6f * g1 * g1;
 
   if (!c.magnets.empty()) {
     P.magnetics = true;
@@ -242,6 +250,7 @@ Simulation::Simulation(const Case& c, Backend backend) {
     seeds_->capacity = params_.seed_max;
     seeds_from_host(*seeds_, backend, SeedHost{});
   }
+  if (c.sph.solver == "dfsph") dfsph_ = std::make_unique<DfsphState>();
   stages_ = it->second(params_);
   for (const auto& s : stages_) timing_.push_back({s->name(), 0.0, 0});
   init_particles(c, fs);
@@ -249,7 +258,10 @@ Simulation::Simulation(const Case& c, Backend backend) {
   // shows the real state; the first step's own sort of sorted particles changes nothing.
   if (fluid_.n > 0) {
     stage_sort(*this);
-    stage_density(*this);
+    if (dfsph_)
+      stage_dfsph_density_alpha(*this);  // p stays 0 until the first density solve
+    else
+      stage_density(*this);
   }
   if (mag_) {
     // Solve the magnetization once before the first frame, so frame 0 shows H and M.
@@ -329,6 +341,12 @@ void Simulation::init_particles(const Case& c, const FluidSample& fs) {
   if (params_.surface_tension) {
     fluid_.normal.reset(b, n);
     fluid_.normal.zero();
+  }
+  if (dfsph_) {
+    for (Buffer<float>* v : {&dfsph_->alpha, &dfsph_->kappa, &dfsph_->kappa_v}) {
+      v->reset(b, n);
+      v->zero();
+    }
   }
   if (mag_) {
     for (Buffer<Vec3>* v : {&mag_->m, &mag_->H, &mag_->force}) {

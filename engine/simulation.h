@@ -13,6 +13,7 @@
 #include "io/case.h"
 #include "io/checkpoint.h"
 #include "io/point_data.h"
+#include "kernels/dfsph.h"
 #include "kernels/eos_tait.h"
 #include "kernels/exec.h"
 #include "kernels/fieldline.h"
@@ -43,6 +44,7 @@ struct SimParams {
   Vec3 domain_min{0, 0, 0}, domain_max{1, 1, 1};
   float max_speed = 0;           // m/s: a faster particle is a blow-up ([solver] max_speed c)
   float max_compression = 0.5f;  // rho/rho0 - 1 above this is a blow-up
+  DfsphParams dfsph;             // [sph] solver = "dfsph" only
   // Magnetics: only when the case has [[magnet]]s.
   bool magnetics = false;
   MagneticsParams mag;
@@ -145,6 +147,9 @@ class Simulation {
   const MagneticsState* magnetics() const { return mag_.get(); }
   SeedState* seeds() { return seeds_.get(); }
   const SeedState* seeds() const { return seeds_.get(); }
+  // DFSPH's kappa and solve statistics; null unless [sph] solver = "dfsph".
+  DfsphState* dfsph() { return dfsph_.get(); }
+  const DfsphState* dfsph() const { return dfsph_.get(); }
 
  private:
   void init_particles(const Case& c, const FluidSample& fs);
@@ -158,6 +163,7 @@ class Simulation {
   BoundaryState boundary_;
   std::unique_ptr<MagneticsState> mag_;
   std::unique_ptr<SeedState> seeds_;
+  std::unique_ptr<DfsphState> dfsph_;
   // Boundary samples on the host (walls first, then magnet bodies), to rebuild moving bodies.
   std::vector<Vec3> boundary_host_x_;
   std::vector<float> boundary_host_psi_;
@@ -183,10 +189,28 @@ class Simulation {
 // Solver registry: [sph] solver = NAME -> the list of stages of one step.
 using SolverFactory = std::vector<std::unique_ptr<Stage>> (*)(const SimParams&);
 const std::map<std::string, SolverFactory>& solver_registry();
+// A stage that calls fn, named n in run.json (engine/sph_wcsph.cpp).
+std::unique_ptr<Stage> make_fn_stage(const char* n, void (*fn)(Simulation&));
+
+// Bender & Koschier 2015/2017, divergence-free SPH ([sph] solver = "dfsph"): engine/sph_dfsph.cpp.
+struct Solver_DFSPH_Bender2015 {
+  static std::vector<std::unique_ptr<Stage>> stages(const SimParams& P);
+};
 
 // Magnetics stages (engine/magnetics_stages.cpp), built only for cases with magnets.
 void stage_sort(Simulation& sim);     // engine/sph_wcsph.cpp
 void stage_density(Simulation& sim);  // engine/sph_wcsph.cpp
+// Stages both solvers build (engine/sph_wcsph.cpp): akinci normals, surface tension; gravity,
+// wall contact and viscosity without pressure (DFSPH's non-pressure accelerations); the CFL
+// step on velocity alone (DFSPH: no speed-of-sound term), with the same blow-up guard.
+void stage_normals(Simulation& sim);
+void stage_surface_tension(Simulation& sim);
+void stage_nonpressure_forces(Simulation& sim);
+void stage_timestep_velocity(Simulation& sim);
+// DFSPH stages (engine/sph_dfsph.cpp), public for the tests: density and alpha; the divergence
+// solve (corrects v, records its iterations in sim.dfsph()).
+void stage_dfsph_density_alpha(Simulation& sim);
+void stage_dfsph_divergence_solve(Simulation& sim);
 // Largest |v| and |a| of n particles (+inf if any is not finite); sv, sa: n floats of scratch
 // that then hold each particle's |v| and |a|. engine/sph_wcsph.cpp.
 void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, float* sv, float* sa,

@@ -42,6 +42,12 @@ void stage_sort(Simulation& sim) {
       g->mutual.swap(f.tmp3);
     }
   }
+  if (DfsphState* d = sim.dfsph()) {  // DFSPH's warm start follows its particles
+    gather(ex, perm, d->kappa.data(), f.scratch1.data(), n);
+    d->kappa.swap(f.scratch1);
+    gather(ex, perm, d->kappa_v.data(), f.scratch1.data(), n);
+    d->kappa_v.swap(f.scratch1);
+  }
 }
 
 void stage_density(Simulation& sim) {
@@ -86,7 +92,9 @@ void stage_normals(Simulation& sim) {
   });
 }
 
-void stage_forces(Simulation& sim) {
+// Gravity, wall contact and viscosity, plus WCSPH's pressure term when `pressure`: one loop
+// for both, so that WCSPH's sums keep their order (and its results their bits).
+void forces_kernel(Simulation& sim, bool pressure) {
   FluidState& f = sim.fluid();
   BoundaryState& b = sim.boundary();
   const SimParams P = sim.params();
@@ -98,32 +106,36 @@ void stage_forces(Simulation& sim) {
   const float* rho = f.rho.data();
   const float* p = f.p.data();
   Vec3* a = f.a.data();
-  parallel_for(sim.exec(), "wcsph_forces", f.n, [=] FERRO_HD(int i) {
-    const SphKernel& K = P.kernel;
-    const float H2 = K.H * K.H;
-    const Vec3 xi = x[i], vi = v[i];
-    const float rhoi = rho[i];
-    const float pri = p[i] / (rhoi * rhoi);
-    Vec3 acc = P.gravity + wall_contact_acc(P.contact, xi);
-    for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
-      if (j == i) return;
-      const float r = sqrtf(r2);
-      const Vec3 gw = K.gradW(d, r);
-      const float rhoj = ldg(rho + j);
-      acc += pressure_acc_fluid(P.mass, pri, ldg(p + j) / (rhoj * rhoj), gw);
-      acc +=
-          viscosity_acc(P.visc.nu_fluid, P.mass / rhoj, vi - ldg(v + j), d, r2, gw, P.visc.eps_h2);
-    });
-    for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
-      const float r = sqrtf(r2);
-      const Vec3 gw = K.gradW(d, r);
-      const float psij = ldg(psi + j);
-      acc += pressure_acc_boundary(psij, pri, gw);
-      acc += viscosity_acc(P.visc.nu_boundary, psij / P.rho0, vi, d, r2, gw, P.visc.eps_h2);
-    });
-    a[i] = acc;
-  });
+  parallel_for(
+      sim.exec(), pressure ? "wcsph_forces" : "nonpressure_forces", f.n, [=] FERRO_HD(int i) {
+        const SphKernel& K = P.kernel;
+        const float H2 = K.H * K.H;
+        const Vec3 xi = x[i], vi = v[i];
+        const float rhoi = rho[i];
+        const float pri = p[i] / (rhoi * rhoi);
+        Vec3 acc = P.gravity + wall_contact_acc(P.contact, xi);
+        for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
+          if (j == i) return;
+          const float r = sqrtf(r2);
+          const Vec3 gw = K.gradW(d, r);
+          const float rhoj = ldg(rho + j);
+          if (pressure) acc += pressure_acc_fluid(P.mass, pri, ldg(p + j) / (rhoj * rhoj), gw);
+          acc += viscosity_acc(P.visc.nu_fluid, P.mass / rhoj, vi - ldg(v + j), d, r2, gw,
+                               P.visc.eps_h2);
+        });
+        for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
+          const float r = sqrtf(r2);
+          const Vec3 gw = K.gradW(d, r);
+          const float psij = ldg(psi + j);
+          if (pressure) acc += pressure_acc_boundary(psij, pri, gw);
+          acc += viscosity_acc(P.visc.nu_boundary, psij / P.rho0, vi, d, r2, gw, P.visc.eps_h2);
+        });
+        a[i] = acc;
+      });
 }
+
+void stage_forces(Simulation& sim) { forces_kernel(sim, true); }
+void stage_nonpressure_forces(Simulation& sim) { forces_kernel(sim, false); }
 
 void stage_surface_tension(Simulation& sim) {
   FluidState& f = sim.fluid();
@@ -158,7 +170,9 @@ void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, fl
   amax = reduce_max(ex, sa, n);
 }
 
-void stage_timestep(Simulation& sim) {
+// acoustic: WCSPH's CFL on c + |v|_max and the acceleration bound; otherwise (DFSPH, whose
+// pressure is implicit) the CFL on |v|_max alone.
+void timestep_kernel(Simulation& sim, bool acoustic) {
   FluidState& f = sim.fluid();
   const SimParams& P = sim.params();
   double dt = sim.dt_limit();
@@ -198,8 +212,12 @@ void stage_timestep(Simulation& sim) {
       throw NumericalError(sim.steps(), sim.time(), id[worst], speed ? "velocity" : "density", msg);
     }
     const double h = 0.5 * P.kernel.H;  // smoothing length
-    dt = std::min(dt, P.cfl * h / (P.c + vmax));
-    if (amax > 0) dt = std::min(dt, 0.25 * std::sqrt(h / amax));
+    if (acoustic) {
+      dt = std::min(dt, P.cfl * h / (P.c + vmax));
+      if (amax > 0) dt = std::min(dt, 0.25 * std::sqrt(h / amax));
+    } else if (vmax > 0) {
+      dt = std::min(dt, P.cfl * h / vmax);
+    }
   }
   dt *= sim.dt_scale();
   // Land exactly on t_limit, spreading the shortening over the remaining steps.
@@ -208,6 +226,9 @@ void stage_timestep(Simulation& sim) {
   if (nsteps >= 1) dt = remaining / nsteps;
   sim.set_dt(dt);
 }
+
+void stage_timestep(Simulation& sim) { timestep_kernel(sim, true); }
+void stage_timestep_velocity(Simulation& sim) { timestep_kernel(sim, false); }
 
 void stage_integrate(Simulation& sim) {
   FluidState& f = sim.fluid();
@@ -232,10 +253,13 @@ class FnStage final : public Stage {
   const char* name_;
   StageFn fn_;
 };
-std::unique_ptr<Stage> make_stage(const char* n, StageFn f) {
-  return std::make_unique<FnStage>(n, f);
-}
+}  // namespace
 
+std::unique_ptr<Stage> make_fn_stage(const char* n, void (*fn)(Simulation&)) {
+  return std::make_unique<FnStage>(n, fn);
+}
+namespace {
+std::unique_ptr<Stage> make_stage(const char* n, StageFn f) { return make_fn_stage(n, f); }
 }  // namespace
 
 // Becker & Teschner 2007, "Weakly compressible SPH for free surface flows" ([sph] solver =
@@ -272,7 +296,8 @@ std::vector<std::unique_ptr<Stage>> Solver_WCSPH_Becker2007::stages(const SimPar
 }
 
 const std::map<std::string, SolverFactory>& solver_registry() {
-  static const std::map<std::string, SolverFactory> r{{"wcsph", &Solver_WCSPH_Becker2007::stages}};
+  static const std::map<std::string, SolverFactory> r{{"wcsph", &Solver_WCSPH_Becker2007::stages},
+                                                      {"dfsph", &Solver_DFSPH_Bender2015::stages}};
   return r;
 }
 

@@ -37,4 +37,29 @@ struct BoundaryState {
   SortedGrid grid;
 };
 
+// What the iterations of one kind of pressure solve did over a run (final errors are the
+// solve's own average measure, relative: see kernels/dfsph.h).
+struct PressureSolveStats {
+  long long solves = 0, total_iterations = 0, unconverged = 0;  // unconverged: hit the cap
+  int most_iterations = 0;                                      // of one solve
+  double sum_error = 0, max_error = 0;                          // final average errors
+  void add(int iterations, double error, bool converged) {
+    solves++;
+    total_iterations += iterations;
+    most_iterations = iterations > most_iterations ? iterations : most_iterations;
+    sum_error += error;
+    max_error = error > max_error ? error : max_error;
+    unconverged += !converged;
+  }
+};
+
+// DFSPH's per-particle state ([sph] solver = "dfsph"); kappa and kappa_v follow the particles
+// through the sort (the next step's warm start) and go into checkpoints.
+struct DfsphState {
+  Buffer<float> alpha;    // m^8/kg^2, this step's factor (kernels/dfsph.h)
+  Buffer<float> kappa;    // dt^2 kappa of the last density solve, m^5/kg
+  Buffer<float> kappa_v;  // dt kappa of the last divergence solve, m^5/(kg s)
+  PressureSolveStats density, divergence;
+};
+
 }  // namespace ferro

@@ -99,7 +99,11 @@ const Spec& schema() {
             {"support", Kind::Value, {}},
             {"speed_of_sound", Kind::Value, {}},
             {"artificial_viscosity", Kind::Value, {}},
-            {"max_density_error", Kind::Value, {}}}},
+            {"max_density_error", Kind::Value, {}},
+            {"density_tolerance", Kind::Value, {}},
+            {"divergence_tolerance", Kind::Value, {}},
+            {"max_iterations", Kind::Value, {}},
+            {"divergence_solve", Kind::Value, {}}}},
           {"magnet",
            Kind::TableArray,
            {{"kind", Kind::Value, {}},
@@ -587,6 +591,8 @@ class Loader {
                                const std::string& prefix, std::string& out) const;
   const toml::node* opt_integer(const toml::table* t, std::string_view name,
                                 const std::string& prefix, long long& out) const;
+  const toml::node* opt_bool(const toml::table* t, std::string_view name, const std::string& prefix,
+                             bool& out) const;
   const toml::node* require(const toml::table* t, std::string_view name, const std::string& prefix,
                             const std::string& what) const;
   void one_of(const toml::node* n, const std::string& key, const std::string& v,
@@ -698,6 +704,17 @@ const toml::node* Loader::opt_integer(const toml::table* t, std::string_view nam
                                       const std::string& prefix, long long& out) const {
   const toml::node* n = t ? t->get(name) : nullptr;
   if (n) out = integer(*n, join(prefix, name));
+  return n;
+}
+
+const toml::node* Loader::opt_bool(const toml::table* t, std::string_view name,
+                                   const std::string& prefix, bool& out) const {
+  const toml::node* n = t ? t->get(name) : nullptr;
+  if (!n) return n;
+  if (auto b = n->as_boolean())
+    out = b->get();
+  else
+    fail(n, join(prefix, name), "must be true or false (got " + describe(*n) + ")");
   return n;
 }
 
@@ -1177,7 +1194,7 @@ Case Loader::build(const toml::table& root) {
     const toml::table* t = table(&root, "sph", "sph");
     const toml::node* n;
     n = opt_string(t, "solver", "sph", c.sph.solver);
-    one_of(n, "sph.solver", c.sph.solver, {"wcsph"});
+    one_of(n, "sph.solver", c.sph.solver, {"wcsph", "dfsph"});
     n = opt_string(t, "kernel", "sph", c.sph.kernel);
     one_of(n, "sph.kernel", c.sph.kernel, {"cubic", "wendland"});
     n = opt_number(t, "support", "sph", c.sph.support);
@@ -1194,6 +1211,20 @@ Case Loader::build(const toml::table& root) {
     FERRO_CHECK(c.sph.max_density_error > 0 && c.sph.max_density_error <= 0.5, n,
                 "sph.max_density_error",
                 "must be in (0, 0.5] (got " + fmt(c.sph.max_density_error) + ")");
+    n = opt_number(t, "density_tolerance", "sph", c.sph.density_tolerance);
+    FERRO_CHECK(c.sph.density_tolerance > 0 && c.sph.density_tolerance <= 0.1, n,
+                "sph.density_tolerance",
+                "must be in (0, 0.1] (got " + fmt(c.sph.density_tolerance) + ")");
+    n = opt_number(t, "divergence_tolerance", "sph", c.sph.divergence_tolerance);
+    FERRO_CHECK(c.sph.divergence_tolerance > 0 && c.sph.divergence_tolerance <= 0.1, n,
+                "sph.divergence_tolerance",
+                "must be in (0, 0.1] (got " + fmt(c.sph.divergence_tolerance) + ")");
+    long long iters = c.sph.max_iterations;
+    n = opt_integer(t, "max_iterations", "sph", iters);
+    FERRO_CHECK(iters >= 2 && iters <= 100000, n, "sph.max_iterations",
+                "must be in [2, 100000] (got " + std::to_string(iters) + ")");
+    c.sph.max_iterations = static_cast<int>(iters);
+    opt_bool(t, "divergence_solve", "sph", c.sph.divergence_solve);
   }
 
   // [[magnet]] (after [domain] and [fluid]: every block must start outside every magnet body)

@@ -97,12 +97,19 @@ struct Case {
   } fluid;
 
   struct Sph {
-    std::string solver = "wcsph";        // "wcsph" (Becker & Teschner 2007)
+    std::string solver = "wcsph";        // "wcsph" (Becker & Teschner 2007) | "dfsph" (Bender &
+                                         // Koschier 2015)
     std::string kernel = "cubic";        // "cubic" | "wendland"
     double support = 2.0;                // kernel support radius in units of fluid.spacing
     double speed_of_sound = 0;           // m/s; 0 = derived (10x the largest expected speed)
     double artificial_viscosity = 0.02;  // Monaghan alpha (dimensionless)
     double max_density_error = 0.01;     // relative; sets c = v_ref/sqrt(this) (Becker & Teschner)
+    // DFSPH only: average relative density error of the density solve; average relative
+    // density change per step of the divergence solve (SPlisHSPlasH's default, 0.1%).
+    double density_tolerance = 1e-3;
+    double divergence_tolerance = 1e-3;
+    int max_iterations = 100;      // per solve
+    bool divergence_solve = true;  // false: the density solve only
   } sph;
 
   std::vector<MagnetSpec> magnets;  // [[magnet]]; none builds no magnetic stage

@@ -10,4 +10,9 @@ FERRO_HD inline void symplectic_euler(Vec3& x, Vec3& v, Vec3 a, float dt) {
   x += dt * v;
 }
 
+// The same scheme in two halves, for solvers that correct v between them (DFSPH's density
+// solve acts on v(t+dt) before x moves).
+FERRO_HD inline Vec3 euler_velocity(Vec3 v, Vec3 a, float dt) { return v + dt * a; }
+FERRO_HD inline Vec3 euler_position(Vec3 x, Vec3 v, float dt) { return x + dt * v; }
+
 }  // namespace ferro

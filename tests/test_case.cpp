@@ -182,6 +182,10 @@ TEST(Case, DefaultsAreStructDefaults) {
   EXPECT_EQ(c.sph.speed_of_sound, d.sph.speed_of_sound);
   EXPECT_EQ(c.sph.artificial_viscosity, d.sph.artificial_viscosity);
   EXPECT_EQ(c.sph.max_density_error, d.sph.max_density_error);
+  EXPECT_EQ(c.sph.density_tolerance, d.sph.density_tolerance);
+  EXPECT_EQ(c.sph.divergence_tolerance, d.sph.divergence_tolerance);
+  EXPECT_EQ(c.sph.max_iterations, d.sph.max_iterations);
+  EXPECT_EQ(c.sph.divergence_solve, d.sph.divergence_solve);
   EXPECT_DOUBLE_EQ(c.fluid.spacing, 0.1);
   EXPECT_TRUE(c.overrides.empty());
 }
@@ -212,12 +216,16 @@ min = [-1, -1, -1]
 max = [0, 0, 0]
 velocity = [0.5, 0, -0.5]
 [sph]
-solver = "wcsph"
+solver = "dfsph"
 kernel = "wendland"
 support = 3
 speed_of_sound = 40
 artificial_viscosity = 0.1
 max_density_error = 0.02
+density_tolerance = 2e-4
+divergence_tolerance = 3e-3
+max_iterations = 50
+divergence_solve = false
 )",
                                 "all.toml");
   EXPECT_EQ(c.gravity, (ferro::Vec3d{1, 2, 3}));
@@ -239,6 +247,34 @@ max_density_error = 0.02
   EXPECT_EQ(c.sph.speed_of_sound, 40);
   EXPECT_EQ(c.sph.artificial_viscosity, 0.1);
   EXPECT_EQ(c.sph.max_density_error, 0.02);
+  EXPECT_EQ(c.sph.solver, "dfsph");
+  EXPECT_EQ(c.sph.density_tolerance, 2e-4);
+  EXPECT_EQ(c.sph.divergence_tolerance, 3e-3);
+  EXPECT_EQ(c.sph.max_iterations, 50);
+  EXPECT_FALSE(c.sph.divergence_solve);
+}
+
+// DFSPH keys: wrong types and ranges fail at the value's file:line:col, unknown keys still fail.
+TEST(Case, DfsphKeyErrors) {
+  const std::pair<const char*, const char*> bad[] = {
+      {"solver = \"iisph\"", "must be one of"},
+      {"density_tolerance = 0", "must be in (0, 0.1]"},
+      {"divergence_tolerance = 0.5", "must be in (0, 0.1]"},
+      {"max_iterations = 1", "must be in [2, 100000]"},
+      {"max_iterations = 2.5", "must be an integer"},
+      {"divergence_solve = 1", "must be true or false"},
+      {"density_tolerence = 1e-3", "unknown key"},
+  };
+  for (const auto& [line, msg] : bad) {
+    SCOPED_TRACE(line);
+    const std::string text = kBase + "[sph]\n" + line + "\n";
+    const CaseError e = expect_error([&] { load_case_text(text, "s.toml"); });
+    EXPECT_EQ(e.line, 15);
+    const bool unknown = std::string(msg) == "unknown key";
+    EXPECT_EQ(e.column, unknown ? 1 : int(std::string(line).find('=')) + 3) << e.what();
+    EXPECT_NE(std::string(e.what()).find(msg), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("s.toml:15:"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Case, IntegerForFloat) {
@@ -298,6 +334,10 @@ TEST(Case, ReadmeDocumentsEveryKey) {
       {"sph.speed_of_sound", "30"},
       {"sph.artificial_viscosity", "0.1"},
       {"sph.max_density_error", "0.01"},
+      {"sph.density_tolerance", "1e-4"},
+      {"sph.divergence_tolerance", "1e-2"},
+      {"sph.max_iterations", "20"},
+      {"sph.divergence_solve", "false"},
   };
   for (const auto& [key, value] : keys) {
     SCOPED_TRACE(key);
@@ -426,7 +466,8 @@ const Bad kBadCases[] = {
     {"unknown_shape.toml", 12, 9, "fluid.block[0].shape", "(got \"cylinder\")"},
     {"block_not_array.toml", 11, 1, "fluid.block", "must be an array of tables"},
     {"unknown_kernel.toml", 12, 10, "sph.kernel", "must be one of \"cubic\", \"wendland\""},
-    {"unknown_solver.toml", 12, 10, "sph.solver", "must be one of \"wcsph\" (got \"iisph\")"},
+    {"unknown_solver.toml", 12, 10, "sph.solver",
+     "must be one of \"wcsph\", \"dfsph\" (got \"iisph\")"},
     {"support_out_of_range.toml", 12, 11, "sph.support", "must be in [1.2, 4]"},
     {"unknown_field.toml", 5, 23, "output.fields[1]", "(got \"vorticity\")"},
     {"unknown_format.toml", 5, 10, "output.format", "must be one of \"vtu\", \"vtp\""},

@@ -7,62 +7,17 @@
 #include <cstring>
 #include <numeric>
 
+#include "tests/reference_checks.h"
 #include "tests/sim_helpers.h"
 
 using namespace ferro;
 
-// Hydrostatic tank: after settling, p = rho0 g depth (Becker & Teschner 2007 validate the same
-// way). Reference: analytic hydrostatics, depth from the free surface at the top particle
-// layer + s/2. Pressure is probed on the tank's axis by SPH interpolation (a 3x3 probe grid
-// per height, away from the walls, whose Akinci layer carries extra pressure: see
-// kernels/pressure_force.h), between 4 spacings above the floor and 2H below the surface.
-// Measured with support 2 s: ratio 0.998-1.014 to rho0 g depth and a gradient 2.1% steeper
-// than rho0 g; bounds 3% and 4%.
+// Hydrostatic tank (tests/reference_checks.h: reference and bounds). Measured with support
+// 2 s: ratio 0.998-1.014 to rho0 g depth and a gradient 2.1% steeper than rho0 g.
 TEST(Physics, HydrostaticTankPressure) {
-  const double s = 0.01;
-  Case c = water_case({0, 0, 0}, {0.1, 0.1, 0.2}, s);
-  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.1, 0.1, 0.15}));
-  c.sph.artificial_viscosity = 0.05;  // settle quickly
-  Simulation sim(c, Backend::Cpu);
-  run_until(sim, 1.5);
-  const auto x = sim.positions();
-  const auto p = sim.pressures();
-  const auto rho = sim.densities();
-  const auto v = sim.velocities();
-  const SphKernel K = sim.params().kernel;
-  const double m = sim.params().mass;
-  double ztop = -1;
-  for (const Vec3& q : x) ztop = std::max<double>(ztop, q.z);
-  const double zs = ztop + 0.5 * s, g = 9.81, rho0 = 1000;
-  auto probe = [&](double z) {
-    double sp = 0, sw = 0;
-    for (double px : {0.04, 0.05, 0.06})
-      for (double py : {0.04, 0.05, 0.06}) {
-        const Vec3 q = make_vec3(float(px), float(py), float(z));
-        for (size_t j = 0; j < x.size(); ++j) {
-          const double w = m / rho[j] * K.W(norm(q - x[j]));
-          sp += w * p[j];
-          sw += w;
-        }
-      }
-    return sp / sw;
-  };
-  std::vector<double> zk, pk;
-  for (double z = 4 * s; z <= zs - 2 * K.H + 1e-9; z += s) {
-    const double pz = probe(z), expect = rho0 * g * (zs - z);
-    std::printf("  z %.3f m  p %.1f Pa  rho0 g depth %.1f Pa  ratio %.3f\n", z, pz, expect,
-                pz / expect);
-    EXPECT_NEAR(pz, expect, 0.03 * expect) << "z " << z;
-    zk.push_back(z);
-    pk.push_back(pz);
-  }
-  ASSERT_GE(zk.size(), 6u);
-  const double slope = (pk.front() - pk.back()) / (zk.back() - zk.front());
-  EXPECT_NEAR(slope, rho0 * g, 0.04 * rho0 * g);
-  double vmax = 0;
-  for (const Vec3& q : v) vmax = std::max<double>(vmax, norm(q));
-  EXPECT_LT(vmax, 0.1) << "tank has not settled";
-  std::printf("hydrostatic: gradient %.1f Pa/m (rho0 g = %.1f)\n", slope, rho0 * g);
+  Simulation sim(hydrostatic_case("wcsph"), Backend::Cpu);
+  run_until(sim, kHydrostaticSettle);
+  check_hydrostatic(sim);
 }
 
 // A violent flow (column collapsing onto the far wall) keeps every particle inside the
