@@ -170,8 +170,10 @@ void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, fl
   amax = reduce_max(ex, sa, n);
 }
 
-// acoustic: WCSPH's CFL on c + |v|_max and the acceleration bound; otherwise (DFSPH, whose
-// pressure is implicit) the CFL on |v|_max alone.
+// acoustic: WCSPH's CFL on c + |v|_max; otherwise (DFSPH, whose pressure is implicit) on
+// |v|_max alone. Both keep the bound 0.25 sqrt(h/|a|_max) on the explicit accelerations (for
+// DFSPH a holds the non-pressure ones only): the wall contact penalty is stiff, and without
+// the bound a tall column at dt_max 5 ms blew up in 5 steps (measured).
 void timestep_kernel(Simulation& sim, bool acoustic) {
   FluidState& f = sim.fluid();
   const SimParams& P = sim.params();
@@ -212,12 +214,11 @@ void timestep_kernel(Simulation& sim, bool acoustic) {
       throw NumericalError(sim.steps(), sim.time(), id[worst], speed ? "velocity" : "density", msg);
     }
     const double h = 0.5 * P.kernel.H;  // smoothing length
-    if (acoustic) {
+    if (acoustic)
       dt = std::min(dt, P.cfl * h / (P.c + vmax));
-      if (amax > 0) dt = std::min(dt, 0.25 * std::sqrt(h / amax));
-    } else if (vmax > 0) {
+    else if (vmax > 0)
       dt = std::min(dt, P.cfl * h / vmax);
-    }
+    if (amax > 0) dt = std::min(dt, 0.25 * std::sqrt(h / amax));
   }
   dt *= sim.dt_scale();
   // Land exactly on t_limit, spreading the shortening over the remaining steps.

@@ -236,3 +236,36 @@ epsilon = 4e-8
   std::printf("  %d seeds, closest pair %.2f mm (LJ sigma 4 mm)\n", h.n(), 1e3 * closest);
   EXPECT_GT(closest, 0.5 * 0.004);
 }
+
+// DFSPH ([sph] solver = "dfsph") on the hard falling-column case, at its CFL step on velocity
+// (several times WCSPH's): the impact an incompressible solver must absorb in one step, with
+// no acoustic compression allowed: bound 5% (the default), against WCSPH's 30% above.
+TEST(Stability, DfsphColumnFallingOntoTheFloor) {
+  Case c = water_case({0, 0, 0}, {0.2, 0.1, 0.6}, 0.01);
+  c.fluid.blocks.push_back(box_block({0.05, 0.0, 0.4}, {0.15, 0.1, 0.55}));
+  c.sph.solver = "dfsph";
+  Simulation sim(c, Backend::Cpu);
+  Bounds b;
+  b.ke_max = potential_energy_scale(sim, c);
+  const double ke = run_checked(sim, c, 0.6, b);
+  std::printf("dfsph falling column: %lld steps (average dt %.2e s), max KE %.3e J\n", sim.steps(),
+              sim.time() / sim.steps(), ke);
+  EXPECT_EQ(sim.dfsph()->density.unconverged, 0);
+}
+
+// DFSPH: a tall thin column (4:1) collapsing across a long tank and running up the far wall,
+// at a raised step bound (time.dt_max 5 ms). Without the bound on the non-pressure
+// accelerations (the wall penalty) it blew up in 5 steps.
+TEST(Stability, DfsphTallColumnCollapse) {
+  Case c = water_case({0, 0, 0}, {0.6, 0.05, 0.4}, 0.01);
+  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.08, 0.05, 0.32}));
+  c.sph.solver = "dfsph";
+  c.time.dt_max = 5e-3;
+  Simulation sim(c, Backend::Cpu);
+  Bounds b;
+  b.ke_max = potential_energy_scale(sim, c);
+  const double ke = run_checked(sim, c, 1.0, b);
+  std::printf("dfsph tall column: %lld steps (average dt %.2e s), max KE %.3e J\n", sim.steps(),
+              sim.time() / sim.steps(), ke);
+  EXPECT_GT(sim.time(), 0.999);
+}
