@@ -367,10 +367,17 @@ void stage_seed_forces(Simulation& sim) {
   FluidState& f = sim.fluid();
   BoundaryState& b = sim.boundary();
   MagneticsState& g = *sim.magnetics();
+  // Under DFSPH f.a lacks the pressure (applied to v inside its solves): add it (tmp3 is free
+  // between sorts).
+  const Vec3* fa = f.a.data();
+  if (sim.dfsph()) {
+    dfsph_acceleration_with_pressure(sim, f.tmp3.data());
+    fa = f.tmp3.data();
+  }
   seed_force_kernel(sim.exec(), f.grid.view(f.x.data()), b.grid.view(b.x.data()), b.psi.data(),
-                    f.v.data(), f.rho.data(), f.a.data(), g.H.data(), g.m.data(), g.now,
-                    sim.params(), S.n, S.x.data(), S.v.data(), S.w.data(), S.a.data(), S.H.data(),
-                    S.normal.data(), S.Mrel.data(), S.rho.data());
+                    f.v.data(), f.rho.data(), fa, g.H.data(), g.m.data(), g.now, sim.params(), S.n,
+                    S.x.data(), S.v.data(), S.w.data(), S.a.data(), S.H.data(), S.normal.data(),
+                    S.Mrel.data(), S.rho.data());
   // The seeds' own time-step bound, and the guard (as for the fluid, on the backend).
   double amax = 0, vmax = 0;
   max_speed_and_accel(sim.exec(), S.v.data(), S.a.data(), S.n, S.speed.data(), S.accel.data(), vmax,

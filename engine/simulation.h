@@ -211,6 +211,8 @@ void stage_timestep_velocity(Simulation& sim);
 // solve (corrects v, records its iterations in sim.dfsph()).
 void stage_dfsph_density_alpha(Simulation& sim);
 void stage_dfsph_divergence_solve(Simulation& sim);
+// out[i] = a[i] + the pressure acceleration of DFSPH's stored kappa (for the seeds).
+void dfsph_acceleration_with_pressure(Simulation& sim, Vec3* out);
 // Largest |v| and |a| of n particles (+inf if any is not finite); sv, sa: n floats of scratch
 // that then hold each particle's |v| and |a|. engine/sph_wcsph.cpp.
 void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, float* sv, float* sa,

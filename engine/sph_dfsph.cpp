@@ -178,6 +178,41 @@ void dfsph_solve(Simulation& sim, bool divergence) {
   st.add(it, e, converged);
 }
 
+// out = a + the pressure acceleration of the stored kappa (the last density solve's, over the
+// last step, and this step's divergence solve's): DFSPH applies pressure to v inside its solves,
+// so a alone lacks it, and seeds take the fluid's whole acceleration (engine/seeds.cpp).
+void dfsph_acceleration_with_pressure(Simulation& sim, Vec3* out) {
+  FluidState& f = sim.fluid();
+  BoundaryState& b = sim.boundary();
+  const DfsphState& d = *sim.dfsph();
+  const SimParams P = sim.params();
+  const GridView fg = f.grid.view(f.x.data());
+  const GridView bg = b.grid.view(b.x.data());
+  const float* psi = b.psi.data();
+  const Vec3* x = f.x.data();
+  const Vec3* a = f.a.data();
+  const float* kd = d.kappa.data();
+  const float* kv = P.dfsph.divergence_solve ? d.kappa_v.data() : nullptr;
+  const float dt = static_cast<float>(sim.dt() > 0 ? sim.dt() : sim.dt_limit());
+  parallel_for(sim.exec(), "dfsph_pressure_acceleration", f.n, [=] FERRO_HD(int i) {
+    const SphKernel& K = P.kernel;
+    const float H2 = K.H * K.H;
+    const auto k_of = [&](int j) {  // kappa = p / rho^2
+      return ldg(kd + j) / (dt * dt) + (kv ? ldg(kv + j) / dt : 0.0f);
+    };
+    const float ki = k_of(i);
+    Vec3 acc = a[i];
+    for_each_neighbor(fg, x[i], H2, [&](int j, Vec3 dx, float r2) {
+      if (j == i) return;
+      acc += dfsph_dv_fluid(P.mass, ki, k_of(j), K.gradW(dx, sqrtf(r2)));
+    });
+    for_each_neighbor(bg, x[i], H2, [&](int j, Vec3 dx, float r2) {
+      acc += dfsph_dv_boundary(ldg(psi + j), ki, K.gradW(dx, sqrtf(r2)));
+    });
+    out[i] = acc;
+  });
+}
+
 // ---- stage bodies ----
 
 void stage_dfsph_divergence_solve(Simulation& sim) { dfsph_solve(sim, true); }

@@ -194,6 +194,29 @@ TEST(Dfsph, CheckpointRestoresBitIdentical) {
   EXPECT_EQ(a.time(), resumed.time());
 }
 
+// A solve that reaches sph.max_iterations is counted and said on stderr (at most 5 times).
+TEST(Dfsph, UnconvergedSolvesAreCountedAndWarned) {
+  Case c = water_case({0, 0, 0}, {0.1, 0.05, 0.1}, 0.01);
+  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.05, 0.05, 0.08}));
+  c.sph.solver = "dfsph";
+  c.sph.density_tolerance = 1e-7;  // out of reach in 2 float iterations
+  c.sph.max_iterations = 2;
+  Simulation sim(c, Backend::Cpu);
+  testing::internal::CaptureStderr();
+  for (int i = 0; i < 8; ++i) sim.step(1.0);
+  const std::string err = testing::internal::GetCapturedStderr();
+  const PressureSolveStats& st = sim.dfsph()->density;
+  EXPECT_EQ(st.solves, 8);
+  EXPECT_GE(st.unconverged, 7);  // the first step, from rest, may meet it
+  EXPECT_EQ(st.most_iterations, 2);
+  EXPECT_NE(err.find("DFSPH density solve hit sph.max_iterations = 2"), std::string::npos) << err;
+  size_t lines = 0;
+  for (size_t p = err.find("DFSPH density"); p != std::string::npos;
+       p = err.find("DFSPH density", p + 1))
+    ++lines;
+  EXPECT_LE(lines, 5u);
+}
+
 // Stage order of SPlisHSPlasH's TimeStepDFSPH, with the case's optional stages where WCSPH
 // has them; divergence_solve = false drops that solve.
 TEST(Dfsph, StagesInTimeStepDfsphOrder) {

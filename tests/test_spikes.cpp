@@ -172,6 +172,32 @@ TEST(Spikes, SeedsStayOnTheSurfaceAndLeaveWithTheField) {
   EXPECT_EQ(sim.seeds()->history.back().seeds, 0);
 }
 
+// The same layer under DFSPH ([sph] solver = "dfsph"): seeds take the fluid's acceleration with
+// DFSPH's pressure added back (engine/sph_dfsph.cpp), and stay on the surface as under WCSPH.
+// Measured: farthest seed 0.98 spacings (WCSPH 0.92); without the pressure added back 0.44, so
+// this bound holds either way: it checks the combination runs and keeps seeds on the surface.
+TEST(Spikes, DfsphSeedsStayOnTheSurface) {
+  const Case c = load_case_text(
+      layer_case(0.04, 0.04, 0.004, uniform(4e4),
+                 "[spikes]\nupdate_interval = 0.02\nramp_time = 0.02\n[sph]\nsolver = \"dfsph\"\n",
+                 0.002),
+      "dfsph.toml");
+  Simulation sim(c, Backend::Cpu);
+  run_until(sim, 0.14);
+  const SeedHost h = seeds_to_host(*sim.seeds());
+  ASSERT_GT(alive(h), 3);
+  const SurfaceMesh m = sim.surface_mesh(0.5f * sim.params().spacing, 0.5f);
+  double worst = 0;
+  for (const Vec3& x : h.x) {
+    double best = 1e9;
+    for (const Vec3& v : m.vertex) best = std::min(best, double(norm(v - x)));
+    worst = std::max(worst, best);
+  }
+  std::printf("dfsph: %d seeds, farthest from the surface %.2f spacings (%lld steps)\n", alive(h),
+              worst / sim.params().spacing, sim.steps());
+  EXPECT_LT(worst, 1.5 * sim.params().spacing);
+}
+
 TEST(Spikes, FixedMethodKeepsItsCountAndPlaces) {
   // The earlier method (paper ref. 2): count and places fixed at the start.
   const Case c = load_case_text(
