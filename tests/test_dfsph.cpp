@@ -4,6 +4,7 @@
 // show stay under the tolerance, the divergence solve removes divergence, a checkpoint restores
 // bit for bit.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -171,7 +172,7 @@ TEST(Dfsph, DivergenceSolveRemovesDivergence) {
 }
 
 // The same run with and without a checkpoint round trip (kappa and kappa_v warm starts, solve
-// counters) is bit-identical on the CPU.
+// counters; through an HDF5 file where the build has HDF5) is bit-identical on the CPU.
 TEST(Dfsph, CheckpointRestoresBitIdentical) {
   Case c = water_case({0, 0, 0}, {0.2, 0.05, 0.15}, 0.01);
   c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.08, 0.05, 0.12}));
@@ -179,8 +180,15 @@ TEST(Dfsph, CheckpointRestoresBitIdentical) {
   Simulation a(c, Backend::Cpu), part(c, Backend::Cpu);
   for (int i = 0; i < 60; ++i) a.step(1.0);
   for (int i = 0; i < 25; ++i) part.step(1.0);
+  CheckpointData d = part.checkpoint();
+  if (checkpoints_available()) {
+    const std::string path = "/tmp/ferro_test_dfsph_" + std::to_string(getpid()) + ".h5";
+    write_checkpoint(path, d);
+    d = read_checkpoint(path);
+    std::remove(path.c_str());
+  }
   Simulation resumed(c, Backend::Cpu);
-  resumed.restore(part.checkpoint());
+  resumed.restore(d);
   for (int i = 0; i < 35; ++i) resumed.step(1.0);
   const auto xa = a.positions(), xr = resumed.positions();
   const auto va = a.velocities(), vr = resumed.velocities();
