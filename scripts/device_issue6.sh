@@ -17,23 +17,23 @@ nvidia-smi -L
 for p in $parts; do
   case $p in
     tests)
-      timeout 150 ctest --test-dir build-dev -L gpu --output-on-failure -j2 >"$out/gpu_tests.log" 2>&1
+      timeout ${TESTS_S:-120} ctest --test-dir build-dev -L gpu --output-on-failure -j2 >"$out/gpu_tests.log" 2>&1
       grep -E "tests passed|Failed|FAILED|cpu vs cuda|tree cpu" "$out/gpu_tests.log" | tail -20
       ;;
     tree)
-      FERRO_TREE_LEAF=${LEAF:-32} timeout 200 build-dev/ferro bench --tree --backend cuda \
-        --particles 100000 250000 500000 1000000 2000000 4000000 --theta ${THETAS:-0.2 0.3 0.4} \
+      FERRO_TREE_LEAF=${LEAF:-32} timeout ${TREE_S:-170} build-dev/ferro bench --tree --backend cuda \
+        --particles 100000 250000 500000 1000000 2000000 4000000 --theta ${THETAS:-0.2 0.3 0.5} \
         --steps 5 2>&1 | tee "$out/tree.txt" | grep -v '^{'
       ;;
     leaf)
-      for L in 8 16 64; do
-        FERRO_TREE_LEAF=$L timeout 60 build-dev/ferro bench --tree --backend cuda \
+      for L in 16 64; do
+        FERRO_TREE_LEAF=$L timeout 40 build-dev/ferro bench --tree --backend cuda \
           --particles 1000000 --theta 0.3 --steps 5 2>&1 | grep '^cuda' | sed "s/^/leaf $L /"
       done | tee "$out/leaf.txt"
       ;;
     mb)
       for fm in tree all_pairs; do
-        FERRO_TREE_LEAF=${LEAF:-32} timeout 90 build-dev/ferro run cases/magnet_below.toml \
+        FERRO_TREE_LEAF=${LEAF:-32} timeout 60 build-dev/ferro run cases/magnet_below.toml \
           --backend cuda --out "/tmp/mb_$fm" --overwrite --quiet --set fluid.spacing=0.00042 \
           --set time.end=0.0003 --set output.checkpoint_every=0 \
           --set magnetics.field_method="\"$fm\"" --set magnetics.theta=${MB_THETA:-0.3}
@@ -45,7 +45,7 @@ print({s['name']: round(1e3*s['seconds']/max(1,s['calls']),3) for s in j['stages
       done
       ;;
     surf)
-      timeout 90 build-dev/ferro bench --surface --backend cuda --particles 1000000 --steps 5 2>&1 |
+      timeout 60 build-dev/ferro bench --surface --backend cuda --particles 1000000 --steps 5 2>&1 |
         grep -v '^{' | tee "$out/surface.txt"
       ;;
   esac
