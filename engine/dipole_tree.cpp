@@ -135,7 +135,7 @@ void tree_group_boxes(const Exec& ex, DipoleTreeView t, int groups, Vec3* box) {
 void tree_list_counts(const Exec& ex, DipoleTreeView t, int groups, const Vec3* box, uint32_t* nfar,
                       uint32_t* nnear) {
   parallel_for(ex, "tree_list_counts", groups, [=] FERRO_HD(int g) {
-    tree_group_traverse(t, box[2 * g], box[2 * g + 1], nullptr, nullptr, nfar[g], nnear[g]);
+    tree_group_traverse(t, box[2 * g], box[2 * g + 1], nullptr, 0, nullptr, 0, nfar[g], nnear[g]);
   });
 }
 
@@ -144,8 +144,9 @@ void tree_list_fill(const Exec& ex, DipoleTreeView t, int groups, const Vec3* bo
                     int32_t* near) {
   parallel_for(ex, "tree_list_fill", groups, [=] FERRO_HD(int g) {
     uint32_t nf, nn;
-    tree_group_traverse(t, box[2 * g], box[2 * g + 1], far + far_start[g], near + near_start[g], nf,
-                        nn);
+    tree_group_traverse(t, box[2 * g], box[2 * g + 1], far + far_start[g],
+                        far_start[g + 1] - far_start[g], near + near_start[g],
+                        near_start[g + 1] - near_start[g], nf, nn);
   });
 }
 
@@ -327,13 +328,21 @@ void DipoleField_BarnesHut::force(const Exec& ex, const Vec3* x, const Vec3* m, 
   tree_force_sweep(ex, tree_.view(theta_), tree_.lists(), x, m, F);
 }
 
+// Summed in double: a float accumulator over millions of sources loses ~N eps of the terms'
+// magnitude, which at 1M and more is above the tree's error (measured: 1e-2 at 1M).
 void dipole_field_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,
                             const int32_t* targets, int nt, Vec3* H) {
   parallel_for(ex, "dipole_field_direct_at", nt, [=] FERRO_HD(int k) {
     const Vec3 p = x[targets[k]];
-    FieldAcc acc;
-    for (int j = 0; j < n; ++j) field_pair<true>(p.x, p.y, p.z, dipole_source(x, m, j), acc);
-    H[k] = field_result(acc);
+    double ax = 0, ay = 0, az = 0;
+    for (int j = 0; j < n; ++j) {
+      FieldAcc acc;
+      field_pair<true>(p.x, p.y, p.z, dipole_source(x, m, j), acc);
+      ax += 3.0 * double(acc.bx) - acc.ax;
+      ay += 3.0 * double(acc.by) - acc.ay;
+      az += 3.0 * double(acc.bz) - acc.az;
+    }
+    H[k] = Vec3{float(ax / kFourPi), float(ay / kFourPi), float(az / kFourPi)};
   });
 }
 
@@ -341,10 +350,14 @@ void dipole_force_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,
                             const int32_t* targets, int nt, Vec3* F) {
   parallel_for(ex, "dipole_force_direct_at", nt, [=] FERRO_HD(int k) {
     const Vec3 p = x[targets[k]], q = m[targets[k]];
-    ForceAcc acc;
-    for (int j = 0; j < n; ++j)
+    double fx = 0, fy = 0, fz = 0;
+    for (int j = 0; j < n; ++j) {
+      ForceAcc acc;
       force_pair<true>(p.x, p.y, p.z, q.x, q.y, q.z, dipole_source(x, m, j), acc);
-    F[k] = force_result(acc);
+      fx += acc.fx, fy += acc.fy, fz += acc.fz;
+    }
+    const double c = 3.0 * kMu0 / kFourPi;
+    F[k] = Vec3{float(c * fx), float(c * fy), float(c * fz)};
   });
 }
 

@@ -316,10 +316,14 @@ struct TreeLists {
   const int32_t* near = nullptr;         // leaf nodes summed particle by particle
 };
 
-// Traverses for the group box [lo, hi]; writes the lists when far/near are given, and returns
-// their lengths in nf, nn.
-FERRO_HD inline void tree_group_traverse(const DipoleTreeView& t, Vec3 lo, Vec3 hi, int32_t* far,
-                                         int32_t* near, uint32_t& nf, uint32_t& nn) {
+// Traverses for the group box [lo, hi]; returns the lists' lengths in nf, nn, and writes up to
+// cap_f / cap_n entries when far / near are given. Not inlined: the counting pass and the
+// filling pass must run the same machine code, or a contraction into a fused multiply-add in one
+// of them could flip a borderline acceptance and the lists would not fit their counts.
+FERRO_HD FERRO_NOINLINE inline void tree_group_traverse(const DipoleTreeView& t, Vec3 lo, Vec3 hi,
+                                                        int32_t* far, uint32_t cap_f, int32_t* near,
+                                                        uint32_t cap_n, uint32_t& nf,
+                                                        uint32_t& nn) {
   int stack[kTreeStack];
   int sp = 0;
   nf = nn = 0;
@@ -331,13 +335,13 @@ FERRO_HD inline void tree_group_traverse(const DipoleTreeView& t, Vec3 lo, Vec3 
     const float dy = fmaxf(fmaxf(lo.y - s.y, s.y - hi.y), 0.0f);
     const float dz = fmaxf(fmaxf(lo.z - s.z, s.z - hi.z), 0.0f);
     if (s.pad0 * s.pad0 < t.theta2 * (dx * dx + dy * dy + dz * dz)) {
-      if (far) far[nf] = k;
+      if (far && nf < cap_f) far[nf] = k;
       ++nf;
       continue;
     }
     const TreeNode n = t.topo[k];
     if (n.nchild == 0 || n.count <= t.leaf_size) {
-      if (near) near[nn] = k;
+      if (near && nn < cap_n) near[nn] = k;
       ++nn;
       continue;
     }

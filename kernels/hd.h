@@ -6,9 +6,11 @@
 #if defined(__CUDACC__)
 #define FERRO_HD __host__ __device__
 #define FERRO_INLINE __forceinline__
+#define FERRO_NOINLINE __noinline__
 #else
 #define FERRO_HD
 #define FERRO_INLINE inline
+#define FERRO_NOINLINE __attribute__((noinline))
 #endif
 
 #if defined(__CUDA_ARCH__)

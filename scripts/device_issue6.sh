@@ -3,7 +3,7 @@
 # benchmark (size curve, opening angles, leaf sizes), magnet_below at 250k with each field
 # method, and the surface benchmark. Each part has its own time limit so one slow part cannot
 # take the call; logs go to $OUT.
-#   GIT_REV=<commit> bash scripts/device_issue6.sh [parts...]   parts: tests tree leaf mb surf
+#   GIT_REV=<commit> bash scripts/device_issue6.sh [parts...]   parts: tests tree leaf mb acc surf
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out=${OUT:-device-out}
@@ -43,6 +43,10 @@ import json; j=json.load(open('/tmp/mb_$fm/run.json'))
 print('$fm', j['status'], j['particles']['fluid'], 'fluid', j['steps'], 'steps', round(j['wall_s'],2), 's')
 print({s['name']: round(1e3*s['seconds']/max(1,s['calls']),3) for s in j['stages']})"
       done
+      ;;
+    acc)
+      timeout ${ACC_S:-240} build-dev/ferro bench accuracy cases/magnet_below.toml --backend cuda \
+        --end ${ACC_END:-0.02} --out "$out/acc" --no-plot --quiet 2>&1 | tail -5
       ;;
     surf)
       timeout 60 build-dev/ferro bench --surface --backend cuda --particles 1000000 --steps 5 2>&1 |
