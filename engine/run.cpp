@@ -78,6 +78,8 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     q.set("magnetics_solver", c.magnetics.solver);
     q.set("magnetics_tolerance", c.magnetics.tolerance);
     q.set("magnetics_update_every", c.magnetics.update_every);
+    q.set("magnetics_field_method", c.magnetics.field_method);
+    q.set("magnetics_theta", c.magnetics.theta);
     q.set("surface_mode", c.surface.mode);
     q.set("surface_cube_spacings", c.surface.cube);
     j.set("quality", q);

@@ -170,10 +170,12 @@ const Spec* find_spec(const Spec& parent, std::string_view name) {
 // ---- [quality] presets ----
 
 // Defaults of the accuracy knobs per preset, taken from the Pareto front that
-// `ferro bench accuracy cases/magnet_below.toml` measured on the CPU (docs/accuracy.md gives
-// each preset's error and cost). They use the knobs this build has; when the tree field method
-// and the DFSPH solver land, the lead re-measures and adds magnetics.field_method/theta and
-// sph.solver/density_tolerance here (docs/accuracy.md, "Revisit").
+// `ferro bench accuracy cases/magnet_below.toml` measured (docs/accuracy.md gives each preset's
+// error and cost). The tree field method is in all three: its error at theta 0.5 / 0.3 / 0.2
+// (1.5e-4 / 1.1e-5 / below the CG tolerance at a fixed configuration) is below the solve's own
+// at each preset's tolerance, and it is the only field method that scales past ~50k particles.
+// DFSPH is not on the front for the magnet cases (capillary and seed bounds, not the speed of
+// sound, set their step), so the presets keep WCSPH.
 struct Preset {
   const char* name;
   double cfl;                // time.cfl
@@ -181,13 +183,15 @@ struct Preset {
   const char* mag_solver;    // magnetics.solver
   double mag_tolerance;      // magnetics.tolerance
   int update_every;          // magnetics.update_every
+  const char* field_method;  // magnetics.field_method
+  double theta;              // magnetics.theta
   const char* surface_mode;  // surface.mode
   double surface_cube;       // surface.cube, spacings
 };
 constexpr Preset kPresets[] = {
-    {"preview", 0.6, 0.03, "cg", 1e-2, 4, "isotropic", 1.0},
-    {"balanced", 0.6, 0.01, "cg", 1e-2, 2, "isotropic", 0.5},
-    {"final", 0.4, 0.003, "cg", 1e-4, 2, "anisotropic", 0.5},
+    {"preview", 0.6, 0.03, "cg", 1e-2, 4, "tree", 0.5, "isotropic", 1.0},
+    {"balanced", 0.6, 0.01, "cg", 1e-2, 2, "tree", 0.3, "isotropic", 0.5},
+    {"final", 0.4, 0.003, "cg", 1e-4, 2, "tree", 0.2, "anisotropic", 0.5},
 };
 const Preset* find_preset(const std::string& name) {
   for (const Preset& p : kPresets)
@@ -1086,6 +1090,8 @@ Case Loader::build(const toml::table& root) {
     c.magnetics.solver = p.mag_solver;
     c.magnetics.tolerance = p.mag_tolerance;
     c.magnetics.update_every = p.update_every;
+    c.magnetics.field_method = p.field_method;
+    c.magnetics.theta = p.theta;
     c.surface.mode = p.surface_mode;
     c.surface.cube = p.surface_cube;
   }
@@ -1613,6 +1619,8 @@ std::vector<std::string> quality_preset_overrides(const std::string& preset) {
           std::string("magnetics.solver=") + p->mag_solver,
           "magnetics.tolerance=" + fmt(p->mag_tolerance),
           "magnetics.update_every=" + std::to_string(p->update_every),
+          std::string("magnetics.field_method=") + p->field_method,
+          "magnetics.theta=" + fmt(p->theta),
           std::string("surface.mode=") + p->surface_mode,
           "surface.cube=" + fmt(p->surface_cube)};
 }
