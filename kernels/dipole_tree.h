@@ -162,7 +162,9 @@ FERRO_HD inline void tree_inner_moments(const DipoleSource* nodes, const TreeMom
 }
 
 // Radial derivative factors of 1/(4 pi r): g_k = ((1/r) d/dr)^k (1/(4 pi r)), so that
-// grad(g_k P(d)) = g_{k+1} P d + g_k grad P.
+// grad(g_k P(d)) = g_{k+1} P d + g_k grad P. g_5 ~ 1/r^11 overflows float below r ~ 0.5 mm, so
+// the node terms are evaluated at the unit offset (r = 1: the constants) and scaled by the
+// power of 1/r that each homogeneous term carries.
 struct TreeRadial {
   float g1, g2, g3, g4, g5;
   FERRO_HD explicit TreeRadial(float r2) {
@@ -202,19 +204,25 @@ struct TreeContract {
 // First- and second-order field terms of a node at offset d (A/m):
 //   H1 = -[g3 (d.Q.d) d + g2 (Q d + Q^T d + tr Q d)]
 //   H2 = 1/2 [g4 S(d,d,d) d + g3 (u + 2 v + (2 t.d + w.d) d) + g2 (w + 2 t)]
-FERRO_HD inline Vec3 tree_node_field_terms(const TreeMoments& mo, Vec3 d, float r2) {
-  const TreeRadial g(r2);
+// (H1 ~ Q / r^4 and H2 ~ S / r^5: evaluated at the unit offset and scaled.)
+FERRO_HD inline Vec3 tree_node_field_terms(const TreeMoments& mo, Vec3 dr, float r2) {
+  const float ir = 1.0f / sqrtf(r2), ir2 = ir * ir, ir4 = ir2 * ir2;
+  const Vec3 d = ir * dr;
+  const TreeRadial g(1.0f);
   const TreeContract k(mo, d);
   const Vec3 h1 = -(g.g3 * k.dQd + g.g2 * k.trQ) * d - g.g2 * (k.Qd + k.Qtd);
   const Vec3 h2 = 0.5f * ((g.g4 * k.sig + g.g3 * (2.0f * dot(k.t, d) + dot(k.w, d))) * d +
                           g.g3 * (k.u + 2.0f * k.v) + g.g2 * (k.w + 2.0f * k.t));
-  return h1 + h2;
+  return ir4 * (h1 + ir * h2);
 }
 
 // Force (N) on moment mu at offset d from the node's first- and second-order terms:
 // mu0 grad(mu . (H1 + H2)), differentiated with grad g_k = g_{k+1} d.
-FERRO_HD inline Vec3 tree_node_force_terms(const TreeMoments& mo, Vec3 d, float r2, Vec3 mu) {
-  const TreeRadial g(r2);
+// (f1 ~ Q / r^5 and f2 ~ S / r^6: evaluated at the unit offset and scaled.)
+FERRO_HD inline Vec3 tree_node_force_terms(const TreeMoments& mo, Vec3 dr, float r2, Vec3 mu) {
+  const float ir = 1.0f / sqrtf(r2), ir2 = ir * ir, ir5 = ir2 * ir2 * ir;
+  const Vec3 d = ir * dr;
+  const TreeRadial g(1.0f);
   const TreeContract k(mo, d);
   const float* q = mo.q;
   const Vec3 Qmu{q[0] * mu.x + q[1] * mu.y + q[2] * mu.z, q[3] * mu.x + q[4] * mu.y + q[5] * mu.z,
@@ -242,7 +250,7 @@ FERRO_HD inline Vec3 tree_node_force_terms(const TreeMoments& mo, Vec3 d, float 
       0.5f *
       ((g.g5 * md * k.sig + g.g4 * bracket) * d + g.g4 * (k.sig * mu + md * (k.u + 2.0f * k.v)) +
        g.g3 * (2.0f * p + 2.0f * qv + (2.0f * td + wd) * mu + md * (2.0f * k.t + k.w)));
-  return kMu0 * (f1 + f2);
+  return (kMu0 * ir5) * (f1 + ir * f2);
 }
 
 // The two sums over the tree. Field: H_far[i] (A/m) of all other particles' point dipoles.

@@ -144,19 +144,19 @@ TEST(DipoleTree, TopologyPartitionsTheParticles) {
 // error over the RMS magnitude); prints the table that docs/accuracy.md quotes.
 TEST(DipoleTree, ErrorAgainstAllPairsFallsWithTheta) {
   // theta_1e3: an opening angle at which the field error must be <= 1e-3 (measured, CPU, leaf
-  // 32 with group lists: random 1.8e-4 at 0.3; the layers 1.3e-4 to 2.4e-4 at 0.2 and 1.2e-3 to
-  // 1.9e-3 at 0.3). The force, one derivative more singular, errs more: bounded at theta 0.2 by
-  // force_at_02 (measured 6e-6, 4.4e-3, 1.6e-2, 4.4e-3).
+  // 32 with group lists: random 1.2e-4 at 0.5; the layers 1.8e-4 to 2.6e-4 at 0.3, against a
+  // float all-pairs floor of ~2e-5). The force, one derivative more singular, errs more:
+  // bounded at theta 0.2 by force_at_02 (measured 5.3e-7, 2.6e-4, 2.0e-3, 6.0e-4).
   struct Case {
     const char* name;
     Cloud c;
     float theta_1e3;
     double force_at_02;
   };
-  const Case cases[] = {{"random cube, random moments", random_cloud(6000, 7), 0.3f, 5e-5},
-                        {"fluid layer under a dipole", fluid_layer(2.5e-3f, 11), 0.2f, 1e-2},
-                        {"uniform layer, lattice", uniform_layer(2.5e-3f, 0.0f), 0.2f, 4e-2},
-                        {"uniform layer, jittered", uniform_layer(2.5e-3f, 0.1f), 0.2f, 1e-2}};
+  const Case cases[] = {{"random cube, random moments", random_cloud(6000, 7), 0.5f, 5e-6},
+                        {"fluid layer under a dipole", fluid_layer(2.5e-3f, 11), 0.3f, 1e-3},
+                        {"uniform layer, lattice", uniform_layer(2.5e-3f, 0.0f), 0.3f, 5e-3},
+                        {"uniform layer, jittered", uniform_layer(2.5e-3f, 0.1f), 0.3f, 2e-3}};
   for (const Case& k : cases) {
     DipoleField_AllPairs ap;
     const Sums ref = sums(ap, k.c);
@@ -232,5 +232,33 @@ TEST(DipoleTree, SolveMatchesAllPairs) {
       "solve, %zu particles: total field with the tree (theta 0.2) vs all-pairs: rms %.2e "
       "max %.2e\n",
       c.x.size(), e.rms, e.max);
-  EXPECT_LE(e.rms, 1e-3);
+  EXPECT_LE(e.rms, 2e-4);  // measured 1.7e-5
+}
+
+// The same cloud at 1/100 of the size (0.025 mm spacing, moments scaled by 1e-6 with the
+// volume): the relative errors must not change. The second-order terms carry 1/r^11 factors
+// that overflowed float below ~0.5 mm before they were evaluated at the unit offset (a 245k
+// magnet_below at 0.42 mm spacing ended with a non-finite force on the GPU).
+TEST(DipoleTree, ErrorsDoNotDependOnScale) {
+  const Cloud c = fluid_layer(2.5e-3f, 5);
+  Cloud small = c;
+  for (size_t i = 0; i < c.x.size(); ++i) {
+    small.x[i] = 1e-2f * c.x[i];
+    small.m[i] = 1e-6f * c.m[i];
+  }
+  double err[2][2];
+  for (int k = 0; k < 2; ++k) {
+    DipoleField_AllPairs ap;
+    DipoleField_BarnesHut bh(0.3f);
+    const Cloud& q = k == 0 ? c : small;
+    const Sums ref = sums(ap, q), s = sums(bh, q);
+    for (size_t i = 0; i < q.x.size(); ++i)
+      ASSERT_TRUE(std::isfinite(norm(s.H[i])) && std::isfinite(norm(s.F[i]))) << k << " " << i;
+    err[k][0] = compare(s.H, ref.H).rms;
+    err[k][1] = compare(s.F, ref.F).rms;
+  }
+  std::printf("field error %.3e vs %.3e at 1/100 scale; force %.3e vs %.3e\n", err[0][0], err[1][0],
+              err[0][1], err[1][1]);
+  EXPECT_NEAR(err[1][0], err[0][0], 0.05 * err[0][0] + 1e-6);
+  EXPECT_NEAR(err[1][1], err[0][1], 0.05 * err[0][1] + 1e-6);
 }
