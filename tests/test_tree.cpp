@@ -262,3 +262,46 @@ TEST(DipoleTree, ErrorsDoNotDependOnScale) {
   EXPECT_NEAR(err[1][0], err[0][0], 0.05 * err[0][0] + 1e-6);
   EXPECT_NEAR(err[1][1], err[0][1], 0.05 * err[0][1] + 1e-6);
 }
+
+// Field lines and field grids sample the fluid's smoothed field at arbitrary points through
+// the tree (kernels/fieldline.h): against the direct smoothed sum at points inside the layer,
+// on its surface, above it and far away. Above the layer the fluid's own field nearly cancels
+// (1e-4 of its value inside), so the bound is on the error relative to the largest field of the
+// set, plus the RMS over all points.
+TEST(DipoleTree, SmoothedFieldAtPointsMatchesDirectSum) {
+  const float s = 2.5e-3f;
+  const Cloud c = fluid_layer(s, 9);
+  const Exec ex{Backend::Cpu};
+  const int n = int(c.x.size());
+  Buffer<Vec3> x, m;
+  x.from_host(Backend::Cpu, c.x);
+  m.from_host(Backend::Cpu, c.m);
+  DipoleTree t;
+  t.build(ex, x.data(), n);
+  t.set_moments(ex, x.data(), m.data());
+  const DipoleKernel k = DipoleKernel::make(2 * s);
+  const DipoleTreeView v = t.view(0.3f);
+  std::vector<Vec3> pts, ref, got;
+  for (float z : {0.004f, 0.0101f, 0.015f, 0.05f, 0.3f})
+    for (float xy : {-0.045f, -0.01f, 0.0f, 0.013f, 0.04f}) pts.push_back({xy, 0.5f * xy, z});
+  double big = 0, num = 0, den = 0, worst = 0;
+  for (const Vec3& p : pts) {
+    Vec3 r{0, 0, 0};
+    for (int j = 0; j < n; ++j) r += smoothed_dipole_field(k, p - c.x[j], c.m[j]);
+    ref.push_back(r);
+    got.push_back(tree_smoothed_field_at(v, k, p));
+    ASSERT_TRUE(std::isfinite(norm(got.back())));
+    big = std::max<double>(big, norm(r));
+  }
+  for (size_t i = 0; i < pts.size(); ++i) {
+    num += norm2(got[i] - ref[i]);
+    den += norm2(ref[i]);
+    worst = std::max<double>(worst, norm(got[i] - ref[i]) / big);
+  }
+  std::printf(
+      "smoothed field at %zu points through the tree (theta 0.3): rms error %.2e, largest "
+      "error %.2e of the largest field\n",
+      pts.size(), std::sqrt(num / den), worst);
+  EXPECT_LE(std::sqrt(num / den), 1e-3);
+  EXPECT_LE(worst, 2e-3);
+}
