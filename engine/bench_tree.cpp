@@ -110,6 +110,8 @@ int run_bench_tree(const BenchOptions& o) {
         const double build = tb[tb.size() / 2], field = tf[tf.size() / 2],
                      force = tF[tF.size() / 2];
         const double bytes = double(bh.tree().bytes()) / n;
+        double far_pt = 0, near_pt = 0;
+        bh.tree().list_stats(far_pt, near_pt);
         std::printf(
             "%-6s %-24.24s %9d %5.2f %9.2f %9.2f %9.2f %10.2e %10.2e %10.2e %10.1f%s %8.1f "
             "%7.0f %8s\n",
@@ -121,9 +123,11 @@ int run_bench_tree(const BenchOptions& o) {
             "\"field_rel_rms\":%.3e,\"total_field_rel_rms\":%.3e,\"force_rel_rms\":%.3e,\"all_"
             "pairs_field_ms\":%.3f,"
             "\"all_pairs_estimated\":%s,\"tree_nodes\":%d,\"tree_bytes_per_particle\":%.1f,"
+            "\"far_nodes_per_target\":%.1f,\"near_pairs_per_target\":%.1f,"
             "\"sampled_targets\":%d,\"reps\":%d,\"commit\":\"%s\"}\n",
             backend_name(b), device_name(b).c_str(), n, theta, build, field, force, eh, et, ef,
-            ap_ms, ap_est ? "true" : "false", bh.tree().nodes(), bytes, nt, reps, FERRO_GIT_REV);
+            ap_ms, ap_est ? "true" : "false", bh.tree().nodes(), bytes, far_pt, near_pt, nt, reps,
+            FERRO_GIT_REV);
         std::fflush(stdout);
       }
     }

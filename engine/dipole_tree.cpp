@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <vector>
 
 #include "kernels/dipole_ops.h"
 
@@ -261,6 +262,25 @@ void DipoleTree::make_lists(const Exec& ex, float theta) {
   tree_list_fill(ex, v, groups, gbox_.data(), far_start_.data(), near_start_.data(), far_.data(),
                  near_.data());
   list_entries_ = double(nf) + nn;
+}
+
+void DipoleTree::list_stats(double& far_per_target, double& near_pairs_per_target) const {
+  far_per_target = near_pairs_per_target = 0;
+  if (n_ <= 0 || far_start_.size() == 0) return;
+  const std::vector<uint32_t> fs = far_start_.to_host(), ns = near_start_.to_host();
+  const std::vector<int32_t> nr = near_.to_host();
+  const std::vector<TreeNode> tp = topo_.to_host();
+  const int groups = int(fs.size()) - 1;
+  double far = 0, pairs = 0;
+  for (int g = 0; g < groups; ++g) {
+    const int members = std::min(kTreeGroup, n_ - g * kTreeGroup);
+    far += double(fs[g + 1] - fs[g]) * members;
+    long long p = 0;
+    for (uint32_t a = ns[g]; a < ns[g + 1]; ++a) p += tp[nr[a]].count;
+    pairs += double(p) * members;
+  }
+  far_per_target = far / n_;
+  near_pairs_per_target = pairs / n_;
 }
 
 TreeLists DipoleTree::lists() const {

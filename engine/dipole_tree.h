@@ -22,6 +22,8 @@ class DipoleTree {
   void make_lists(const Exec& ex, float theta);
   TreeLists lists() const;
   double list_entries() const { return list_entries_; }  // far + near entries, all groups
+  // Per target, averaged over the groups: nodes used whole and particles summed directly.
+  void list_stats(double& far_per_target, double& near_pairs_per_target) const;
   int particles() const { return n_; }
   int nodes() const { return nodes_; }
   int levels() const { return levels_; }
