@@ -151,14 +151,15 @@ void tree_list_fill(const Exec& ex, DipoleTreeView t, int groups, const Vec3* bo
   });
 }
 
-void tree_field_sweep(const Exec& ex, DipoleTreeView t, TreeLists L, const Vec3* x, Vec3* H) {
-  const TreeFieldOp op{x, H};
+void tree_field_sweep(const Exec& ex, DipoleTreeView t, TreeLists L, const Vec3* x, const Vec3* m,
+                      Vec3* H) {
+  const TreeSweepOp<FieldSweepOp> op{{x, m, H}};
   parallel_for(ex, "dipole_field_tree", t.n, [=] FERRO_HD(int s) { tree_list_slot(t, L, op, s); });
 }
 
 void tree_force_sweep(const Exec& ex, DipoleTreeView t, TreeLists L, const Vec3* x, const Vec3* m,
                       Vec3* F) {
-  const TreeForceOp op{x, m, F};
+  const TreeSweepOp<ForceSweepOp> op{{x, m, F}};
   parallel_for(ex, "dipole_force_tree", t.n, [=] FERRO_HD(int s) { tree_list_slot(t, L, op, s); });
 }
 
@@ -228,8 +229,7 @@ void DipoleTree::build(const Exec& ex, const Vec3* x, int n) {
     tree_level_geometry(ex, level_count_[l], level_base_[l], topo_.data(), node_.data());
 }
 
-void DipoleTree::set_moments(const Exec& ex, const Vec3* x, const Vec3* m) {
-  (void)x;  // the positions of build()
+void DipoleTree::set_moments(const Exec& ex, const Vec3* m) {
   if (n_ <= 0) return;
   tree_gather_moments(ex, perm_.data(), m, n_, leaf_.data());
   const int L = levels_ - 1;
@@ -241,7 +241,6 @@ void DipoleTree::set_moments(const Exec& ex, const Vec3* x, const Vec3* m) {
 }
 
 void DipoleTree::make_lists(const Exec& ex, float theta) {
-  lists_theta_ = theta;
   const int groups = (n_ + kTreeGroup - 1) / kTreeGroup;
   if (n_ <= 0) return;
   const DipoleTreeView v = view(theta);
@@ -261,7 +260,6 @@ void DipoleTree::make_lists(const Exec& ex, float theta) {
   near_.reset(b_, std::max<uint32_t>(nn, 1));
   tree_list_fill(ex, v, groups, gbox_.data(), far_start_.data(), near_start_.data(), far_.data(),
                  near_.data());
-  list_entries_ = double(nf) + nn;
 }
 
 void DipoleTree::list_stats(double& far_per_target, double& near_pairs_per_target) const {
@@ -337,14 +335,14 @@ void DipoleField_BarnesHut::ensure(const Exec& ex, const Vec3* x, int n) {
 void DipoleField_BarnesHut::field(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* H) {
   if (n <= 0) return;
   ensure(ex, x, n);
-  tree_.set_moments(ex, x, m);
-  tree_field_sweep(ex, tree_.view(theta_), tree_.lists(), x, H);
+  tree_.set_moments(ex, m);
+  tree_field_sweep(ex, tree_.view(theta_), tree_.lists(), x, m, H);
 }
 
 void DipoleField_BarnesHut::force(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* F) {
   if (n <= 0) return;
   ensure(ex, x, n);
-  tree_.set_moments(ex, x, m);
+  tree_.set_moments(ex, m);
   tree_force_sweep(ex, tree_.view(theta_), tree_.lists(), x, m, F);
 }
 

@@ -14,14 +14,13 @@ class DipoleTree {
   // Sorts the n positions by Morton key in their bounding cube and builds the octree levels
   // (topology and particle order; moments come with set_moments).
   void build(const Exec& ex, const Vec3* x, int n);
-  // Moments m (A m^2, particle order; x: the positions of build) into the leaves and, bottom
+  // Moments m (A m^2, particle order, at the positions of build) into the leaves and, bottom
   // up, every node.
-  void set_moments(const Exec& ex, const Vec3* x, const Vec3* m);
+  void set_moments(const Exec& ex, const Vec3* m);
   DipoleTreeView view(float theta) const;
   // The groups' interaction lists for opening angle theta (after build; positions only).
   void make_lists(const Exec& ex, float theta);
   TreeLists lists() const;
-  double list_entries() const { return list_entries_; }  // far + near entries, all groups
   // Per target, averaged over the groups: nodes used whole and particles summed directly.
   void list_stats(double& far_per_target, double& near_pairs_per_target) const;
   int particles() const { return n_; }
@@ -35,8 +34,6 @@ class DipoleTree {
   std::vector<int> level_base_, level_count_;  // nodes of level l: [base, base + count)
   Buffer<uint32_t> key_, key_sorted_, idx_, perm_, scan_;
   Buffer<float> box_;
-  float lists_theta_ = 0;
-  double list_entries_ = 0;
   Buffer<Vec3> gbox_;
   Buffer<uint32_t> nfar_, nnear_, far_start_, near_start_;
   Buffer<int32_t> far_, near_;

@@ -306,7 +306,7 @@ FluidDipoles Simulation::fluid_dipoles() const {
   if (const auto* bh = dynamic_cast<const DipoleField_BarnesHut*>(&mag_->solver.field_method())) {
     if (!mag_->output_tree) mag_->output_tree = std::make_unique<DipoleTree>();
     mag_->output_tree->build(exec_, d.x, d.n);
-    mag_->output_tree->set_moments(exec_, d.x, d.m);
+    mag_->output_tree->set_moments(exec_, d.m);
     d.tree = mag_->output_tree->view(bh->theta());
   }
   return d;

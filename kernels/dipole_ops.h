@@ -1,5 +1,6 @@
 // The two point-dipole sums as target/source Ops (the interface of kernels/all_pairs.h), so
-// the all-pairs sweep and the Barnes-Hut tree (kernels/dipole_tree.h) run the same pair code.
+// the all-pairs sweep and the Barnes-Hut tree (kernels/dipole_tree.h, TreeSweepOp) run the
+// same pair code.
 #pragma once
 #include "kernels/dipole_interaction.h"
 #include "kernels/vec.h"
@@ -33,7 +34,8 @@ struct FieldSweepOp {
   FERRO_HD FERRO_INLINE void pair(const Target& t, const Source& s, Acc& a) const {
     field_pair<Safe>(t.x, t.y, t.z, s, a);
   }
-  FERRO_HD void finish(int i, const Acc& a) const { out[i] = field_result(a); }
+  FERRO_HD static Vec3 result(const Acc& a) { return field_result(a); }
+  FERRO_HD void finish(int i, const Acc& a) const { out[i] = result(a); }
 };
 
 struct ForceSweepOp {
@@ -55,7 +57,8 @@ struct ForceSweepOp {
   FERRO_HD FERRO_INLINE void pair(const Target& t, const Source& s, Acc& a) const {
     force_pair<Safe>(t.x, t.y, t.z, t.mx, t.my, t.mz, s, a);
   }
-  FERRO_HD void finish(int i, const Acc& a) const { out[i] = force_result(a); }
+  FERRO_HD static Vec3 result(const Acc& a) { return force_result(a); }
+  FERRO_HD void finish(int i, const Acc& a) const { out[i] = result(a); }
 };
 
 }  // namespace ferro

@@ -19,6 +19,7 @@
 #include <cstdint>
 
 #include "kernels/dipole_interaction.h"
+#include "kernels/dipole_ops.h"
 #include "kernels/hd.h"
 #include "kernels/vec.h"
 
@@ -253,59 +254,38 @@ FERRO_HD inline Vec3 tree_node_force_terms(const TreeMoments& mo, Vec3 dr, float
   return (kMu0 * ir5) * (f1 + ir * f2);
 }
 
-// The two sums over the tree. Field: H_far[i] (A/m) of all other particles' point dipoles.
-struct TreeFieldOp {
-  struct Target {
-    float x, y, z;
-  };
-  const Vec3* x;
-  Vec3* out;
-  FERRO_HD Target target(int i) const {
-    const Vec3 p = x[i];
-    return {p.x, p.y, p.z};
-  }
-  struct Acc {
-    FieldAcc a;
-    Vec3 h{0, 0, 0};
-  };
-  template <bool Safe>
-  FERRO_HD FERRO_INLINE void pair(const Target& t, const DipoleSource& s, Acc& acc) const {
-    field_pair<Safe>(t.x, t.y, t.z, s, acc.a);
-  }
-  FERRO_HD FERRO_INLINE void node(const Target& t, const DipoleSource& s, const TreeMoments& mo,
-                                  Vec3 d, float r2, Acc& acc) const {
-    field_pair<false>(t.x, t.y, t.z, s, acc.a);
-    acc.h += tree_node_field_terms(mo, d, r2);
-  }
-  FERRO_HD void finish(int i, const Acc& acc) const { out[i] = field_result(acc.a) + acc.h; }
-};
+// The node terms an all-pairs Op (kernels/dipole_ops.h) adds for a node used whole: the field
+// (A/m), or the force (N) on the target's moment.
+FERRO_HD inline Vec3 tree_node_terms(const FieldSweepOp&, const FieldSweepOp::Target&,
+                                     const TreeMoments& mo, Vec3 d, float r2) {
+  return tree_node_field_terms(mo, d, r2);
+}
+FERRO_HD inline Vec3 tree_node_terms(const ForceSweepOp&, const ForceSweepOp::Target& t,
+                                     const TreeMoments& mo, Vec3 d, float r2) {
+  return tree_node_force_terms(mo, d, r2, Vec3{t.mx, t.my, t.mz});
+}
 
-// Force: F[i] (N) on particle i's point dipole from all others'.
-struct TreeForceOp {
-  struct Target {
-    float x, y, z, mx, my, mz;
-  };
-  const Vec3* x;
-  const Vec3* m;
-  Vec3* out;
-  FERRO_HD Target target(int i) const {
-    const Vec3 p = x[i], q = m[i];
-    return {p.x, p.y, p.z, q.x, q.y, q.z};
-  }
+// A sum over the tree with an all-pairs Op: particles and node moments M through the Op's own
+// pair function, the node's first and second moments (Q, S) beside it in `extra`.
+template <class Op>
+struct TreeSweepOp {
+  Op op;
+  using Target = typename Op::Target;
   struct Acc {
-    ForceAcc a;
-    Vec3 f{0, 0, 0};
+    typename Op::Acc a;
+    Vec3 extra{0, 0, 0};
   };
+  FERRO_HD Target target(int i) const { return op.target(i); }
   template <bool Safe>
   FERRO_HD FERRO_INLINE void pair(const Target& t, const DipoleSource& s, Acc& acc) const {
-    force_pair<Safe>(t.x, t.y, t.z, t.mx, t.my, t.mz, s, acc.a);
+    op.template pair<Safe>(t, s, acc.a);
   }
   FERRO_HD FERRO_INLINE void node(const Target& t, const DipoleSource& s, const TreeMoments& mo,
                                   Vec3 d, float r2, Acc& acc) const {
-    force_pair<false>(t.x, t.y, t.z, t.mx, t.my, t.mz, s, acc.a);
-    acc.f += tree_node_force_terms(mo, d, r2, Vec3{t.mx, t.my, t.mz});
+    op.template pair<false>(t, s, acc.a);
+    acc.extra += tree_node_terms(op, t, mo, d, r2);
   }
-  FERRO_HD void finish(int i, const Acc& acc) const { out[i] = force_result(acc.a) + acc.f; }
+  FERRO_HD void finish(int i, const Acc& acc) const { op.out[i] = Op::result(acc.a) + acc.extra; }
 };
 
 // ---- Group interaction lists (the sweeps of the solver) ----
@@ -357,8 +337,8 @@ FERRO_HD FERRO_NOINLINE inline void tree_group_traverse(const DipoleTreeView& t,
   }
 }
 
-// The sum for the target in Morton slot `slot` over its group's lists (TreeFieldOp or
-// TreeForceOp); the target's own slot is skipped through the Safe pair (r = 0).
+// The sum for the target in Morton slot `slot` over its group's lists (a TreeSweepOp); the target's
+// own slot is skipped through the Safe pair (r = 0).
 template <class Op>
 FERRO_HD inline void tree_list_slot(const DipoleTreeView& t, const TreeLists& L, const Op& op,
                                     int slot) {

@@ -109,7 +109,7 @@ TEST(DipoleTree, TopologyPartitionsTheParticles) {
   m.from_host(Backend::Cpu, c.m);
   DipoleTree t;
   t.build(ex, x.data(), 3000);
-  t.set_moments(ex, x.data(), m.data());
+  t.set_moments(ex, m.data());
   const DipoleTreeView v = t.view(0.5f);
   std::vector<int> seen(3000, 0);
   for (int s = 0; s < 3000; ++s) seen.at(v.perm[s])++;
@@ -278,7 +278,7 @@ TEST(DipoleTree, SmoothedFieldAtPointsMatchesDirectSum) {
   m.from_host(Backend::Cpu, c.m);
   DipoleTree t;
   t.build(ex, x.data(), n);
-  t.set_moments(ex, x.data(), m.data());
+  t.set_moments(ex, m.data());
   const DipoleKernel k = DipoleKernel::make(2 * s);
   const DipoleTreeView v = t.view(0.3f);
   std::vector<Vec3> pts, ref, got;
