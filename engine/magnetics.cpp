@@ -258,6 +258,7 @@ SolveResult MagnetizationSolver::solve(const Exec& ex, const Vec3* x, const Grid
   SolveResult res;
   if (n <= 0) return res;
   ensure(ex.backend, n);
+  prepared_x_ = nullptr;  // set below once the field method is prepared for these positions
   mag_external(ex, mags, x, n, h_.data());
   hnorm_ = std::sqrt(std::max(0.0, mag_dot(ex, h_.data(), h_.data(), n, s1_.data())));
   const bool langevin = P_.law.Ms > 0;
@@ -267,6 +268,8 @@ SolveResult MagnetizationSolver::solve(const Exec& ex, const Vec3* x, const Grid
     return res;
   }
   field_->prepare(ex, x, n);
+  prepared_x_ = x;
+  prepared_n_ = n;
   // Secant chi from the last field (warm start) or, the first time, from the external one.
   mag_secant_chi(ex, P_.law, P_.volume, (langevin && H) ? H : h_.data(), n, cv_.data());
   // Linear law: one SPD solve. Langevin: Picard iterations on the secant chi (each an SPD
@@ -297,14 +300,18 @@ void MagnetizationSolver::external_force(const Exec& ex, int n, const MagnetSet&
 }
 
 void MagnetizationSolver::force(const Exec& ex, const Vec3* x, const GridView& g, int n,
-                                const MagnetSet& mags, const Vec3* m, Vec3* F) {
+                                const MagnetSet& mags, const Vec3* m, Vec3* F, bool solved_here) {
   if (n <= 0) return;
   ensure(ex.backend, n);
   if (P_.solver == MagSolver::None) {
     mag_external_force(ex, mags, x, m, n, F);
     return;
   }
-  field_->prepare(ex, x, n);
+  if (!(solved_here && x == prepared_x_ && n == prepared_n_)) {
+    field_->prepare(ex, x, n);
+    prepared_x_ = x;
+    prepared_n_ = n;
+  }
   field_->force(ex, x, m, n, F);
   mag_near_force(ex, g, P_.kernel, x, m, n, F);
   mag_external_force(ex, mags, x, m, n, q_.data());

@@ -79,9 +79,11 @@ class MagnetizationSolver {
   SolveResult solve(const Exec& ex, const Vec3* x, const GridView& g, int n, const MagnetSet& mags,
                     Vec3* m, Vec3* H);
   // F: out, magnetic force (N) on each particle: mu0 (m . grad) H_ext plus, unless the solver
-  // is "none", the smoothed dipole forces of all other particles.
+  // is "none", the smoothed dipole forces of all other particles. solved_here: x has not
+  // moved since the last solve() (the step's force after its solve), so the field method keeps
+  // what it prepared for that solve (the tree) instead of building it again.
   void force(const Exec& ex, const Vec3* x, const GridView& g, int n, const MagnetSet& mags,
-             const Vec3* m, Vec3* F);
+             const Vec3* m, Vec3* F, bool solved_here = false);
   // F: out, mu0 (m . grad) H_ext alone (the magnets' part of force()).
   void external_force(const Exec& ex, int n, const MagnetSet& mags, const Vec3* x, const Vec3* m,
                       Vec3* F);
@@ -96,6 +98,8 @@ class MagnetizationSolver {
   double residual(const Exec& ex, const Vec3* x, const GridView& g, int n, const Vec3* m, Vec3* H);
   MagneticsParams P_;
   std::unique_ptr<DipoleFieldMethod> field_;
+  const Vec3* prepared_x_ = nullptr;  // positions the field method was last prepared for
+  int prepared_n_ = -1;
   int n_ = -1;
   Backend b_ = Backend::Cpu;
   Buffer<Vec3> h_, r_, z_, p_, q_;

@@ -62,7 +62,7 @@ void stage_magnetic_force(Simulation& sim) {
   const bool held = P.update_every > 1 && P.solver != MagSolver::None;
   if (!held || g.steps_since_solve == 0 || g.mutual.size() != size_t(n)) {
     g.solver.force(sim.exec(), f.x.data(), f.grid.view(f.x.data()), n, g.now, g.m.data(),
-                   g.force.data());
+                   g.force.data(), g.steps_since_solve == 0);
     if (held) {  // keep the mutual part until the next solve
       g.mutual.reset(sim.backend(), n);
       g.solver.external_force(sim.exec(), n, g.now, f.x.data(), g.m.data(), f.tmp3.data());

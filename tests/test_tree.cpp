@@ -305,3 +305,31 @@ TEST(DipoleTree, SmoothedFieldAtPointsMatchesDirectSum) {
   EXPECT_LE(std::sqrt(num / den), 1e-3);
   EXPECT_LE(worst, 2e-3);
 }
+
+// After a solve at the same positions the force may use the solve's tree (no second build):
+// the same bits as a force that builds its own.
+TEST(DipoleTree, ForceOnTheSolvesTreeMatchesAFreshBuild) {
+  const float s = 2.5e-3f;
+  const Cloud c = fluid_layer(s, 4);
+  SortedCloud cloud(Backend::Cpu, c.x, 2 * s);
+  MagnetSet mags;
+  mags.n = 1;
+  mags.m[0].kind = MagnetKind::Bar;
+  mags.m[0].bar.center = {0, 0, -0.03f};
+  mags.m[0].bar.half = {0.01f, 0.01f, 0.02f};
+  mags.m[0].bar.magnetization = {0, 0, 9e5f};
+  MagneticsParams P = mag_params(1.5f, s, MagSolver::CG, 1e-5f);
+  MagnetizationSolver sol(P, "tree");
+  Buffer<Vec3> m(Backend::Cpu, cloud.n), H(Backend::Cpu, cloud.n), F1(Backend::Cpu, cloud.n),
+      F2(Backend::Cpu, cloud.n);
+  m.zero();
+  sol.solve(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), H.data());
+  sol.force(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), F1.data(), true);
+  sol.force(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), F2.data(), false);
+  const std::vector<Vec3> a = F1.to_host(), b = F2.to_host();
+  for (int i = 0; i < cloud.n; ++i) {
+    ASSERT_EQ(a[i].x, b[i].x) << i;
+    ASSERT_EQ(a[i].y, b[i].y) << i;
+    ASSERT_EQ(a[i].z, b[i].z) << i;
+  }
+}
