@@ -70,6 +70,18 @@ int alive(const SeedHost& h) {
   return n;
 }
 
+// Distance (m) of the seed farthest from the reconstructed surface's nearest vertex.
+double farthest_seed_from_surface(const Simulation& sim, const SeedHost& h) {
+  const SurfaceMesh m = sim.surface_mesh(0.5f * sim.params().spacing, 0.5f);
+  double worst = 0;
+  for (const Vec3& x : h.x) {
+    double best = 1e9;
+    for (const Vec3& v : m.vertex) best = std::min(best, double(norm(v - x)));
+    worst = std::max(worst, best);
+  }
+  return worst;
+}
+
 }  // namespace
 
 TEST(Spikes, RosensweigScalesOfTheDefaultFluid) {
@@ -157,13 +169,7 @@ TEST(Spikes, SeedsStayOnTheSurfaceAndLeaveWithTheField) {
   run_until(sim, 0.14);
   const SeedHost h = seeds_to_host(*sim.seeds());
   ASSERT_GT(alive(h), 3);
-  const SurfaceMesh m = sim.surface_mesh(0.5f * sim.params().spacing, 0.5f);
-  double worst = 0;
-  for (const Vec3& x : h.x) {
-    double best = 1e9;
-    for (const Vec3& v : m.vertex) best = std::min(best, double(norm(v - x)));
-    worst = std::max(worst, best);
-  }
+  const double worst = farthest_seed_from_surface(sim, h);
   std::printf("%d seeds, farthest from the surface %.2f spacings\n", alive(h),
               worst / sim.params().spacing);
   EXPECT_LT(worst, 1.5 * sim.params().spacing);
@@ -186,13 +192,7 @@ TEST(Spikes, DfsphSeedsStayOnTheSurface) {
   run_until(sim, 0.14);
   const SeedHost h = seeds_to_host(*sim.seeds());
   ASSERT_GT(alive(h), 3);
-  const SurfaceMesh m = sim.surface_mesh(0.5f * sim.params().spacing, 0.5f);
-  double worst = 0;
-  for (const Vec3& x : h.x) {
-    double best = 1e9;
-    for (const Vec3& v : m.vertex) best = std::min(best, double(norm(v - x)));
-    worst = std::max(worst, best);
-  }
+  const double worst = farthest_seed_from_surface(sim, h);
   std::printf("dfsph: %d seeds, farthest from the surface %.2f spacings (%lld steps)\n", alive(h),
               worst / sim.params().spacing, sim.steps());
   EXPECT_LT(worst, 1.5 * sim.params().spacing);
