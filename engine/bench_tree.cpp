@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <random>
 
+#include "engine/accuracy_metrics.h"
 #include "engine/bench.h"
 #include "engine/dipole_tree.h"
 #include "engine/magnetics.h"
@@ -41,11 +42,6 @@ void tree_bench_cloud(long n_req, std::vector<Vec3>& x, std::vector<Vec3>& m) {
       }
 }
 
-double rel_rms(const std::vector<Vec3>& a, const std::vector<Vec3>& ref) {
-  double num = 0, den = 0;
-  for (size_t i = 0; i < a.size(); ++i) num += norm2(a[i] - ref[i]), den += norm2(ref[i]);
-  return den > 0 ? std::sqrt(num / den) : 0.0;
-}
 }  // namespace
 
 int run_bench_tree(const BenchOptions& o) {
@@ -99,14 +95,14 @@ int run_bench_tree(const BenchOptions& o) {
         const std::vector<Vec3> hh = H.to_host(), hf = F.to_host();
         std::vector<Vec3> sh(nt), sf(nt);
         for (int k = 0; k < nt; ++k) sh[k] = hh[ht[k]], sf[k] = hf[ht[k]];
-        const double eh = rel_rms(sh, href), ef = rel_rms(sf, fref);
+        const double eh = field_error(sh, href).rel_rms, ef = field_error(sf, fref).rel_rms;
         // The same error relative to the total field the particles feel, H_ext + H_fluid
         // (H_ext = m / V with chi = 1).
         std::vector<Vec3> tot(nt), sht(nt);
         const float iV = 1e9f;  // 1 / (1 mm)^3
         for (int k = 0; k < nt; ++k)
           tot[k] = href[k] + iV * hm[ht[k]], sht[k] = sh[k] + iV * hm[ht[k]];
-        const double et = rel_rms(sht, tot);
+        const double et = field_error(sht, tot).rel_rms;
         const double build = tb[tb.size() / 2], field = tf[tf.size() / 2],
                      force = tF[tF.size() / 2];
         const double bytes = double(bh.tree().bytes()) / n;

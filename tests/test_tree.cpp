@@ -7,6 +7,7 @@
 #include <random>
 #include <vector>
 
+#include "engine/accuracy_metrics.h"
 #include "engine/dipole_tree.h"
 #include "kernels/dipole_tree.h"
 #include "kernels/magnet_field.h"
@@ -66,21 +67,6 @@ Cloud uniform_layer(float s, float jit) {
         c.m[i++] = {0, 0, 1e-6f};
       }
   return c;
-}
-
-struct Errors {
-  double rms = 0, max = 0;  // relative to the reference's RMS magnitude
-};
-
-Errors compare(const std::vector<Vec3>& a, const std::vector<Vec3>& ref) {
-  double num = 0, den = 0, mx = 0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    num += norm2(a[i] - ref[i]);
-    den += norm2(ref[i]);
-    mx = std::max(mx, double(norm2(a[i] - ref[i])));
-  }
-  const double rms_ref = std::sqrt(den / a.size());
-  return {std::sqrt(num / den), std::sqrt(mx) / rms_ref};
 }
 
 struct Sums {
@@ -164,19 +150,19 @@ TEST(DipoleTree, ErrorAgainstAllPairsFallsWithTheta) {
     for (float theta : {0.1f, 0.15f, 0.2f, 0.3f, 0.5f, 0.7f}) {
       DipoleField_BarnesHut bh(theta);
       const Sums s = sums(bh, k.c);
-      const Errors eh = compare(s.H, ref.H), ef = compare(s.F, ref.F);
+      const FieldError eh = field_error(s.H, ref.H), ef = field_error(s.F, ref.F);
       std::printf("%-28s n=%zu theta %.2f  field rms %.2e max %.2e  force rms %.2e max %.2e\n",
-                  k.name, k.c.x.size(), theta, eh.rms, eh.max, ef.rms, ef.max);
-      EXPECT_GE(eh.rms, 0.5 * last_h) << theta;  // grows with theta (up to noise)
-      EXPECT_GE(ef.rms, 0.5 * last_f) << theta;
-      last_h = eh.rms, last_f = ef.rms;
+                  k.name, k.c.x.size(), theta, eh.rel_rms, eh.rel_max, ef.rel_rms, ef.rel_max);
+      EXPECT_GE(eh.rel_rms, 0.5 * last_h) << theta;  // grows with theta (up to noise)
+      EXPECT_GE(ef.rel_rms, 0.5 * last_f) << theta;
+      last_h = eh.rel_rms, last_f = ef.rel_rms;
       if (theta <= k.theta_1e3 + 1e-6f) {
-        EXPECT_LE(eh.rms, 1e-3) << k.name << " theta " << theta;
+        EXPECT_LE(eh.rel_rms, 1e-3) << k.name << " theta " << theta;
       }
       if (std::fabs(theta - 0.2f) < 1e-6f) {
-        EXPECT_LE(ef.rms, k.force_at_02) << k.name;
+        EXPECT_LE(ef.rel_rms, k.force_at_02) << k.name;
       }
-      EXPECT_LT(eh.rms, 0.5) << k.name << " theta " << theta;
+      EXPECT_LT(eh.rel_rms, 0.5) << k.name << " theta " << theta;
     }
   }
 }
@@ -199,8 +185,8 @@ TEST(DipoleTree, ClusteredAndCoincidentParticles) {
   for (size_t i = 0; i < c.x.size(); ++i) {
     ASSERT_TRUE(std::isfinite(s.H[i].x) && std::isfinite(s.F[i].z)) << i;
   }
-  EXPECT_LE(compare(s.H, ref.H).rms, 1e-3);
-  EXPECT_LE(compare(s.F, ref.F).rms, 1e-3);
+  EXPECT_LE(field_error(s.H, ref.H).rel_rms, 1e-3);
+  EXPECT_LE(field_error(s.F, ref.F).rel_rms, 1e-3);
 }
 
 // The magnetization solve with the tree against the solve with all-pairs (same solver and
@@ -227,12 +213,12 @@ TEST(DipoleTree, SolveMatchesAllPairs) {
     EXPECT_TRUE(r.converged) << k;
     res[k] = H.to_host();
   }
-  const Errors e = compare(res[1], res[0]);
+  const FieldError e = field_error(res[1], res[0]);
   std::printf(
       "solve, %zu particles: total field with the tree (theta 0.2) vs all-pairs: rms %.2e "
       "max %.2e\n",
-      c.x.size(), e.rms, e.max);
-  EXPECT_LE(e.rms, 2e-4);  // measured 1.7e-5
+      c.x.size(), e.rel_rms, e.rel_max);
+  EXPECT_LE(e.rel_rms, 2e-4);  // measured 1.7e-5
 }
 
 // The same cloud at 1/100 of the size (0.025 mm spacing, moments scaled by 1e-6 with the
@@ -254,8 +240,8 @@ TEST(DipoleTree, ErrorsDoNotDependOnScale) {
     const Sums ref = sums(ap, q), s = sums(bh, q);
     for (size_t i = 0; i < q.x.size(); ++i)
       ASSERT_TRUE(std::isfinite(norm(s.H[i])) && std::isfinite(norm(s.F[i]))) << k << " " << i;
-    err[k][0] = compare(s.H, ref.H).rms;
-    err[k][1] = compare(s.F, ref.F).rms;
+    err[k][0] = field_error(s.H, ref.H).rel_rms;
+    err[k][1] = field_error(s.F, ref.F).rel_rms;
   }
   std::printf("field error %.3e vs %.3e at 1/100 scale; force %.3e vs %.3e\n", err[0][0], err[1][0],
               err[0][1], err[1][1]);
