@@ -454,12 +454,12 @@ class Session {
   void write_lines() {
     if (!tracer_ || sim_->time() + 1e-12 < next_lines_) return;
     const MagneticsState& g = *sim_->magnetics();
-    lines_->add(sim_->time(),
-                fieldline_cloud(tracer_->trace(sim_->exec(), g.now, sim_->fluid_dipoles())));
+    // One view of the fluid for both (with the tree it is built here, once a frame).
+    const FluidDipoles fluid = sim_->fluid_dipoles();
+    lines_->add(sim_->time(), fieldline_cloud(tracer_->trace(sim_->exec(), g.now, fluid)));
     if (grid_)
-      grid_->add(sim_->time(),
-                 sample_field_grid(sim_->exec(), g.now, sim_->fluid_dipoles(), tracer_->params().lo,
-                                   tracer_->params().hi, c_.fieldlines.grid));
+      grid_->add(sim_->time(), sample_field_grid(sim_->exec(), g.now, fluid, tracer_->params().lo,
+                                                 tracer_->params().hi, c_.fieldlines.grid));
     next_lines_ += lines_dt_;
   }
 
