@@ -69,6 +69,17 @@ Cloud uniform_layer(float s, float jit) {
   return c;
 }
 
+// A bar magnet under the layer's centre, its top 1 cm below it (magnetization 9e5 A/m).
+MagnetSet bar_below_layer() {
+  MagnetSet mags;
+  mags.n = 1;
+  mags.m[0].kind = MagnetKind::Bar;
+  mags.m[0].bar.center = {0, 0, -0.03f};
+  mags.m[0].bar.half = {0.01f, 0.01f, 0.02f};
+  mags.m[0].bar.magnetization = {0, 0, 9e5f};
+  return mags;
+}
+
 struct Sums {
   std::vector<Vec3> H, F;
 };
@@ -194,12 +205,7 @@ TEST(DipoleTree, ClusteredAndCoincidentParticles) {
 TEST(DipoleTree, SolveMatchesAllPairs) {
   const float s = 2.5e-3f;
   const Cloud c = fluid_layer(s, 3);
-  MagnetSet mags;
-  mags.n = 1;
-  mags.m[0].kind = MagnetKind::Bar;
-  mags.m[0].bar.center = {0, 0, -0.03f};
-  mags.m[0].bar.half = {0.01f, 0.01f, 0.02f};
-  mags.m[0].bar.magnetization = {0, 0, 9e5f};
+  const MagnetSet mags = bar_below_layer();
   std::vector<Vec3> res[2];
   for (int k = 0; k < 2; ++k) {
     SortedCloud cloud(Backend::Cpu, c.x, 2 * s);
@@ -298,12 +304,7 @@ TEST(DipoleTree, ForceOnTheSolvesTreeMatchesAFreshBuild) {
   const float s = 2.5e-3f;
   const Cloud c = fluid_layer(s, 4);
   SortedCloud cloud(Backend::Cpu, c.x, 2 * s);
-  MagnetSet mags;
-  mags.n = 1;
-  mags.m[0].kind = MagnetKind::Bar;
-  mags.m[0].bar.center = {0, 0, -0.03f};
-  mags.m[0].bar.half = {0.01f, 0.01f, 0.02f};
-  mags.m[0].bar.magnetization = {0, 0, 9e5f};
+  const MagnetSet mags = bar_below_layer();
   MagneticsParams P = mag_params(1.5f, s, MagSolver::CG, 1e-5f);
   MagnetizationSolver sol(P, "tree");
   Buffer<Vec3> m(Backend::Cpu, cloud.n), H(Backend::Cpu, cloud.n), F1(Backend::Cpu, cloud.n),
