@@ -390,6 +390,87 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
   }
   rows.push_back(ref_row);
 
+  // The tables are rewritten after every row, so a run stopped part-way (a time limit, a
+  // killed job) keeps the rows it finished.
+  auto write_tables = [&](bool done) {
+    // accuracy.csv
+    std::vector<std::string> stage_names;
+    for (const Row& r : rows)
+      for (const auto& kv : r.stage)
+        if (std::find(stage_names.begin(), stage_names.end(), kv.first) == stage_names.end())
+          stage_names.push_back(kv.first);
+    {
+      std::ofstream f(out / "accuracy.csv");
+      f << "family,knob,overrides,status,steps,mean_dt_s,wall_s_per_sim_s,step_s_per_sim_s,"
+           "surface_s_per_sim_s,field_rel_rms,field_rel_max,field_fixed_rel_rms,"
+           "field_fixed_rel_max,fixed_solve_s,density_err_mean,density_err_max,compression_mean,"
+           "compression_max,"
+           "density_vs_ref_rms,"
+           "height_mean_diff_m,height_peak_diff_m,seed_count,seed_count_diff,seed_mean_dist_m,"
+           "surface_hausdorff_m,surface_mean_dist_m,volume_rel_diff";
+      for (const std::string& s : stage_names) f << ",stage_" << s << "_s_per_sim_s";
+      f << ",reason\n";
+      for (const Row& r : rows) {
+        f << r.family << ',' << csv_text(r.knob) << ',' << csv_text(r.overrides) << ',' << r.status
+          << ',' << r.steps;
+        for (double v : {r.mean_dt,     r.wall,       r.step_cost,       r.surface_cost,
+                         r.field_rms,   r.field_max,  r.field_fixed_rms, r.field_fixed_max,
+                         r.fixed_solve, r.rho_mean,   r.rho_max,         r.comp_mean,
+                         r.comp_max,    r.rho_vs_ref, r.height_mean,     r.height_peak,
+                         r.seeds,       r.seed_diff,  r.seed_dist,       r.hausdorff,
+                         r.mesh_mean,   r.volume})
+          f << ',' << csv_num(v);
+        for (const std::string& s : stage_names) {
+          auto it = r.stage.find(s);
+          f << ',' << csv_num(it == r.stage.end() ? 0.0 : it->second);  // absent stage: costs 0
+        }
+        f << ',' << csv_text(r.reason) << '\n';
+      }
+    }
+
+    // accuracy.md
+    {
+      std::ofstream f(out / "accuracy.md");
+      f << "# Accuracy against time: " << base.name << "\n\n";
+      f << "- command: `" << o.command_line << "`\n";
+      f << "- backend: " << backend_name(backend) << ", device: " << device_name(backend) << "\n";
+      f << "- commit: " << FERRO_GIT_REV << "\n";
+      f << "- particles: " << ref.sim->fluid_count() << " fluid, " << ref.sim->boundary_count()
+        << " boundary\n";
+      f << "- simulated time per run: " << T << " s; costs are wall seconds per simulated second "
+        << "(the surface at output.fps = " << fps << ")\n";
+      f << "- reference: `" << ref_row.overrides << "`\n";
+      f << "- overrides on every row: `" << join(base_sets, " ") << "`\n";
+      if (!done)
+        f << "- **partial**: " << rows.size() << " rows so far; the run was still going when "
+          << "this was written\n";
+      f << "\n";
+      f << "| family | knob | s/sim s | steps | field rel RMS (fixed config) | field rel RMS "
+           "(trajectory) | compression max | density vs ref RMS | height mean diff mm | seeds "
+           "(diff) | seed dist mm | surface mean / Hausdorff mm | volume rel diff |\n";
+      f << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+      auto g = [](double v, const char* fmt = "%.3g") {
+        if (!std::isfinite(v)) return std::string("nan");
+        char b[32];
+        std::snprintf(b, sizeof b, fmt, v);
+        return std::string(b);
+      };
+      for (const Row& r : rows) {
+        f << "| " << r.family << " | `" << r.knob << "` | " << g(r.wall) << " | " << r.steps
+          << " | " << g(r.field_fixed_rms) << " | " << g(r.field_rms) << " | " << g(r.comp_max)
+          << " | " << g(r.rho_vs_ref) << " | " << g(1e3 * r.height_mean) << " | " << g(r.seeds)
+          << " (" << g(r.seed_diff, "%+.0f") << ") | " << g(1e3 * r.seed_dist) << " | "
+          << g(1e3 * r.mesh_mean) << " / " << g(1e3 * r.hausdorff) << " | " << g(r.volume) << " |"
+          << (r.status == "ok" ? "" : " **" + r.status + "**: " + r.reason) << "\n";
+      }
+      if (!notes.empty()) {
+        f << "\nNot run:\n\n";
+        for (const std::string& n : notes) f << "- " << n << "\n";
+      }
+      f << "\n![accuracy against cost](accuracy.png)\n";
+    }
+  };
+
   // The baseline first: surface rows reuse its dynamics, other rows its fixed-field numbers.
   std::vector<GridRow> todo = grid.rows;
   std::stable_partition(todo.begin(), todo.end(),
@@ -398,6 +479,7 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
   size_t baseline_index = 0;
   const std::string base_knobs = knob_values(base);
   for (GridRow g : todo) {
+    write_tables(false);
     const std::string label = g.sets.empty() ? g.family : join(g.sets, " ");
     // A preset row: the preset's values as overrides (the case's own keys would mask a
     // quality.preset key), less those that do not apply to this case.
@@ -492,78 +574,7 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
     if (baseline) baseline = &rows[baseline_index];  // rows may have moved
   }
 
-  // accuracy.csv
-  std::vector<std::string> stage_names;
-  for (const Row& r : rows)
-    for (const auto& kv : r.stage)
-      if (std::find(stage_names.begin(), stage_names.end(), kv.first) == stage_names.end())
-        stage_names.push_back(kv.first);
-  {
-    std::ofstream f(out / "accuracy.csv");
-    f << "family,knob,overrides,status,steps,mean_dt_s,wall_s_per_sim_s,step_s_per_sim_s,"
-         "surface_s_per_sim_s,field_rel_rms,field_rel_max,field_fixed_rel_rms,"
-         "field_fixed_rel_max,fixed_solve_s,density_err_mean,density_err_max,compression_mean,"
-         "compression_max,"
-         "density_vs_ref_rms,"
-         "height_mean_diff_m,height_peak_diff_m,seed_count,seed_count_diff,seed_mean_dist_m,"
-         "surface_hausdorff_m,surface_mean_dist_m,volume_rel_diff";
-    for (const std::string& s : stage_names) f << ",stage_" << s << "_s_per_sim_s";
-    f << ",reason\n";
-    for (const Row& r : rows) {
-      f << r.family << ',' << csv_text(r.knob) << ',' << csv_text(r.overrides) << ',' << r.status
-        << ',' << r.steps;
-      for (double v : {r.mean_dt,     r.wall,       r.step_cost,       r.surface_cost,
-                       r.field_rms,   r.field_max,  r.field_fixed_rms, r.field_fixed_max,
-                       r.fixed_solve, r.rho_mean,   r.rho_max,         r.comp_mean,
-                       r.comp_max,    r.rho_vs_ref, r.height_mean,     r.height_peak,
-                       r.seeds,       r.seed_diff,  r.seed_dist,       r.hausdorff,
-                       r.mesh_mean,   r.volume})
-        f << ',' << csv_num(v);
-      for (const std::string& s : stage_names) {
-        auto it = r.stage.find(s);
-        f << ',' << csv_num(it == r.stage.end() ? 0.0 : it->second);  // absent stage: costs 0
-      }
-      f << ',' << csv_text(r.reason) << '\n';
-    }
-  }
-
-  // accuracy.md
-  {
-    std::ofstream f(out / "accuracy.md");
-    f << "# Accuracy against time: " << base.name << "\n\n";
-    f << "- command: `" << o.command_line << "`\n";
-    f << "- backend: " << backend_name(backend) << ", device: " << device_name(backend) << "\n";
-    f << "- commit: " << FERRO_GIT_REV << "\n";
-    f << "- particles: " << ref.sim->fluid_count() << " fluid, " << ref.sim->boundary_count()
-      << " boundary\n";
-    f << "- simulated time per run: " << T << " s; costs are wall seconds per simulated second "
-      << "(the surface at output.fps = " << fps << ")\n";
-    f << "- reference: `" << ref_row.overrides << "`\n";
-    f << "- overrides on every row: `" << join(base_sets, " ") << "`\n\n";
-    f << "| family | knob | s/sim s | steps | field rel RMS (fixed config) | field rel RMS "
-         "(trajectory) | compression max | density vs ref RMS | height mean diff mm | seeds "
-         "(diff) | seed dist mm | surface mean / Hausdorff mm | volume rel diff |\n";
-    f << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    auto g = [](double v, const char* fmt = "%.3g") {
-      if (!std::isfinite(v)) return std::string("nan");
-      char b[32];
-      std::snprintf(b, sizeof b, fmt, v);
-      return std::string(b);
-    };
-    for (const Row& r : rows) {
-      f << "| " << r.family << " | `" << r.knob << "` | " << g(r.wall) << " | " << r.steps << " | "
-        << g(r.field_fixed_rms) << " | " << g(r.field_rms) << " | " << g(r.comp_max) << " | "
-        << g(r.rho_vs_ref) << " | " << g(1e3 * r.height_mean) << " | " << g(r.seeds) << " ("
-        << g(r.seed_diff, "%+.0f") << ") | " << g(1e3 * r.seed_dist) << " | "
-        << g(1e3 * r.mesh_mean) << " / " << g(1e3 * r.hausdorff) << " | " << g(r.volume) << " |"
-        << (r.status == "ok" ? "" : " **" + r.status + "**: " + r.reason) << "\n";
-    }
-    if (!notes.empty()) {
-      f << "\nNot run:\n\n";
-      for (const std::string& n : notes) f << "- " << n << "\n";
-    }
-    f << "\n![accuracy against cost](accuracy.png)\n";
-  }
+  write_tables(true);
   for (const std::string& n : notes) say(n);
 
   const std::string script = std::string(FERRO_SOURCE_DIR) + "/scripts/accuracy_plot.py";

@@ -196,6 +196,8 @@ TEST(AccuracyReport, TinyMagnetCaseOneFiniteRowPerSetting) {
   const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("sph.no_such_knob=1: skipped"), std::string::npos) << text;
   EXPECT_NE(text.find("commit"), std::string::npos);
+  // Written after every row while running; the finished table says nothing of being partial.
+  EXPECT_EQ(text.find("partial"), std::string::npos) << text;
 }
 
 namespace {
