@@ -68,6 +68,56 @@ DeviceScratch& pair_scratch() {  // partial sums of split all-pairs sweeps
 }  // namespace
 
 namespace detail {
+// FERRO_KERNEL_TIMES=1: every parallel_for waits for its work and adds its wall time to its
+// name's total; the table goes to stderr at exit (a profile without a profiler; the waits
+// themselves cost a launch latency per kernel, so totals are for finding the big shares).
+namespace {
+struct KernelTimes {
+  std::vector<std::pair<std::string, std::pair<double, long long>>> rows;  // name: s, calls
+  std::atomic_flag lock = ATOMIC_FLAG_INIT;
+  ~KernelTimes() {
+    if (rows.empty()) return;
+    std::sort(rows.begin(), rows.end(),
+              [](const auto& a, const auto& b) { return a.second.first > b.second.first; });
+    double total = 0;
+    for (const auto& r : rows) total += r.second.first;
+    std::fprintf(stderr, "FERRO_KERNEL_TIMES: %-34s %10s %9s %10s %6s\n", "kernel", "total ms",
+                 "calls", "ms/call", "share");
+    for (const auto& r : rows)
+      std::fprintf(stderr, "FERRO_KERNEL_TIMES: %-34.34s %10.2f %9lld %10.4f %5.1f%%\n",
+                   r.first.c_str(), 1e3 * r.second.first, r.second.second,
+                   1e3 * r.second.first / double(r.second.second), 100 * r.second.first / total);
+  }
+};
+KernelTimes& kernel_times() {
+  static KernelTimes t;
+  return t;
+}
+}  // namespace
+
+bool kernel_timing() {
+  static const bool on = [] {
+    const char* e = std::getenv("FERRO_KERNEL_TIMES");
+    return e && *e && std::strcmp(e, "0") != 0;
+  }();
+  return on;
+}
+double kernel_clock() { return omp_get_wtime(); }
+void kernel_time_add(Backend b, const char* name, double t0) {
+  synchronize(b);
+  const double dt = omp_get_wtime() - t0;
+  KernelTimes& k = kernel_times();
+  while (k.lock.test_and_set()) {
+  }
+  auto it =
+      std::find_if(k.rows.begin(), k.rows.end(), [&](const auto& r) { return r.first == name; });
+  if (it == k.rows.end())
+    k.rows.push_back({name, {dt, 1}});
+  else
+    it->second.first += dt, ++it->second.second;
+  k.lock.clear();
+}
+
 void cuda_not_compiled(const char* name) {
   throw std::logic_error(std::string("parallel_for '") + name +
                          "': CUDA backend requested in a translation unit not built by nvcc");

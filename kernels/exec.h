@@ -26,6 +26,10 @@ namespace detail {
 void check_cuda_launch(const char* name);               // throws on a launch/runtime error
 // Threads per block of parallel_for on CUDA: 256, or FERRO_CUDA_BLOCK (for benchmarking).
 int cuda_block_size();
+// FERRO_KERNEL_TIMES=1 (kernels/backend.cpp): per-name wall time of every parallel_for.
+bool kernel_timing();
+double kernel_clock();
+void kernel_time_add(Backend b, const char* name, double t0);  // waits for b's work first
 }  // namespace detail
 
 #if defined(__CUDACC__)
@@ -40,6 +44,8 @@ __global__ void ferro_parallel_for_kernel(int n, F f) {
 template <class F>
 void parallel_for(const Exec& ex, const char* name, int n, F f) {
   if (n <= 0) return;
+  const bool timed = detail::kernel_timing();
+  const double t0 = timed ? detail::kernel_clock() : 0.0;
   if (ex.backend == Backend::Cuda) {
 #if defined(__CUDACC__)
     const int block = detail::cuda_block_size();
@@ -48,11 +54,11 @@ void parallel_for(const Exec& ex, const char* name, int n, F f) {
 #else
     detail::cuda_not_compiled(name);
 #endif
-    return;
-  }
-  (void)name;
+  } else {
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < n; ++i) f(i);
+    for (int i = 0; i < n; ++i) f(i);
+  }
+  if (timed) detail::kernel_time_add(ex.backend, name, t0);
 }
 
 // Whether a CUDA device can be used by this build (compiled with CUDA and a device present).
