@@ -92,6 +92,12 @@ int run_bench_tree(const BenchOptions& o) {
             timed_ms(b, reps, [&] { bh.field(ex, x.data(), m.data(), n, H.data()); });
         const std::vector<double> tF =
             timed_ms(b, reps, [&] { bh.force(ex, x.data(), m.data(), n, F.data()); });
+        // The build's share that makes the interaction lists (one traversal per group).
+        DipoleTree lt;
+        lt.build(ex, x.data(), n);
+        const std::vector<double> tl =
+            timed_ms(b, reps, [&] { lt.make_lists(ex, static_cast<float>(theta)); });
+        const double lists = tl[tl.size() / 2];
         const std::vector<Vec3> hh = H.to_host(), hf = F.to_host();
         std::vector<Vec3> sh(nt), sf(nt);
         for (int k = 0; k < nt; ++k) sh[k] = hh[ht[k]], sf[k] = hf[ht[k]];
@@ -115,21 +121,23 @@ int run_bench_tree(const BenchOptions& o) {
             ap_ms, ap_est ? "*" : " ", ap_ms / (build + field), bytes, FERRO_GIT_REV);
         std::printf(
             "{\"bench\":\"tree\",\"backend\":\"%s\",\"device\":\"%s\",\"particles\":%d,"
-            "\"theta\":%.3f,\"build_ms\":%.4f,\"field_ms\":%.4f,\"force_ms\":%.4f,"
+            "\"theta\":%.3f,\"build_ms\":%.4f,\"lists_ms\":%.4f,\"field_ms\":%.4f,\"force_ms\":%."
+            "4f,"
             "\"field_rel_rms\":%.3e,\"total_field_rel_rms\":%.3e,\"force_rel_rms\":%.3e,\"all_"
             "pairs_field_ms\":%.3f,"
             "\"all_pairs_estimated\":%s,\"tree_nodes\":%d,\"tree_bytes_per_particle\":%.1f,"
             "\"far_nodes_per_target\":%.1f,\"near_pairs_per_target\":%.1f,"
             "\"sampled_targets\":%d,\"reps\":%d,\"commit\":\"%s\"}\n",
-            backend_name(b), device_name(b).c_str(), n, theta, build, field, force, eh, et, ef,
-            ap_ms, ap_est ? "true" : "false", bh.tree().nodes(), bytes, far_pt, near_pt, nt, reps,
-            FERRO_GIT_REV);
+            backend_name(b), device_name(b).c_str(), n, theta, build, lists, field, force, eh, et,
+            ef, ap_ms, ap_est ? "true" : "false", bh.tree().nodes(), bytes, far_pt, near_pt, nt,
+            reps, FERRO_GIT_REV);
         std::fflush(stdout);
       }
     }
   std::printf(
-      "field ms: moments + sweep with the tree built (build ms: sort + topology, once per "
-      "solve); * all-pairs extrapolated from the sampled targets\n");
+      "field ms: moments + sweep with the tree built (build ms: sort + topology + lists, once "
+      "per solve; lists_ms in the JSON lines: the lists' share); * all-pairs extrapolated from the "
+      "sampled targets\n");
   return 0;
 }
 

@@ -3,7 +3,10 @@
 # benchmark (size curve, opening angles, leaf sizes), magnet_below at 250k with each field
 # method, and the surface benchmark. Each part has its own time limit so one slow part cannot
 # take the call; logs go to $OUT.
-#   GIT_REV=<commit> bash scripts/device_issue6.sh [parts...]   parts: tests tree leaf mb acc surf
+#   GIT_REV=<commit> bash scripts/device_issue6.sh [parts...]
+#   parts: tests tree leaf prof mb acc surf
+#   env: TESTS_S TREE_S ACC_S (limits, s), THETAS, LEAF, MB_THETA, MB_METHODS ("tree all_pairs"),
+#        ACC_END (simulated s), ACC_GRID (default | quick | FILE)
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out=${OUT:-device-out}
@@ -31,8 +34,14 @@ for p in $parts; do
           --particles 1000000 --theta 0.3 --steps 5 2>&1 | grep '^cuda' | sed "s/^/leaf $L /"
       done | tee "$out/leaf.txt"
       ;;
+    prof)
+      # Where the time of a build, a field sweep and a force sweep goes, per kernel (1M, 0.3).
+      FERRO_KERNEL_TIMES=1 timeout 60 build-dev/ferro bench --tree --backend cuda \
+        --particles 1000000 --theta 0.3 --steps 5 2>&1 | grep -v '^{' | tee "$out/prof.txt" |
+        head -24
+      ;;
     mb)
-      for fm in tree all_pairs; do
+      for fm in ${MB_METHODS:-tree all_pairs}; do
         FERRO_TREE_LEAF=${LEAF:-32} timeout 60 build-dev/ferro run cases/magnet_below.toml \
           --backend cuda --out "/tmp/mb_$fm" --overwrite --quiet --set fluid.spacing=0.00042 \
           --set time.end=0.0003 --set output.checkpoint_every=0 \
@@ -46,7 +55,8 @@ print({s['name']: round(1e3*s['seconds']/max(1,s['calls']),3) for s in j['stages
       ;;
     acc)
       timeout ${ACC_S:-240} build-dev/ferro bench accuracy cases/magnet_below.toml --backend cuda \
-        --end ${ACC_END:-0.02} --out "$out/acc" --no-plot --quiet 2>&1 | tail -5
+        --end ${ACC_END:-0.02} --grid ${ACC_GRID:-default} --out "$out/acc" --no-plot 2>&1 |
+        grep -v "^accuracy: .*running" | tail -12
       ;;
     surf)
       timeout 60 build-dev/ferro bench --surface --backend cuda --particles 1000000 --steps 5 2>&1 |
