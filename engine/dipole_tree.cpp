@@ -118,6 +118,12 @@ void tree_level_moments(const Exec& ex, int count, int base, const TreeNode* top
   });
 }
 
+void tree_far_nodes(const Exec& ex, int count, const DipoleSource* node, const TreeMoments* mom,
+                    TreeFarNode* far) {
+  parallel_for(ex, "tree_far_nodes", count,
+               [=] FERRO_HD(int k) { far[k] = tree_far_node(node[k], mom[k]); });
+}
+
 // Bounding box of each group of kTreeGroup Morton slots (lo, hi: 2 entries per group).
 void tree_group_boxes(const Exec& ex, DipoleTreeView t, int groups, Vec3* box) {
   parallel_for(ex, "tree_group_boxes", groups, [=] FERRO_HD(int g) {
@@ -133,21 +139,26 @@ void tree_group_boxes(const Exec& ex, DipoleTreeView t, int groups, Vec3* box) {
   });
 }
 
-void tree_list_counts(const Exec& ex, DipoleTreeView t, int groups, const Vec3* box, uint32_t* nfar,
-                      uint32_t* nnear) {
-  parallel_for(ex, "tree_list_counts", groups, [=] FERRO_HD(int g) {
-    tree_group_traverse(t, box[2 * g], box[2 * g + 1], nullptr, 0, nullptr, 0, nfar[g], nnear[g]);
+// Item i = (group i / nk, subtree root0 + i % nk): one traversal each, so that a GPU runs nk
+// threads a group (a thread per group leaves most of a large GPU idle).
+void tree_list_counts(const Exec& ex, DipoleTreeView t, int items, int nk, int root0,
+                      const Vec3* box, uint32_t* nfar, uint32_t* nnear) {
+  parallel_for(ex, "tree_list_counts", items, [=] FERRO_HD(int i) {
+    const int g = i / nk;
+    tree_group_traverse(t, root0 + i % nk, box[2 * g], box[2 * g + 1], nullptr, 0, nullptr, 0,
+                        nfar[i], nnear[i]);
   });
 }
 
-void tree_list_fill(const Exec& ex, DipoleTreeView t, int groups, const Vec3* box,
+void tree_list_fill(const Exec& ex, DipoleTreeView t, int items, int nk, int root0, const Vec3* box,
                     const uint32_t* far_start, const uint32_t* near_start, int32_t* far,
                     int32_t* near) {
-  parallel_for(ex, "tree_list_fill", groups, [=] FERRO_HD(int g) {
+  parallel_for(ex, "tree_list_fill", items, [=] FERRO_HD(int i) {
+    const int g = i / nk;
     uint32_t nf, nn;
-    tree_group_traverse(t, box[2 * g], box[2 * g + 1], far + far_start[g],
-                        far_start[g + 1] - far_start[g], near + near_start[g],
-                        near_start[g + 1] - near_start[g], nf, nn);
+    tree_group_traverse(t, root0 + i % nk, box[2 * g], box[2 * g + 1], far + far_start[i],
+                        far_start[i + 1] - far_start[i], near + near_start[i],
+                        near_start[i + 1] - near_start[i], nf, nn);
   });
 }
 
@@ -213,6 +224,7 @@ void DipoleTree::build(const Exec& ex, const Vec3* x, int n) {
   topo_.reset(b, nodes_);
   node_.reset(b, nodes_);
   mom_.reset(b, nodes_);
+  far_node_.reset(b, nodes_);
   for (int l = 0; l <= L; ++l)
     tree_level_begins(ex, scan_.data() + stride * l, n, level_base_[l], topo_.data());
   for (int l = 0; l <= L; ++l) {
@@ -238,28 +250,38 @@ void DipoleTree::set_moments(const Exec& ex, const Vec3* m) {
   for (int l = L - 1; l >= 0; --l)
     tree_level_moments(ex, level_count_[l], level_base_[l], topo_.data(), node_.data(),
                        mom_.data());
+  tree_far_nodes(ex, nodes_, node_.data(), mom_.data(), far_node_.data());
 }
 
 void DipoleTree::make_lists(const Exec& ex, float theta) {
   const int groups = (n_ + kTreeGroup - 1) / kTreeGroup;
   if (n_ <= 0) return;
   const DipoleTreeView v = view(theta);
+  // Traverse from the nodes of level 2 (at most 64) instead of the root, nk traversals a group
+  // (trees of under 64 leaves keep the root). The levels above it would be opened anyway for any
+  // group inside the domain at these theta; where one would have been accepted, its
+  // descendants are listed instead (finer, no less accurate).
+  int K = 0;
+  if (n_ >= 64 * kTreeLeaf) K = std::min(2, levels_ - 1);
+  const int nk = level_count_[K], root0 = level_base_[K];
+  const int items = groups * nk;
+  stride_ = nk;
   gbox_.reset(b_, 2 * size_t(groups));
-  nfar_.reset(b_, groups);
-  nnear_.reset(b_, groups);
-  far_start_.reset(b_, groups + 1);
-  near_start_.reset(b_, groups + 1);
+  nfar_.reset(b_, items);
+  nnear_.reset(b_, items);
+  far_start_.reset(b_, items + 1);
+  near_start_.reset(b_, items + 1);
   tree_group_boxes(ex, v, groups, gbox_.data());
-  tree_list_counts(ex, v, groups, gbox_.data(), nfar_.data(), nnear_.data());
-  exclusive_scan(ex, nfar_.data(), far_start_.data(), groups);
-  exclusive_scan(ex, nnear_.data(), near_start_.data(), groups);
+  tree_list_counts(ex, v, items, nk, root0, gbox_.data(), nfar_.data(), nnear_.data());
+  exclusive_scan(ex, nfar_.data(), far_start_.data(), items);
+  exclusive_scan(ex, nnear_.data(), near_start_.data(), items);
   uint32_t nf = 0, nn = 0;
-  mem::to_host(&nf, far_start_.data() + groups, sizeof nf, b_);
-  mem::to_host(&nn, near_start_.data() + groups, sizeof nn, b_);
+  mem::to_host(&nf, far_start_.data() + items, sizeof nf, b_);
+  mem::to_host(&nn, near_start_.data() + items, sizeof nn, b_);
   far_.reset(b_, std::max<uint32_t>(nf, 1));
   near_.reset(b_, std::max<uint32_t>(nn, 1));
-  tree_list_fill(ex, v, groups, gbox_.data(), far_start_.data(), near_start_.data(), far_.data(),
-                 near_.data());
+  tree_list_fill(ex, v, items, nk, root0, gbox_.data(), far_start_.data(), near_start_.data(),
+                 far_.data(), near_.data());
 }
 
 void DipoleTree::list_stats(double& far_per_target, double& near_pairs_per_target) const {
@@ -268,13 +290,14 @@ void DipoleTree::list_stats(double& far_per_target, double& near_pairs_per_targe
   const std::vector<uint32_t> fs = far_start_.to_host(), ns = near_start_.to_host();
   const std::vector<int32_t> nr = near_.to_host();
   const std::vector<TreeNode> tp = topo_.to_host();
-  const int groups = int(fs.size()) - 1;
+  const int groups = (int(fs.size()) - 1) / stride_;
   double far = 0, pairs = 0;
   for (int g = 0; g < groups; ++g) {
     const int members = std::min(kTreeGroup, n_ - g * kTreeGroup);
-    far += double(fs[g + 1] - fs[g]) * members;
+    const int g0 = g * stride_, g1 = g0 + stride_;
+    far += double(fs[g1] - fs[g0]) * members;
     long long p = 0;
-    for (uint32_t a = ns[g]; a < ns[g + 1]; ++a) p += tp[nr[a]].count;
+    for (uint32_t a = ns[g0]; a < ns[g1]; ++a) p += tp[nr[a]].count;
     pairs += double(p) * members;
   }
   far_per_target = far / n_;
@@ -287,6 +310,7 @@ TreeLists DipoleTree::lists() const {
   L.far = far_.data();
   L.near_start = near_start_.data();
   L.near = near_.data();
+  L.stride = stride_;
   return L;
 }
 
@@ -294,7 +318,7 @@ DipoleTreeView DipoleTree::view(float theta) const {
   DipoleTreeView v;
   v.node = node_.data();
   v.topo = topo_.data();
-  v.mom = mom_.data();
+  v.far_node = far_node_.data();
   v.leaf = leaf_.data();
   v.perm = perm_.data();
   v.n = n_;
@@ -314,7 +338,8 @@ size_t DipoleTree::bytes() const {
   return key_.size() * 4 + key_sorted_.size() * 4 + idx_.size() * 4 + perm_.size() * 4 +
          scan_.size() * 4 + box_.size() * 4 + topo_.size() * sizeof(TreeNode) +
          node_.size() * sizeof(DipoleSource) + mom_.size() * sizeof(TreeMoments) +
-         gbox_.size() * sizeof(Vec3) + (nfar_.size() + nnear_.size()) * 4 +
+         far_node_.size() * sizeof(TreeFarNode) + gbox_.size() * sizeof(Vec3) +
+         (nfar_.size() + nnear_.size()) * 4 +
          (far_start_.size() + near_start_.size() + far_.size() + near_.size()) * 4 +
          leaf_.size() * sizeof(DipoleSource);
 }

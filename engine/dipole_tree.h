@@ -30,6 +30,7 @@ class DipoleTree {
 
  private:
   int n_ = 0, nodes_ = 0, levels_ = 0;
+  int stride_ = 1;  // list items a group (TreeLists::stride)
   Backend b_ = Backend::Cpu;
   std::vector<int> level_base_, level_count_;  // nodes of level l: [base, base + count)
   Buffer<uint32_t> key_, key_sorted_, idx_, perm_, scan_;
@@ -39,7 +40,8 @@ class DipoleTree {
   Buffer<int32_t> far_, near_;
   Buffer<TreeNode> topo_;
   Buffer<DipoleSource> node_, leaf_;
-  Buffer<TreeMoments> mom_;
+  Buffer<TreeMoments> mom_;       // raw moments, for the upward pass
+  Buffer<TreeFarNode> far_node_;  // the nodes the sweeps read
 };
 
 // Barnes-Hut with dipole moments ([magnetics] field_method = "tree"): O(N log N) per sweep,

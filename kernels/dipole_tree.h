@@ -44,12 +44,21 @@ struct alignas(16) TreeMoments {
   float pad;
 };
 
+// A node used whole, in symmetric trace-free form (tree_far_node below).
+struct alignas(16) TreeFarNode {
+  float x, y, z;     // centre (m)
+  float mx, my, mz;  // M (A m^2)
+  float q[6];        // STF(sym Q), xx yy zz xy xz yz (A m^3)
+  float o[10];       // STF(sym S), xxx yyy zzz xxy xxz xyy yyz xzz yzz xyz (A m^4)
+  float pad[2];
+};
+
 // The tree as the traversal reads it. node[k]: centre (x, y, z), bmax in pad0, moment M;
 // leaf[s]: particle perm[s] (position and moment) in Morton order.
 struct DipoleTreeView {
   const DipoleSource* node = nullptr;
   const TreeNode* topo = nullptr;
-  const TreeMoments* mom = nullptr;
+  const TreeFarNode* far_node = nullptr;  // node k used whole
   const DipoleSource* leaf = nullptr;
   const uint32_t* perm = nullptr;  // Morton slot -> particle index
   int n = 0;                       // particles
@@ -162,108 +171,105 @@ FERRO_HD inline void tree_inner_moments(const DipoleSource* nodes, const TreeMom
   mo = m;
 }
 
-// Radial derivative factors of 1/(4 pi r): g_k = ((1/r) d/dr)^k (1/(4 pi r)), so that
-// grad(g_k P(d)) = g_{k+1} P d + g_k grad P. g_5 ~ 1/r^11 overflows float below r ~ 0.5 mm, so
-// the node terms are evaluated at the unit offset (r = 1: the constants) and scaled by the
-// power of 1/r that each homogeneous term carries.
-struct TreeRadial {
-  float g1, g2, g3, g4, g5;
-  FERRO_HD explicit TreeRadial(float r2) {
-    const float ir2 = 1.0f / r2, ir = sqrtf(ir2), ir3 = ir * ir2;
-    g1 = -ir3 / kFourPi;
-    g2 = -3.0f * g1 * ir2;
-    g3 = -5.0f * g2 * ir2;
-    g4 = -7.0f * g3 * ir2;
-    g5 = -9.0f * g4 * ir2;
+// ---- A node used whole: a point multipole in symmetric trace-free (STF) form ----
+// The derivative tensors Dn of 1/(4 pi r) are symmetric and trace-free, so the expansion above
+// sees only the STF parts of M, Q and S: a dipole M, a quadrupole q = STF(Q) (5 numbers) and an
+// octupole o = STF(S) (7), 15 in all where M, Q, S hold 30. For an STF tensor T of rank l,
+// Dl : T = (-1)^l (2l-1)!! T(d^l) / (4 pi r^(2l+1)), so that H = grad psi with
+//     psi = -1/(4 pi) [M.d / r^3 + 3 q(d,d) / r^5 + 15/2 o(d,d,d) / r^7]
+// (the same truncation as the raw form, in about half the arithmetic and two thirds of the
+// bytes a node term reads; see docs/physics.md). Each term is homogeneous in d, so it is
+// evaluated on the unit vector n = d / r and scaled by its power of 1/r: a node 10 um away
+// reaches 1/r^6 ~ 1e30, inside float (the raw form's separate 1/r^11 factor was not).
+
+// q as a symmetric matrix times v.
+FERRO_HD inline Vec3 stf2_mul(const float* q, Vec3 v) { return tree_sym_mul(q, v); }
+
+// The vector T(u, v, .) of the rank-3 symmetric tensor o: component a is u . (O_a v), O_a the
+// symmetric matrix o_a.. (xx yy zz xy xz yz order).
+FERRO_HD inline Vec3 stf3_contract(const float* o, Vec3 u, Vec3 v) {
+  const float ox[6] = {o[0], o[5], o[7], o[3], o[4], o[9]};  // xxx xyy xzz xxy xxz xyz
+  const float oy[6] = {o[3], o[1], o[8], o[5], o[9], o[6]};  // xxy yyy yzz xyy xyz yyz
+  const float oz[6] = {o[4], o[6], o[2], o[9], o[7], o[8]};  // xxz yyz zzz xyz xzz yzz
+  return {dot(u, tree_sym_mul(ox, v)), dot(u, tree_sym_mul(oy, v)), dot(u, tree_sym_mul(oz, v))};
+}
+
+// The STF node from its centre (node.x/y/z), M (node.mx/my/mz) and raw moments Q, S.
+FERRO_HD inline TreeFarNode tree_far_node(const DipoleSource& node, const TreeMoments& mo) {
+  TreeFarNode f{};
+  f.x = node.x, f.y = node.y, f.z = node.z;
+  f.mx = node.mx, f.my = node.my, f.mz = node.mz;
+  const float* Q = mo.q;  // Q[3b + c]
+  const float tr = (Q[0] + Q[4] + Q[8]) / 3.0f;
+  f.q[0] = Q[0] - tr, f.q[1] = Q[4] - tr, f.q[2] = Q[8] - tr;
+  f.q[3] = 0.5f * (Q[1] + Q[3]), f.q[4] = 0.5f * (Q[2] + Q[6]), f.q[5] = 0.5f * (Q[5] + Q[7]);
+  // T_abc = (S_a,bc + S_b,ca + S_c,ab) / 3, with S_b,cd at mo.s[6 b + pair(c, d)].
+  const auto S = [&](int b, int c, int d) {
+    const int lo = c < d ? c : d, hi = c < d ? d : c;
+    const int k = lo == hi ? lo : (lo == 0 ? (hi == 1 ? 3 : 4) : 5);
+    return mo.s[6 * b + k];
+  };
+  const auto T = [&](int a, int b, int c) { return (S(a, b, c) + S(b, c, a) + S(c, a, b)) / 3.0f; };
+  const int ia[10] = {0, 1, 2, 0, 0, 0, 1, 0, 1, 0}, ib[10] = {0, 1, 2, 0, 0, 1, 1, 2, 2, 1},
+            ic[10] = {0, 1, 2, 1, 2, 1, 2, 2, 2, 2};
+  float t[10];
+  for (int k = 0; k < 10; ++k) t[k] = T(ia[k], ib[k], ic[k]);
+  // Trace v_c = T_aac; STF: T_abc - (delta_ab v_c + delta_ac v_b + delta_bc v_a) / 5.
+  const float v[3] = {t[0] + t[5] + t[7], t[3] + t[1] + t[8], t[4] + t[6] + t[2]};
+  for (int k = 0; k < 10; ++k) {
+    const int a = ia[k], b = ib[k], c = ic[k];
+    f.o[k] =
+        t[k] - 0.2f * ((a == b ? v[c] : 0.0f) + (a == c ? v[b] : 0.0f) + (b == c ? v[a] : 0.0f));
   }
-};
-
-// Contractions of a node's Q and S with the offset d that both expansions use.
-struct TreeContract {
-  Vec3 Qd, Qtd, u, v;   // Q d, Q^T d, u_b = S_b,cd d_c d_d, v = U d with U = sum_b d_b S_b
-  float trQ, dQd, sig;  // tr Q, d.Q.d, S(d, d, d)
-  Vec3 t, w;            // t_a = S_b,ba, w_b = tr S_b
-  FERRO_HD TreeContract(const TreeMoments& mo, Vec3 d) {
-    const float* q = mo.q;
-    Qd = {q[0] * d.x + q[1] * d.y + q[2] * d.z, q[3] * d.x + q[4] * d.y + q[5] * d.z,
-          q[6] * d.x + q[7] * d.y + q[8] * d.z};
-    Qtd = {q[0] * d.x + q[3] * d.y + q[6] * d.z, q[1] * d.x + q[4] * d.y + q[7] * d.z,
-           q[2] * d.x + q[5] * d.y + q[8] * d.z};
-    trQ = q[0] + q[4] + q[8];
-    dQd = dot(d, Qd);
-    const Vec3 Sx = tree_sym_mul(mo.s, d), Sy = tree_sym_mul(mo.s + 6, d),
-               Sz = tree_sym_mul(mo.s + 12, d);  // T rows: (S_b d)
-    u = {dot(Sx, d), dot(Sy, d), dot(Sz, d)};
-    v = d.x * Sx + d.y * Sy + d.z * Sz;
-    sig = dot(d, u);
-    const float* s = mo.s;
-    t = {s[0] + s[6 + 3] + s[12 + 4], s[3] + s[6 + 1] + s[12 + 5], s[4] + s[6 + 5] + s[12 + 2]};
-    w = {s[0] + s[1] + s[2], s[6] + s[7] + s[8], s[12] + s[13] + s[14]};
-  }
-};
-
-// First- and second-order field terms of a node at offset d (A/m):
-//   H1 = -[g3 (d.Q.d) d + g2 (Q d + Q^T d + tr Q d)]
-//   H2 = 1/2 [g4 S(d,d,d) d + g3 (u + 2 v + (2 t.d + w.d) d) + g2 (w + 2 t)]
-// (H1 ~ Q / r^4 and H2 ~ S / r^5: evaluated at the unit offset and scaled.)
-FERRO_HD inline Vec3 tree_node_field_terms(const TreeMoments& mo, Vec3 dr, float r2) {
-  const float ir = 1.0f / sqrtf(r2), ir2 = ir * ir, ir4 = ir2 * ir2;
-  const Vec3 d = ir * dr;
-  const TreeRadial g(1.0f);
-  const TreeContract k(mo, d);
-  const Vec3 h1 = -(g.g3 * k.dQd + g.g2 * k.trQ) * d - g.g2 * (k.Qd + k.Qtd);
-  const Vec3 h2 = 0.5f * ((g.g4 * k.sig + g.g3 * (2.0f * dot(k.t, d) + dot(k.w, d))) * d +
-                          g.g3 * (k.u + 2.0f * k.v) + g.g2 * (k.w + 2.0f * k.t));
-  return ir4 * (h1 + ir * h2);
+  return f;
 }
 
-// Force (N) on moment mu at offset d from the node's first- and second-order terms:
-// mu0 grad(mu . (H1 + H2)), differentiated with grad g_k = g_{k+1} d.
-// (f1 ~ Q / r^5 and f2 ~ S / r^6: evaluated at the unit offset and scaled.)
-FERRO_HD inline Vec3 tree_node_force_terms(const TreeMoments& mo, Vec3 dr, float r2, Vec3 mu) {
-  const float ir = 1.0f / sqrtf(r2), ir2 = ir * ir, ir5 = ir2 * ir2 * ir;
-  const Vec3 d = ir * dr;
-  const TreeRadial g(1.0f);
-  const TreeContract k(mo, d);
-  const float* q = mo.q;
-  const Vec3 Qmu{q[0] * mu.x + q[1] * mu.y + q[2] * mu.z, q[3] * mu.x + q[4] * mu.y + q[5] * mu.z,
-                 q[6] * mu.x + q[7] * mu.y + q[8] * mu.z};
-  const Vec3 Qtmu{q[0] * mu.x + q[3] * mu.y + q[6] * mu.z, q[1] * mu.x + q[4] * mu.y + q[7] * mu.z,
-                  q[2] * mu.x + q[5] * mu.y + q[8] * mu.z};
-  const float md = dot(mu, d);
-  // Psi1 = -[g3 (mu.d)(d.Q.d) + g2 (alpha.d + (mu.d) tr Q)], alpha = Q mu + Q^T mu.
-  const Vec3 alpha = Qmu + Qtmu, beta = k.Qd + k.Qtd;  // beta = grad(d.Q.d)
-  const float ad = dot(alpha, d);
-  const Vec3 f1 = -((g.g4 * md * k.dQd + g.g3 * (ad + md * k.trQ)) * d +
-                    g.g3 * (k.dQd * mu + md * beta) + g.g2 * (alpha + k.trQ * mu));
-  // Psi2 = 1/2 [g4 (mu.d) sig + g3 (S(mu,d,d) + 2 S(d,mu,d) + (mu.d)(2 t.d + w.d))
-  //             + g2 (mu.w + 2 mu.t)]
-  const Vec3 Sx = tree_sym_mul(mo.s, d), Sy = tree_sym_mul(mo.s + 6, d),
-             Sz = tree_sym_mul(mo.s + 12, d);
-  const Vec3 p = mu.x * Sx + mu.y * Sy + mu.z * Sz;  // grad S(mu,d,d) / 2
-  const Vec3 Tmu{dot(Sx, mu), dot(Sy, mu), dot(Sz, mu)};
-  const Vec3 Umu = d.x * tree_sym_mul(mo.s, mu) + d.y * tree_sym_mul(mo.s + 6, mu) +
-                   d.z * tree_sym_mul(mo.s + 12, mu);
-  const Vec3 qv = Tmu + Umu;  // grad S(d,mu,d)
-  const float td = dot(k.t, d), wd = dot(k.w, d);
-  const float bracket = dot(mu, k.u) + 2.0f * dot(mu, k.v) + md * (2.0f * td + wd);
-  const Vec3 f2 =
-      0.5f *
-      ((g.g5 * md * k.sig + g.g4 * bracket) * d + g.g4 * (k.sig * mu + md * (k.u + 2.0f * k.v)) +
-       g.g3 * (2.0f * p + 2.0f * qv + (2.0f * td + wd) * mu + md * (2.0f * k.t + k.w)));
-  return (kMu0 * ir5) * (f1 + ir * f2);
+// The node's field at offset d = target - centre, times -4 pi (A m^-1, so -1/(4 pi) of it is
+// H): sum_l c_l grad(T_l(d^l) / r^(2l+1)), c = 1, 3, 15/2, with
+// grad(T(d^l) / r^(2l+1)) = [l T(n^(l-1), .) - (2l+1) T(n^l) n] / r^(l+2).
+FERRO_HD inline Vec3 tree_far_field(const TreeFarNode& s, Vec3 d) {
+  const float ir = fast_rsqrt(norm2(d));
+  const Vec3 n = ir * d, M{s.mx, s.my, s.mz};
+  const Vec3 qn = stf2_mul(s.q, n), w = stf3_contract(s.o, n, n);
+  const Vec3 h1 = M - (3.0f * dot(M, n)) * n;
+  const Vec3 h2 = 6.0f * qn - (15.0f * dot(qn, n)) * n;
+  const Vec3 h3 = 22.5f * w - (52.5f * dot(w, n)) * n;
+  return (ir * ir * ir) * (h1 + ir * (h2 + ir * h3));
 }
 
-// The node terms an all-pairs Op (kernels/dipole_ops.h) adds for a node used whole: the field
-// (A/m), or the force (N) on the target's moment.
-FERRO_HD inline Vec3 tree_node_terms(const FieldSweepOp&, const FieldSweepOp::Target&,
-                                     const TreeMoments& mo, Vec3 d, float r2) {
-  return tree_node_field_terms(mo, d, r2);
+// The force on moment mu at offset d, times -4 pi / mu0 (so -mu0/(4 pi) of it is the force in
+// N, mu0 grad(mu . H)): sum_l c_l grad(mu . grad(T_l(d^l) / r^k)), k = 2l+1, which on n is
+// [l(l-1) T(mu, n^(l-2), .) - k l T(mu, n^(l-1)) n - k l (mu.n) T(n^(l-1), .) - k T(n^l) mu
+//  + k(k+2) T(n^l)(mu.n) n] / r^(l+3).
+FERRO_HD inline Vec3 tree_far_force(const TreeFarNode& s, Vec3 d, Vec3 mu) {
+  const float ir = fast_rsqrt(norm2(d));
+  const Vec3 n = ir * d, M{s.mx, s.my, s.mz};
+  const float un = dot(mu, n), Mn = dot(M, n);
+  const Vec3 f1 = (15.0f * Mn * un - 3.0f * dot(M, mu)) * n - (3.0f * un) * M - (3.0f * Mn) * mu;
+  const Vec3 qn = stf2_mul(s.q, n), qu = stf2_mul(s.q, mu);
+  const float qnn = dot(qn, n), qun = dot(qu, n);
+  const Vec3 f2 = 3.0f * (2.0f * qu + (35.0f * qnn * un - 10.0f * qun) * n - (10.0f * un) * qn -
+                          (5.0f * qnn) * mu);
+  const Vec3 w = stf3_contract(s.o, n, n), wu = stf3_contract(s.o, mu, n);
+  const float wn = dot(w, n), wun = dot(w, mu);
+  const Vec3 f3 = 7.5f * (6.0f * wu + (63.0f * wn * un - 21.0f * wun) * n - (21.0f * un) * w -
+                          (7.0f * wn) * mu);
+  const float ir2 = ir * ir;
+  return (ir2 * ir2) * (f1 + ir * (f2 + ir * f3));
 }
-FERRO_HD inline Vec3 tree_node_terms(const ForceSweepOp&, const ForceSweepOp::Target& t,
-                                     const TreeMoments& mo, Vec3 d, float r2) {
-  return tree_node_force_terms(mo, d, r2, Vec3{t.mx, t.my, t.mz});
+
+// The node terms an all-pairs Op (kernels/dipole_ops.h) adds for a node used whole, in the
+// unit tree_far_scale gives back: the field (A/m), or the force (N) on the target's moment.
+FERRO_HD inline Vec3 tree_far_terms(const FieldSweepOp&, const FieldSweepOp::Target& t,
+                                    const TreeFarNode& s) {
+  return tree_far_field(s, Vec3{t.x - s.x, t.y - s.y, t.z - s.z});
 }
+FERRO_HD inline Vec3 tree_far_terms(const ForceSweepOp&, const ForceSweepOp::Target& t,
+                                    const TreeFarNode& s) {
+  return tree_far_force(s, Vec3{t.x - s.x, t.y - s.y, t.z - s.z}, Vec3{t.mx, t.my, t.mz});
+}
+FERRO_HD inline float tree_far_scale(const FieldSweepOp&) { return -1.0f / kFourPi; }
+FERRO_HD inline float tree_far_scale(const ForceSweepOp&) { return -kMu0 / kFourPi; }
 
 // A sum over the tree with an all-pairs Op: particles and node moments M through the Op's own
 // pair function, the node's first and second moments (Q, S) beside it in `extra`.
@@ -280,12 +286,12 @@ struct TreeSweepOp {
   FERRO_HD FERRO_INLINE void pair(const Target& t, const DipoleSource& s, Acc& acc) const {
     op.template pair<Safe>(t, s, acc.a);
   }
-  FERRO_HD FERRO_INLINE void node(const Target& t, const DipoleSource& s, const TreeMoments& mo,
-                                  Vec3 d, float r2, Acc& acc) const {
-    op.template pair<false>(t, s, acc.a);
-    acc.extra += tree_node_terms(op, t, mo, d, r2);
+  FERRO_HD FERRO_INLINE void node(const Target& t, const TreeFarNode& s, Acc& acc) const {
+    acc.extra += tree_far_terms(op, t, s);
   }
-  FERRO_HD void finish(int i, const Acc& acc) const { op.out[i] = Op::result(acc.a) + acc.extra; }
+  FERRO_HD void finish(int i, const Acc& acc) const {
+    op.out[i] = Op::result(acc.a) + tree_far_scale(op) * acc.extra;
+  }
 };
 
 // ---- Group interaction lists (the sweeps of the solver) ----
@@ -298,24 +304,28 @@ struct TreeSweepOp {
 constexpr int kTreeGroup = 32;
 
 struct TreeLists {
-  const uint32_t* far_start = nullptr;   // groups + 1 offsets into far
+  // A group's lists are the concatenation of `stride` sub-lists (one per subtree that the
+  // build traversed in parallel): entries [far_start[g stride], far_start[(g + 1) stride]).
+  const uint32_t* far_start = nullptr;   // groups stride + 1 offsets into far
   const int32_t* far = nullptr;          // nodes used whole
-  const uint32_t* near_start = nullptr;  // groups + 1 offsets into near
+  const uint32_t* near_start = nullptr;  // groups stride + 1 offsets into near
   const int32_t* near = nullptr;         // leaf nodes summed particle by particle
+  int stride = 1;
 };
 
-// Traverses for the group box [lo, hi]; returns the lists' lengths in nf, nn, and writes up to
-// cap_f / cap_n entries when far / near are given. Not inlined: the counting pass and the
-// filling pass must run the same machine code, or a contraction into a fused multiply-add in one
-// of them could flip a borderline acceptance and the lists would not fit their counts.
-FERRO_HD FERRO_NOINLINE inline void tree_group_traverse(const DipoleTreeView& t, Vec3 lo, Vec3 hi,
-                                                        int32_t* far, uint32_t cap_f, int32_t* near,
-                                                        uint32_t cap_n, uint32_t& nf,
+// Traverses the subtree of node `root` for the group box [lo, hi]; returns the lists' lengths in
+// nf, nn, and writes up to cap_f / cap_n entries when far / near are given. Not inlined: the
+// counting pass and the filling pass must run the same machine code, or a contraction into a fused
+// multiply-add in one of them could flip a borderline acceptance and the lists would not fit their
+// counts.
+FERRO_HD FERRO_NOINLINE inline void tree_group_traverse(const DipoleTreeView& t, int root, Vec3 lo,
+                                                        Vec3 hi, int32_t* far, uint32_t cap_f,
+                                                        int32_t* near, uint32_t cap_n, uint32_t& nf,
                                                         uint32_t& nn) {
   int stack[kTreeStack];
   int sp = 0;
   nf = nn = 0;
-  if (t.nodes > 0) stack[sp++] = 0;
+  if (t.nodes > 0) stack[sp++] = root;
   while (sp > 0) {
     const int k = stack[--sp];
     const DipoleSource s = t.node[k];
@@ -346,13 +356,11 @@ FERRO_HD inline void tree_list_slot(const DipoleTreeView& t, const TreeLists& L,
   const int i = static_cast<int>(t.perm[slot]);
   const typename Op::Target tg = op.target(i);
   typename Op::Acc acc{};
-  for (uint32_t a = L.far_start[g]; a < L.far_start[g + 1]; ++a) {
-    const int k = L.far[a];
-    const DipoleSource s = t.node[k];
-    const Vec3 d{tg.x - s.x, tg.y - s.y, tg.z - s.z};
-    op.node(tg, s, t.mom[k], d, norm2(d), acc);
+  const int g0 = g * L.stride, g1 = g0 + L.stride;
+  for (uint32_t a = L.far_start[g0]; a < L.far_start[g1]; ++a) {
+    op.node(tg, t.far_node[L.far[a]], acc);
   }
-  for (uint32_t a = L.near_start[g]; a < L.near_start[g + 1]; ++a) {
+  for (uint32_t a = L.near_start[g0]; a < L.near_start[g1]; ++a) {
     const TreeNode n = t.topo[L.near[a]];
     for (int q = n.begin; q < n.begin + n.count; ++q) op.template pair<true>(tg, t.leaf[q], acc);
   }
@@ -365,8 +373,7 @@ FERRO_HD inline void tree_list_slot(const DipoleTreeView& t, const TreeLists& L,
 // smoothed field is the point-dipole field; particles are summed with the smoothed field.
 FERRO_HD inline Vec3 tree_smoothed_field_at(const DipoleTreeView& t, const DipoleKernel& k,
                                             Vec3 p) {
-  FieldAcc acc;
-  Vec3 near{0, 0, 0};
+  Vec3 H{0, 0, 0};
   int stack[kTreeStack];
   int sp = 0;
   if (t.nodes > 0) stack[sp++] = 0;
@@ -376,21 +383,20 @@ FERRO_HD inline Vec3 tree_smoothed_field_at(const DipoleTreeView& t, const Dipol
     const Vec3 d{p.x - s.x, p.y - s.y, p.z - s.z};
     const float r2 = norm2(d);
     if (s.pad0 * s.pad0 < t.theta2 * r2 && sqrtf(r2) - s.pad0 >= k.H) {
-      field_pair<false>(p.x, p.y, p.z, s, acc);
-      near += tree_node_field_terms(t.mom[kk], d, r2);
+      H += (-1.0f / kFourPi) * tree_far_field(t.far_node[kk], d);
       continue;
     }
     const TreeNode n = t.topo[kk];
     if (n.nchild == 0 || n.count <= t.leaf_size) {
       for (int q = n.begin; q < n.begin + n.count; ++q) {
         const DipoleSource l = t.leaf[q];
-        near += smoothed_dipole_field(k, p - Vec3{l.x, l.y, l.z}, Vec3{l.mx, l.my, l.mz});
+        H += smoothed_dipole_field(k, p - Vec3{l.x, l.y, l.z}, Vec3{l.mx, l.my, l.mz});
       }
       continue;
     }
     for (int c = n.child + n.nchild - 1; c >= n.child; --c) stack[sp++] = c;
   }
-  return field_result(acc) + near;
+  return H;
 }
 
 }  // namespace ferro

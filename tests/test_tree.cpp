@@ -137,6 +137,58 @@ TEST(DipoleTree, TopologyPartitionsTheParticles) {
   }
 }
 
+// The interaction lists are complete: for every group, the nodes it uses whole and the leaves
+// it sums directly cover each particle exactly once, and every node used whole passes the
+// opening criterion at the group's box. Large enough (n >= 64 leaves) that the lists are made
+// from level-2 subtrees in parallel, and at several theta.
+TEST(DipoleTree, InteractionListsCoverEveryParticleOnce) {
+  const int n = 20000;
+  const Cloud c = random_cloud(n, 5);
+  const Exec ex{Backend::Cpu};
+  Buffer<Vec3> x;
+  x.from_host(Backend::Cpu, c.x);
+  DipoleTree t;
+  t.build(ex, x.data(), n);
+  for (float theta : {0.2f, 0.5f, 0.9f}) {
+    t.make_lists(ex, theta);
+    const DipoleTreeView v = t.view(theta);
+    const TreeLists L = t.lists();
+    EXPECT_GT(L.stride, 1);
+    const int groups = (n + kTreeGroup - 1) / kTreeGroup;
+    long long far_total = 0;
+    for (int g = 0; g < groups; g += 7) {  // a sample of the groups
+      std::vector<int> cover(n, 0);
+      const int s0 = g * kTreeGroup, s1 = std::min(n, s0 + kTreeGroup);
+      Vec3 lo = c.x[v.perm[s0]], hi = lo;
+      for (int s = s0; s < s1; ++s) {
+        const Vec3 p = c.x[v.perm[s]];
+        lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+        hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+      }
+      const int g0 = g * L.stride, g1 = g0 + L.stride;
+      for (uint32_t a = L.far_start[g0]; a < L.far_start[g1]; ++a) {
+        const int k = L.far[a];
+        const TreeNode nd = v.topo[k];
+        for (int q = nd.begin; q < nd.begin + nd.count; ++q) cover[q]++;
+        const DipoleSource s = v.node[k];
+        const float dx = std::max({lo.x - s.x, s.x - hi.x, 0.0f});
+        const float dy = std::max({lo.y - s.y, s.y - hi.y, 0.0f});
+        const float dz = std::max({lo.z - s.z, s.z - hi.z, 0.0f});
+        EXPECT_LT(s.pad0, theta * std::sqrt(dx * dx + dy * dy + dz * dz) * (1 + 1e-5f));
+        ++far_total;
+      }
+      for (uint32_t a = L.near_start[g0]; a < L.near_start[g1]; ++a) {
+        const TreeNode nd = v.topo[L.near[a]];
+        for (int q = nd.begin; q < nd.begin + nd.count; ++q) cover[q]++;
+      }
+      int bad = 0;
+      for (int q = 0; q < n; ++q) bad += cover[q] != 1;
+      ASSERT_EQ(bad, 0) << "group " << g << " theta " << theta;
+    }
+    EXPECT_GT(far_total, 0) << theta;  // the tree is used, not a direct sum in disguise
+  }
+}
+
 // Error against all-pairs per opening angle (relative RMS over the particles, and the largest
 // error over the RMS magnitude); prints the table that docs/accuracy.md quotes.
 TEST(DipoleTree, ErrorAgainstAllPairsFallsWithTheta) {
@@ -318,5 +370,75 @@ TEST(DipoleTree, ForceOnTheSolvesTreeMatchesAFreshBuild) {
     ASSERT_EQ(a[i].x, b[i].x) << i;
     ASSERT_EQ(a[i].y, b[i].y) << i;
     ASSERT_EQ(a[i].z, b[i].z) << i;
+  }
+}
+
+// One node used whole against the direct sum of its particles (in double): the expansion keeps
+// the moments to second order in the particles' offsets s, so its relative error must fall as
+// (b/r)^3 with the distance r from a cluster of radius b: about 8x per doubling of r, for the
+// field and (one derivative more) the force. The moments go through the tree's own passes
+// (raw M, Q, S, then the trace-free node); the reference is Jackson's point-dipole field.
+TEST(DipoleTree, NodeExpansionErrorFallsAsThirdPowerOfDistance) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1, 1);
+  const float b = 1e-3f;  // m, cluster radius
+  std::vector<Vec3> xs, ms;
+  for (int k = 0; k < 40; ++k) {
+    Vec3 s;
+    do s = {u(rng), u(rng), u(rng)};
+    while (norm2(s) > 1);
+    xs.push_back(b * s);
+    ms.push_back({1e-6f * u(rng), 1e-6f * u(rng), 1e-6f * (1 + u(rng))});  // A m^2
+  }
+  DipoleSource node{};
+  for (const Vec3& x : xs) node.x += x.x / 40, node.y += x.y / 40, node.z += x.z / 40;
+  const Vec3 c{node.x, node.y, node.z};
+  TreeMoments mo{};
+  for (size_t k = 0; k < xs.size(); ++k) {
+    tree_add_moments(mo, ms[k], xs[k] - c);
+    node.mx += ms[k].x, node.my += ms[k].y, node.mz += ms[k].z;
+  }
+  const TreeFarNode f = tree_far_node(node, mo);
+  const Vec3 mu{2e-7f, -1e-7f, 3e-7f};  // target moment for the force
+  double prev_h = 0, prev_f = 0;
+  for (double r : {4e-3, 8e-3, 16e-3, 32e-3}) {
+    double eh = 0, nh = 0, ef = 0, nf = 0;
+    for (int dir = 0; dir < 64; ++dir) {
+      Vec3 e;
+      do e = {u(rng), u(rng), u(rng)};
+      while (norm2(e) > 1 || norm2(e) < 0.1f);
+      const Vec3 p = c + float(r) * (1.0f / norm(e)) * e;
+      double H[3] = {0, 0, 0}, F[3] = {0, 0, 0};
+      for (size_t k = 0; k < xs.size(); ++k) {
+        const double d[3] = {double(p.x) - xs[k].x, double(p.y) - xs[k].y, double(p.z) - xs[k].z};
+        const double m[3] = {ms[k].x, ms[k].y, ms[k].z}, w[3] = {mu.x, mu.y, mu.z};
+        const double r2 = d[0] * d[0] + d[1] * d[1] + d[2] * d[2], rr = std::sqrt(r2);
+        const double md = m[0] * d[0] + m[1] * d[1] + m[2] * d[2];
+        const double wd = w[0] * d[0] + w[1] * d[1] + w[2] * d[2];
+        const double mw = m[0] * w[0] + m[1] * w[1] + m[2] * w[2];
+        for (int a = 0; a < 3; ++a) {
+          H[a] += (3 * md * d[a] / r2 - m[a]) / (4 * M_PI * r2 * rr);
+          F[a] += 3 * 1.25663706e-6 / (4 * M_PI * r2 * r2 * rr) *
+                  (mw * d[a] + md * w[a] + wd * m[a] - 5 * md * wd * d[a] / r2);
+        }
+      }
+      const Vec3 h = (-1.0f / kFourPi) * tree_far_field(f, p - c);
+      const Vec3 fo = (-kMu0 / kFourPi) * tree_far_force(f, p - c, mu);
+      const double th[3] = {h.x, h.y, h.z}, tf[3] = {fo.x, fo.y, fo.z};
+      for (int a = 0; a < 3; ++a) {
+        eh += (th[a] - H[a]) * (th[a] - H[a]), nh += H[a] * H[a];
+        ef += (tf[a] - F[a]) * (tf[a] - F[a]), nf += F[a] * F[a];
+      }
+    }
+    const double rel_h = std::sqrt(eh / nh), rel_f = std::sqrt(ef / nf);
+    std::printf("node expansion at r/b = %2.0f: field rel err %.2e, force %.2e\n", r / b, rel_h,
+                rel_f);
+    EXPECT_LT(rel_h, 2.0 * std::pow(b / r, 3)) << r;
+    EXPECT_LT(rel_f, 4.0 * std::pow(b / r, 3)) << r;
+    if (prev_h > 0 && rel_h > 1e-6) {  // above float rounding: third order, not second
+      EXPECT_LT(rel_h, prev_h / 5.5) << r;
+      EXPECT_LT(rel_f, prev_f / 5.5) << r;
+    }
+    prev_h = rel_h, prev_f = rel_f;
   }
 }
