@@ -4,7 +4,7 @@
 # method, and the surface benchmark. Each part has its own time limit so one slow part cannot
 # take the call; logs go to $OUT.
 #   GIT_REV=<commit> bash scripts/device_issue6.sh [parts...]
-#   parts: tests tree leaf prof mb acc surf
+#   parts: tests tree leaf base prof mb acc surf
 #   env: TESTS_S TREE_S ACC_S (limits, s), THETAS, LEAF, MB_THETA, MB_METHODS ("tree all_pairs"),
 #        ACC_END (simulated s), ACC_GRID (default | quick | FILE)
 set -uo pipefail
@@ -12,10 +12,13 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out=${OUT:-device-out}
 mkdir -p "$out"
 parts=${*:-"tests tree leaf mb surf"}
+# A baseline tree (git archive of an older commit in .old/, carried) builds beside this one.
+[[ -d .old ]] && (cd .old && bash scripts/device_build.sh --build-only >"$out/build_old.log" 2>&1) &
 bash scripts/device_build.sh --build-only >"$out/build.log" 2>&1 || {
   tail -40 "$out/build.log"
   exit 1
 }
+wait
 nvidia-smi -L
 for p in $parts; do
   case $p in
@@ -33,6 +36,12 @@ for p in $parts; do
         FERRO_TREE_LEAF=$L timeout 40 build-dev/ferro bench --tree --backend cuda \
           --particles 1000000 --theta 0.3 --steps 5 2>&1 | grep '^cuda' | sed "s/^/leaf $L /"
       done | tee "$out/leaf.txt"
+      ;;
+    base)
+      # The same card, the baseline build (.old): the tree at 1M.
+      FERRO_TREE_LEAF=${LEAF:-32} timeout 60 .old/build-dev/ferro bench --tree --backend cuda \
+        --particles 1000000 --theta ${BASE_THETAS:-0.2 0.3} --steps 5 2>&1 | grep -v '^{' |
+        sed 's/^/base /' | tee "$out/base.txt"
       ;;
     prof)
       # Where the time of a build, a field sweep and a force sweep goes, per kernel (1M, 0.3).
