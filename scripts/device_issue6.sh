@@ -13,7 +13,7 @@ out=${OUT:-device-out}
 mkdir -p "$out"
 parts=${*:-"tests tree leaf mb surf"}
 # A baseline tree (git archive of an older commit in .old/, carried) builds beside this one.
-[[ -d .old ]] && (cd .old && bash scripts/device_build.sh --build-only >"$out/build_old.log" 2>&1) &
+[[ -d .old ]] && ln -sfn ../.deps .old/.deps && (cd .old && bash scripts/device_build.sh --build-only >"$out/build_old.log" 2>&1) &
 bash scripts/device_build.sh --build-only >"$out/build.log" 2>&1 || {
   tail -40 "$out/build.log"
   exit 1
