@@ -13,7 +13,7 @@ out=${OUT:-device-out}
 mkdir -p "$out"
 parts=${*:-"tests tree leaf mb surf"}
 # A baseline tree (git archive of an older commit in .old/, carried) builds beside this one.
-[[ -d .old ]] && ln -sfn ../.deps .old/.deps && (cd .old && bash scripts/device_build.sh --build-only >"$out/build_old.log" 2>&1) &
+[[ -d .old ]] && ln -sfn ../.deps .old/.deps && (cd .old && bash scripts/device_build.sh --build-only >/tmp/build_old.log 2>&1) &
 bash scripts/device_build.sh --build-only >"$out/build.log" 2>&1 || {
   tail -40 "$out/build.log"
   exit 1
@@ -38,6 +38,7 @@ for p in $parts; do
       done | tee "$out/leaf.txt"
       ;;
     base)
+      [[ -x .old/build-dev/ferro ]] || tail -20 /tmp/build_old.log
       # The same card, the baseline build (.old): the tree at 1M.
       FERRO_TREE_LEAF=${LEAF:-32} timeout 60 .old/build-dev/ferro bench --tree --backend cuda \
         --particles 1000000 --theta ${BASE_THETAS:-0.2 0.3} --steps 5 2>&1 | grep -v '^{' |
