@@ -28,7 +28,7 @@ for p in $parts; do
       ;;
     tree)
       FERRO_TREE_LEAF=${LEAF:-32} timeout ${TREE_S:-170} build-dev/ferro bench --tree --backend cuda \
-        --particles 100000 250000 500000 1000000 2000000 4000000 --theta ${THETAS:-0.2 0.3 0.5} \
+        --particles ${TREE_SIZES:-20000 50000 100000 250000 500000 1000000 2000000 4000000} --theta ${THETAS:-0.2 0.3 0.5} \
         --steps 5 2>&1 | tee "$out/tree.txt" | grep -v '^{'
       ;;
     leaf)
