@@ -44,6 +44,11 @@ void DipoleField_AllPairs::force(const Exec& ex, const Vec3* x, const Vec3* m, i
   all_pairs(ex, "dipole_force_all_pairs", n, ForceSweepOp{x, m, F});
 }
 
+std::string resolve_field_method(const std::string& name, int n, Backend b) {
+  if (name != "auto") return name;
+  return n >= (b == Backend::Cuda ? kTreeCrossoverCuda : kTreeCrossoverCpu) ? "tree" : "all_pairs";
+}
+
 std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name, float theta) {
   if (name == "all_pairs") return std::make_unique<DipoleField_AllPairs>();
   if (name == "tree") return std::make_unique<DipoleField_BarnesHut>(theta);

@@ -67,6 +67,13 @@ class DipoleField_AllPairs final : public DipoleFieldMethod {
 
 // name: "all_pairs" or "tree" (theta: the tree's opening angle).
 std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name, float theta = 0.3f);
+// field_method = "auto": the tree from this many fluid particles, all-pairs below (where the
+// tree's build and small launches cost more than the n^2 sum; docs/benchmarks.md measures the
+// crossover on each backend).
+constexpr int kTreeCrossoverCpu = 1000;
+constexpr int kTreeCrossoverCuda = 50000;
+// The method "auto" stands for at n fluid particles on backend b (other names unchanged).
+std::string resolve_field_method(const std::string& name, int n, Backend b);
 
 // Solves (1/(chi V) - K) m = H_ext for the particles' moments m (A m^2), K the smoothed
 // dipole interaction (SPD system, see dipole_interaction.h), warm-started from m.

@@ -240,7 +240,9 @@ Simulation::Simulation(const Case& c, Backend backend) {
   auto it = solver_registry().find(c.sph.solver);
   if (it == solver_registry().end()) throw std::runtime_error("unknown solver " + c.sph.solver);
   if (params_.magnetics) {
-    mag_ = std::make_unique<MagneticsState>(c.magnets, params_.mag, c.magnetics.field_method);
+    mag_ = std::make_unique<MagneticsState>(
+        c.magnets, params_.mag,
+        resolve_field_method(c.magnetics.field_method, int(fs.x.size()), backend));
     mag_->now = mag_->system.at(0.0);
     if (params_.mag.solver == MagSolver::GaussSeidel && backend != Backend::Cpu)
       throw std::runtime_error(

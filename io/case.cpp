@@ -189,9 +189,9 @@ struct Preset {
   double surface_cube;       // surface.cube, spacings
 };
 constexpr Preset kPresets[] = {
-    {"preview", 0.6, 0.03, "cg", 1e-2, 4, "tree", 0.5, "isotropic", 1.0},
-    {"balanced", 0.6, 0.01, "cg", 1e-2, 2, "tree", 0.3, "isotropic", 0.5},
-    {"final", 0.4, 0.003, "cg", 1e-4, 2, "tree", 0.2, "anisotropic", 0.5},
+    {"preview", 0.6, 0.03, "cg", 1e-2, 4, "auto", 0.5, "isotropic", 1.0},
+    {"balanced", 0.6, 0.01, "cg", 1e-2, 2, "auto", 0.3, "isotropic", 0.5},
+    {"final", 0.4, 0.003, "cg", 1e-4, 2, "auto", 0.2, "anisotropic", 0.5},
 };
 const Preset* find_preset(const std::string& name) {
   for (const Preset& p : kPresets)
@@ -1334,7 +1334,7 @@ Case Loader::build(const toml::table& root) {
                 "must be <= 2147483647 (got " + std::to_string(every) + ")");
     g.update_every = static_cast<int>(every);
     n = opt_string(t, "field_method", p, g.field_method);
-    one_of(n, p + ".field_method", g.field_method, {"all_pairs", "tree"});
+    one_of(n, p + ".field_method", g.field_method, {"all_pairs", "tree", "auto"});
     n = opt_number(t, "theta", p, g.theta);
     FERRO_CHECK(g.theta > 0 && g.theta <= 1, n, p + ".theta",
                 "must be in (0, 1] (got " + fmt(g.theta) + ")");

@@ -128,7 +128,7 @@ struct Case {
     double tolerance = 1e-4;                 // relative residual of the magnetization solve
     int max_iterations = 200;                // per solve
     int update_every = 1;                    // steps between solves (warm-started)
-    std::string field_method = "all_pairs";  // "all_pairs" | "tree" (Barnes-Hut)
+    std::string field_method = "all_pairs";  // "all_pairs" | "tree" (Barnes-Hut) | "auto"
     double theta = 0.3;                      // tree: opening angle (smaller = more accurate)
   } magnetics;
 

@@ -233,7 +233,7 @@ TEST(AccuracyPreset, PresetSetsDefaultsAndExplicitKeysWin) {
   EXPECT_GT(preview.magnetics.tolerance, fin.magnetics.tolerance);
   EXPECT_GT(preview.surface.cube, fin.surface.cube);
   EXPECT_GT(preview.magnetics.theta, fin.magnetics.theta);
-  EXPECT_EQ(preview.magnetics.field_method, "tree");
+  EXPECT_EQ(preview.magnetics.field_method, "auto");    // the tree where it is the faster
   EXPECT_EQ(none.magnetics.field_method, "all_pairs");  // no preset: the case's default
   // An explicit key in the case, and --set, override the preset.
   EXPECT_DOUBLE_EQ(load_case_text(preset_case("preview", "cfl = 0.3"), "p.toml").time.cfl, 0.3);

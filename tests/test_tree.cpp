@@ -442,3 +442,17 @@ TEST(DipoleTree, NodeExpansionErrorFallsAsThirdPowerOfDistance) {
     prev_h = rel_h, prev_f = rel_f;
   }
 }
+
+// field_method = "auto" (the presets' choice): all-pairs below the measured crossover of each
+// backend, the tree from it; explicit names pass through.
+TEST(FieldMethod, AutoPicksTheTreeFromTheCrossoverOfEachBackend) {
+  EXPECT_EQ(resolve_field_method("auto", kTreeCrossoverCpu - 1, Backend::Cpu), "all_pairs");
+  EXPECT_EQ(resolve_field_method("auto", kTreeCrossoverCpu, Backend::Cpu), "tree");
+  EXPECT_EQ(resolve_field_method("auto", kTreeCrossoverCuda - 1, Backend::Cuda), "all_pairs");
+  EXPECT_EQ(resolve_field_method("auto", kTreeCrossoverCuda, Backend::Cuda), "tree");
+  EXPECT_EQ(resolve_field_method("tree", 10, Backend::Cuda), "tree");
+  EXPECT_EQ(resolve_field_method("all_pairs", 1 << 24, Backend::Cpu), "all_pairs");
+  EXPECT_GT(kTreeCrossoverCuda, kTreeCrossoverCpu);  // a GPU's n^2 sum is cheap for longer
+  EXPECT_EQ(make_field_method(resolve_field_method("auto", 100000, Backend::Cpu), 0.3f)->name(),
+            std::string("DipoleField_BarnesHut"));
+}
