@@ -110,8 +110,9 @@ class MagnetizationSolver {
   int n_ = -1;
   Backend b_ = Backend::Cpu;
   Buffer<Vec3> h_, r_, z_, p_, q_;
-  Buffer<float> cv_;  // chi_i V per particle (secant chi for the Langevin law)
-  Buffer<float> s1_;  // reduction scratch
+  Buffer<Vec3> best_;  // CG: the moments of the smallest true residual so far
+  Buffer<float> cv_;   // chi_i V per particle (secant chi for the Langevin law)
+  Buffer<float> s1_;   // reduction scratch
   double hnorm_ = 0;
 };
 

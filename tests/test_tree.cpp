@@ -456,3 +456,34 @@ TEST(FieldMethod, AutoPicksTheTreeFromTheCrossoverOfEachBackend) {
   EXPECT_EQ(make_field_method(resolve_field_method("auto", 100000, Backend::Cpu), 0.3f)->name(),
             std::string("DipoleField_BarnesHut"));
 }
+
+// Stability: CG on the tree's operator at coarse theta and a strong susceptibility. The tree's
+// K is not exactly symmetric, so CG can lose its footing and, left alone, wander off (a magnet_
+// below run at theta 0.7 reached a residual of 3e3 and then a blow-up). The solve must never
+// return moments worse than those it started from: here zero moments, residual 1. (Measured:
+// chi 1.6 converges at both theta; chi 10 stalls at 3.3e-4 at theta 0.7, and at theta 1 its
+// first CG pass diverges, so it returns its start; before the guard that case returned inf.)
+TEST(DipoleTree, CoarseTreeSolveNeverEndsWorseThanItStarted) {
+  const float s = 2.5e-3f;
+  const Cloud c = fluid_layer(s, 3);
+  const MagnetSet mags = bar_below_layer();
+  for (float chi : {1.6f, 10.0f})
+    for (float theta : {0.7f, 1.0f}) {
+      SortedCloud cloud(Backend::Cpu, c.x, 2 * s);
+      MagneticsParams P = mag_params(chi, s, MagSolver::CG, 1e-7f);  // below what theta allows
+      P.theta = theta;
+      P.max_iterations = 300;
+      MagnetizationSolver sol(P, "tree");
+      Buffer<Vec3> m(Backend::Cpu, cloud.n), H(Backend::Cpu, cloud.n);
+      m.zero();
+      const SolveResult r =
+          sol.solve(cloud.ex, cloud.x.data(), cloud.view(), cloud.n, mags, m.data(), H.data());
+      std::printf("tree CG chi %.1f theta %.1f: residual %.3g after %d iterations\n", chi, theta,
+                  r.residual, r.iterations);
+      ASSERT_TRUE(std::isfinite(r.residual)) << chi << " " << theta;
+      EXPECT_LE(r.residual, 1.0) << chi << " " << theta;
+      double big = 0;
+      for (const Vec3& q : m.to_host()) big = std::max(big, double(norm(q)));
+      EXPECT_TRUE(std::isfinite(big));
+    }
+}
