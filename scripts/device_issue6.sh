@@ -5,7 +5,7 @@
 # take the call; logs go to $OUT.
 #   GIT_REV=<commit> bash scripts/device_issue6.sh [parts...]
 #   parts: tests tree leaf base prof mb acc surf
-#   env: TESTS_S TREE_S ACC_S (limits, s), THETAS, LEAF, MB_THETA, MB_METHODS ("tree all_pairs"),
+#   env: TESTS_R (test name regex), TESTS_S TREE_S ACC_S (limits, s), THETAS, LEAF, MB_THETA, MB_METHODS ("tree all_pairs"),
 #        ACC_END (simulated s), ACC_GRID (default | quick | FILE)
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -23,7 +23,7 @@ nvidia-smi -L
 for p in $parts; do
   case $p in
     tests)
-      timeout ${TESTS_S:-120} ctest --test-dir build-dev -L gpu --output-on-failure -j2 >"$out/gpu_tests.log" 2>&1
+      timeout ${TESTS_S:-120} ctest --test-dir build-dev -L gpu -R "${TESTS_R:-.}" --output-on-failure -j2 >"$out/gpu_tests.log" 2>&1
       grep -E "tests passed|Failed|FAILED|cpu vs cuda|tree cpu" "$out/gpu_tests.log" | tail -20
       ;;
     tree)
