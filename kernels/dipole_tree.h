@@ -302,7 +302,6 @@ struct TreeSweepOp {
 // positions only, so they are made once per solve; every sweep of the solve then runs a flat
 // loop per target over its group's lists, all threads of a warp reading the same entries.
 constexpr int kTreeGroup = 32;
-constexpr int kTreeStageThreads = 256;  // CUDA blocks up to this size stage list entries (below)
 
 struct TreeLists {
   // A group's lists are the concatenation of `stride` sub-lists (one per subtree that the
@@ -358,42 +357,10 @@ FERRO_HD inline void tree_list_slot(const DipoleTreeView& t, const TreeLists& L,
   const typename Op::Target tg = op.target(i);
   typename Op::Acc acc{};
   const int g0 = g * L.stride, g1 = g0 + L.stride;
-  const uint32_t f0 = L.far_start[g0], f1 = L.far_start[g1];
-  const uint32_t n0 = L.near_start[g0], n1 = L.near_start[g1];
-#if defined(__CUDA_ARCH__)
-  // On a GPU a warp is one group (32 consecutive slots, blocks of a multiple of 32): its lanes
-  // load 32 list entries at once into shared memory and then all read each entry there, instead
-  // of each entry being one dependent global load that the whole warp waits for. The terms and
-  // their order are those of the loop below.
-  if (__activemask() == 0xffffffffu && blockDim.x <= kTreeStageThreads) {
-    __shared__ TreeFarNode stage_far[kTreeStageThreads];
-    __shared__ DipoleSource stage_leaf[kTreeStageThreads];
-    const unsigned lane = threadIdx.x & 31u, w0 = threadIdx.x & ~31u;
-    TreeFarNode* sf = stage_far + w0;
-    DipoleSource* sl = stage_leaf + w0;
-    for (uint32_t a = f0; a < f1; a += 32) {
-      const uint32_t cnt = f1 - a < 32 ? f1 - a : 32;
-      __syncwarp();
-      if (lane < cnt) sf[lane] = t.far_node[L.far[a + lane]];
-      __syncwarp();
-      for (uint32_t j = 0; j < cnt; ++j) op.node(tg, sf[j], acc);
-    }
-    for (uint32_t a = n0; a < n1; ++a) {
-      const TreeNode n = t.topo[L.near[a]];
-      for (int q = n.begin; q < n.begin + n.count; q += 32) {
-        const int cnt = n.begin + n.count - q < 32 ? n.begin + n.count - q : 32;
-        __syncwarp();
-        if (int(lane) < cnt) sl[lane] = t.leaf[q + lane];
-        __syncwarp();
-        for (int j = 0; j < cnt; ++j) op.template pair<true>(tg, sl[j], acc);
-      }
-    }
-    op.finish(i, acc);
-    return;
+  for (uint32_t a = L.far_start[g0]; a < L.far_start[g1]; ++a) {
+    op.node(tg, t.far_node[L.far[a]], acc);
   }
-#endif
-  for (uint32_t a = f0; a < f1; ++a) op.node(tg, t.far_node[L.far[a]], acc);
-  for (uint32_t a = n0; a < n1; ++a) {
+  for (uint32_t a = L.near_start[g0]; a < L.near_start[g1]; ++a) {
     const TreeNode n = t.topo[L.near[a]];
     for (int q = n.begin; q < n.begin + n.count; ++q) op.template pair<true>(tg, t.leaf[q], acc);
   }
