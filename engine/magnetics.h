@@ -67,11 +67,12 @@ class DipoleField_AllPairs final : public DipoleFieldMethod {
 
 // name: "all_pairs" or "tree" (theta: the tree's opening angle).
 std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name, float theta = 0.3f);
-// field_method = "auto": the tree from this many fluid particles, all-pairs below (where the
-// tree's build and small launches cost more than the n^2 sum; docs/benchmarks.md measures the
-// crossover on each backend).
+// field_method = "auto": the tree from this many fluid particles, all-pairs below, where the
+// tree's build and many small passes cost more than the n^2 sum (docs/benchmarks.md). CPU, 2
+// cores: the tree is 1.1x faster at 1,024 (field + build). H100: all-pairs 2.1 ms against the
+// tree's 2.3 ms a sweep at 47k, 8.0 against 3.6 at 98k.
 constexpr int kTreeCrossoverCpu = 1000;
-constexpr int kTreeCrossoverCuda = 50000;
+constexpr int kTreeCrossoverCuda = 60000;
 // The method "auto" stands for at n fluid particles on backend b (other names unchanged).
 std::string resolve_field_method(const std::string& name, int n, Backend b);
 
