@@ -162,16 +162,27 @@ void tree_list_fill(const Exec& ex, DipoleTreeView t, int items, int nk, int roo
   });
 }
 
+// A thread a target on CUDA, a thread a group of kTreeGroup targets on the CPU
+// (tree_list_block).
+template <class Op>
+void tree_sweep(const Exec& ex, const char* name, DipoleTreeView t, TreeLists L, Op op) {
+  if (ex.cuda()) {
+    parallel_for(ex, name, t.n, [=] FERRO_HD(int s) { tree_list_block<1>(t, L, op, s); });
+  } else {
+    const int groups = (t.n + kTreeGroup - 1) / kTreeGroup;
+    parallel_for(ex, name, groups,
+                 [=] FERRO_HD(int g) { tree_list_block<kTreeGroup>(t, L, op, g * kTreeGroup); });
+  }
+}
+
 void tree_field_sweep(const Exec& ex, DipoleTreeView t, TreeLists L, const Vec3* x, const Vec3* m,
                       Vec3* H) {
-  const TreeSweepOp<FieldSweepOp> op{{x, m, H}};
-  parallel_for(ex, "dipole_field_tree", t.n, [=] FERRO_HD(int s) { tree_list_slot(t, L, op, s); });
+  tree_sweep(ex, "dipole_field_tree", t, L, FieldSweepOp{x, m, H});
 }
 
 void tree_force_sweep(const Exec& ex, DipoleTreeView t, TreeLists L, const Vec3* x, const Vec3* m,
                       Vec3* F) {
-  const TreeSweepOp<ForceSweepOp> op{{x, m, F}};
-  parallel_for(ex, "dipole_force_tree", t.n, [=] FERRO_HD(int s) { tree_list_slot(t, L, op, s); });
+  tree_sweep(ex, "dipole_force_tree", t, L, ForceSweepOp{x, m, F});
 }
 
 // ---- DipoleTree ----

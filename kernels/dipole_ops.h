@@ -1,5 +1,5 @@
 // The two point-dipole sums as target/source Ops (the interface of kernels/all_pairs.h), so
-// the all-pairs sweep and the Barnes-Hut tree (kernels/dipole_tree.h, TreeSweepOp) run the
+// the all-pairs sweep and the Barnes-Hut tree (kernels/dipole_tree.h, tree_list_block) run the
 // same pair code.
 #pragma once
 #include "kernels/dipole_interaction.h"

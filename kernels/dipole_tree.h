@@ -271,29 +271,6 @@ FERRO_HD inline Vec3 tree_far_terms(const ForceSweepOp&, const ForceSweepOp::Tar
 FERRO_HD inline float tree_far_scale(const FieldSweepOp&) { return -1.0f / kFourPi; }
 FERRO_HD inline float tree_far_scale(const ForceSweepOp&) { return -kMu0 / kFourPi; }
 
-// A sum over the tree with an all-pairs Op: particles and node moments M through the Op's own
-// pair function, the node's first and second moments (Q, S) beside it in `extra`.
-template <class Op>
-struct TreeSweepOp {
-  Op op;
-  using Target = typename Op::Target;
-  struct Acc {
-    typename Op::Acc a;
-    Vec3 extra{0, 0, 0};
-  };
-  FERRO_HD Target target(int i) const { return op.target(i); }
-  template <bool Safe>
-  FERRO_HD FERRO_INLINE void pair(const Target& t, const DipoleSource& s, Acc& acc) const {
-    op.template pair<Safe>(t, s, acc.a);
-  }
-  FERRO_HD FERRO_INLINE void node(const Target& t, const TreeFarNode& s, Acc& acc) const {
-    acc.extra += tree_far_terms(op, t, s);
-  }
-  FERRO_HD void finish(int i, const Acc& acc) const {
-    op.out[i] = Op::result(acc.a) + tree_far_scale(op) * acc.extra;
-  }
-};
-
 // ---- Group interaction lists (the sweeps of the solver) ----
 // Targets come in groups of kTreeGroup consecutive Morton slots (a GPU warp). One traversal
 // per group, with the opening criterion taken at the group's bounding box (bmax < theta times
@@ -347,24 +324,40 @@ FERRO_HD FERRO_NOINLINE inline void tree_group_traverse(const DipoleTreeView& t,
   }
 }
 
-// The sum for the target in Morton slot `slot` over its group's lists (a TreeSweepOp); the target's
-// own slot is skipped through the Safe pair (r = 0).
-template <class Op>
-FERRO_HD inline void tree_list_slot(const DipoleTreeView& t, const TreeLists& L, const Op& op,
-                                    int slot) {
-  const int g = slot / kTreeGroup;
-  const int i = static_cast<int>(t.perm[slot]);
-  const typename Op::Target tg = op.target(i);
-  typename Op::Acc acc{};
+// The sums for the B targets in Morton slots [slot0, slot0 + B) (one group; fewer at the end of
+// the particles) over their group's lists, with an all-pairs Op (kernels/dipole_ops.h: the
+// field or the force sweep) for the particles and its node terms; a target's own slot is skipped
+// through the Safe pair (r = 0). Each node and leaf particle is read once and applied to the B
+// targets in turn: a GPU runs B = 1 (a thread a target, a warp a group), the CPU B = kTreeGroup
+// (a thread a group, so that the loop over the targets vectorizes). Either way each target adds
+// the same terms in the same order.
+template <int B, class Op>
+FERRO_HD inline void tree_list_block(const DipoleTreeView& t, const TreeLists& L, const Op& op,
+                                     int slot0) {
+  const int g = slot0 / kTreeGroup;
+  const int nb = t.n - slot0 < B ? t.n - slot0 : B;
+  // A short last group is padded with copies of its first target (results dropped), so that the
+  // loops over the targets run a fixed B times. The particle sums (the all-pairs Op's own pair
+  // code and accumulator) and the node terms accumulate apart: short, regular strides are what
+  // the CPU compiler vectorizes.
+  typename Op::Target tg[B];
+  typename Op::Acc near[B]{};
+  Vec3 far[B]{};
+  for (int k = 0; k < B; ++k) tg[k] = op.target(static_cast<int>(t.perm[slot0 + (k < nb ? k : 0)]));
   const int g0 = g * L.stride, g1 = g0 + L.stride;
   for (uint32_t a = L.far_start[g0]; a < L.far_start[g1]; ++a) {
-    op.node(tg, t.far_node[L.far[a]], acc);
+    const TreeFarNode s = t.far_node[L.far[a]];
+    for (int k = 0; k < B; ++k) far[k] += tree_far_terms(op, tg[k], s);
   }
   for (uint32_t a = L.near_start[g0]; a < L.near_start[g1]; ++a) {
     const TreeNode n = t.topo[L.near[a]];
-    for (int q = n.begin; q < n.begin + n.count; ++q) op.template pair<true>(tg, t.leaf[q], acc);
+    for (int q = n.begin; q < n.begin + n.count; ++q) {
+      const DipoleSource p = t.leaf[q];
+      for (int k = 0; k < B; ++k) op.template pair<true>(tg[k], p, near[k]);
+    }
   }
-  op.finish(i, acc);
+  for (int k = 0; k < nb; ++k)
+    op.out[t.perm[slot0 + k]] = Op::result(near[k]) + tree_far_scale(op) * far[k];
 }
 
 // Field (A/m) of all particles' smoothed dipoles (kernel k) at an arbitrary point p, self
