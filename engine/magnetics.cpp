@@ -227,9 +227,10 @@ SolveResult MagnetizationSolver::linear_solve(const Exec& ex, const Vec3* x, con
   } else {  // preconditioned conjugate gradients on the SPD system, Jacobi preconditioner
     // The tree's K (field_method = "tree") is not exactly symmetric: at coarse theta and strong
     // chi, CG can diverge (DipoleTree.CoarseTreeSolveNeverEndsWorseThanItStarted: residual inf
-    // at chi 10, theta 1). So the moments of the smallest true residual are kept, an inner loop
-    // whose residual grows 100x is cut short, and the solve returns the best moments it saw
-    // (never worse than its warm start).
+    // at chi 10, theta 1). So the moments of the smallest true residual are kept, a pass whose
+    // residual grows 1e4x is cut short (a healthy CG's residual can rise by up to sqrt(cond A)
+    // within a pass; divergence grows geometrically and soon passes any such bound), and the
+    // solve returns the best moments it saw (never worse than its warm start).
     double best = res.residual;
     mem::copy(best_.data(), m, sizeof(Vec3) * n, ex.backend);
     while (res.residual > tol && res.iterations < P_.max_iterations) {
@@ -247,7 +248,7 @@ SolveResult MagnetizationSolver::linear_solve(const Exec& ex, const Vec3* x, con
         mag_axpy(ex, float(alpha), p_.data(), m, n);
         mag_axpy(ex, float(-alpha), q_.data(), r_.data(), n);
         rr = std::sqrt(std::max(0.0, mag_dot(ex, r_.data(), r_.data(), n, s1_.data()))) / hnorm_;
-        if (rr <= tol || !(rr < 100 * res.residual)) break;
+        if (rr <= tol || !(rr < 1e4 * res.residual)) break;
         mag_precondition(ex, r_.data(), cv_.data(), self, n, z_.data());
         const double rz_new = mag_dot(ex, r_.data(), z_.data(), n, s1_.data());
         mag_xpby(ex, z_.data(), float(rz_new / rz), p_.data(), n);
@@ -262,7 +263,7 @@ SolveResult MagnetizationSolver::linear_solve(const Exec& ex, const Vec3* x, con
         mem::copy(best_.data(), m, sizeof(Vec3) * n, ex.backend);
       }
       if (res.residual > tol && res.residual > 0.5 * before && rr <= tol) break;  // float floor
-      if (!(res.residual < 100 * best)) break;  // diverging (or not finite)
+      if (!(res.residual < 1e4 * best)) break;  // diverging (or not finite)
     }
     if (!(res.residual <= best)) {  // back to the best moments, and their field
       mem::copy(m, best_.data(), sizeof(Vec3) * n, ex.backend);
