@@ -53,12 +53,8 @@ int run_bench_magnetics(const BenchOptions& o) {
       P.volume = s * s * s;
       P.kernel = DipoleKernel::make(H);
       MagnetizationSolver sol(P, "all_pairs");
-      MagnetSet mags;
-      mags.n = 1;
-      mags.m[0].kind = MagnetKind::Bar;
-      mags.m[0].bar.center = {0.5f * L, 0.5f * L, -0.6f * L};
-      mags.m[0].bar.half = {0.5f * L, 0.5f * L, 0.5f * L};
-      mags.m[0].bar.magnetization = {0, 0, 9e5f};
+      const MagnetSet mags =
+          single_bar({0.5f * L, 0.5f * L, -0.6f * L}, {0.5f * L, 0.5f * L, 0.5f * L}, {0, 0, 9e5f});
       m.zero();
       SolveResult res;
       const int reps = b == Backend::Cpu ? std::max(1, std::min(o.steps, 3)) : o.steps;

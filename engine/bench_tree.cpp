@@ -25,12 +25,8 @@ void tree_bench_cloud(long n_req, std::vector<Vec3>& x, std::vector<Vec3>& m) {
   std::mt19937 rng(1);
   std::uniform_real_distribution<float> u(-0.1f, 0.1f);
   const float L = side * s;
-  MagnetSet mags;
-  mags.n = 1;
-  mags.m[0].kind = MagnetKind::Bar;
-  mags.m[0].bar.center = {0.5f * L, 0.5f * L, -0.25f * L};
-  mags.m[0].bar.half = {0.1f * L, 0.1f * L, 0.2f * L};
-  mags.m[0].bar.magnetization = {0, 0, 9e5f};
+  const MagnetSet mags =
+      single_bar({0.5f * L, 0.5f * L, -0.25f * L}, {0.1f * L, 0.1f * L, 0.2f * L}, {0, 0, 9e5f});
   x.clear();
   m.clear();
   for (int k = 0; k < nz; ++k)

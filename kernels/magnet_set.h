@@ -24,6 +24,17 @@ struct MagnetSet {
   Magnet m[kMaxMagnets];
 };
 
+// A scene of one bar magnet: centre and half-extents (m), magnetization (A/m).
+inline MagnetSet single_bar(Vec3 center, Vec3 half, Vec3 magnetization) {
+  MagnetSet s;
+  s.n = 1;
+  s.m[0].kind = MagnetKind::Bar;
+  s.m[0].bar.center = center;
+  s.m[0].bar.half = half;
+  s.m[0].bar.magnetization = magnetization;
+  return s;
+}
+
 FERRO_HD inline Vec3 magnet_field(const Magnet& g, Vec3 x) {
   switch (g.kind) {
     case MagnetKind::Dipole:

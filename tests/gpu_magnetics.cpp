@@ -21,21 +21,7 @@ std::vector<Vec3> block(int nx, int ny, int nz, float s) {
   return p;
 }
 MagnetSet bar_below(float L) {
-  MagnetSet m;
-  m.n = 1;
-  m.m[0].kind = MagnetKind::Bar;
-  m.m[0].bar.center = {0.5f * L, 0.5f * L, -0.3f * L};
-  m.m[0].bar.half = {0.3f * L, 0.3f * L, 0.25f * L};
-  m.m[0].bar.magnetization = {0, 0, 9e5f};
-  return m;
-}
-double max_rel(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-  double d = 0, big = 0;
-  for (size_t i = 0; i < a.size(); ++i) {
-    d = std::max<double>(d, norm(a[i] - b[i]));
-    big = std::max<double>(big, norm(a[i]));
-  }
-  return d / big;
+  return single_bar({0.5f * L, 0.5f * L, -0.3f * L}, {0.3f * L, 0.3f * L, 0.25f * L}, {0, 0, 9e5f});
 }
 }  // namespace
 

@@ -23,12 +23,7 @@ TEST(GpuTree, FieldForceAndSolveAgreeWithCpu) {
     for (int j = 0; j < 40; ++j)
       for (int i = 0; i < 40; ++i)
         pts.push_back({(i + 0.5f + u(rng)) * s, (j + 0.5f + u(rng)) * s, (k + 0.5f + u(rng)) * s});
-  MagnetSet mags;
-  mags.n = 1;
-  mags.m[0].kind = MagnetKind::Bar;
-  mags.m[0].bar.center = {0.02f, 0.02f, -0.012f};
-  mags.m[0].bar.half = {0.01f, 0.01f, 0.01f};
-  mags.m[0].bar.magnetization = {0, 0, 9e5f};
+  const MagnetSet mags = single_bar({0.02f, 0.02f, -0.012f}, {0.01f, 0.01f, 0.01f}, {0, 0, 9e5f});
   std::vector<Vec3> out[2][4];
   for (int k = 0; k < 2; ++k) {
     const Backend b = k == 0 ? Backend::Cpu : Backend::Cuda;
@@ -48,14 +43,6 @@ TEST(GpuTree, FieldForceAndSolveAgreeWithCpu) {
     out[k][1] = Hf.to_host();
     out[k][2] = F.to_host();
   }
-  auto max_rel = [](const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
-    double d = 0, big = 0;
-    for (size_t i = 0; i < a.size(); ++i) {
-      d = std::max<double>(d, norm(a[i] - b[i]));
-      big = std::max<double>(big, norm(a[i]));
-    }
-    return d / big;
-  };
   const double dM = max_rel(out[0][0], out[1][0]), dH = max_rel(out[0][1], out[1][1]),
                dF = max_rel(out[0][2], out[1][2]);
   std::printf("tree cpu vs cuda, %zu particles: M %.2e, field %.2e, force %.2e\n", pts.size(), dM,

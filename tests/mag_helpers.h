@@ -1,6 +1,7 @@
 // Point clouds sorted by cell for the magnetics tests (the solver needs the grid for its
 // near-field correction), and lattice-sampled bodies.
 #pragma once
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -58,6 +59,16 @@ inline MagneticsParams mag_params(float chi, float s, MagSolver solver, float to
   P.volume = s * s * s;
   P.kernel = DipoleKernel::make(2.0f * s);
   return P;
+}
+
+// Largest |a_i - b_i| over the largest |a_i| (the CPU-vs-CUDA agreement measure).
+inline double max_rel(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double d = 0, big = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    d = std::max<double>(d, norm(a[i] - b[i]));
+    big = std::max<double>(big, norm(a[i]));
+  }
+  return d / big;
 }
 
 inline MagnetSet uniform_field(Vec3 h) {

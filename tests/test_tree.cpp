@@ -71,13 +71,7 @@ Cloud uniform_layer(float s, float jit) {
 
 // A bar magnet under the layer's centre, its top 1 cm below it (magnetization 9e5 A/m).
 MagnetSet bar_below_layer() {
-  MagnetSet mags;
-  mags.n = 1;
-  mags.m[0].kind = MagnetKind::Bar;
-  mags.m[0].bar.center = {0, 0, -0.03f};
-  mags.m[0].bar.half = {0.01f, 0.01f, 0.02f};
-  mags.m[0].bar.magnetization = {0, 0, 9e5f};
-  return mags;
+  return single_bar({0, 0, -0.03f}, {0.01f, 0.01f, 0.02f}, {0, 0, 9e5f});
 }
 
 struct Sums {
