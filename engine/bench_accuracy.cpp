@@ -193,12 +193,11 @@ RunState simulate(const Case& c, Backend b, double T) {
 // The surface of a run's state at options o, and the seconds it took.
 SurfaceMesh surface_of(Simulation& s, const SurfaceOptions& o, double& seconds) {
   FluidState& f = s.fluid();
-  synchronize(s.backend());
-  const auto t0 = std::chrono::steady_clock::now();
-  SurfaceMesh m = reconstruct_surface(s.exec(), f.grid.view(f.x.data()), f.x.data(), f.rho.data(),
+  SurfaceMesh m;
+  seconds = 1e-3 * timed_ms(s.backend(), 1, [&] {
+              m = reconstruct_surface(s.exec(), f.grid.view(f.x.data()), f.x.data(), f.rho.data(),
                                       f.n, s.params().mass, s.params().kernel, o);
-  synchronize(s.backend());
-  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            })[0];
   return m;
 }
 
@@ -213,11 +212,10 @@ std::vector<Vec3> fixed_field(const Case& c, Backend b, const CheckpointData& st
   MagneticsState& g = *s.magnetics();
   FluidState& f = s.fluid();
   g.m.zero();
-  synchronize(b);
-  const auto t0 = std::chrono::steady_clock::now();
-  g.solver.solve(s.exec(), f.x.data(), f.grid.view(f.x.data()), f.n, g.now, g.m.data(), g.H.data());
-  synchronize(b);
-  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  seconds = 1e-3 * timed_ms(b, 1, [&] {
+              g.solver.solve(s.exec(), f.x.data(), f.grid.view(f.x.data()), f.n, g.now, g.m.data(),
+                             g.H.data());
+            })[0];
   return by_id(g.H.to_host(), f.id.to_host());
 }
 
@@ -360,13 +358,15 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
     }
     if (surf) {
       double own = 0;
-      surface_of(*s.sim, surface_options(c), own);  // the row's own surface cost
+      const SurfaceOptions so = surface_options(c);
+      SurfaceMesh m = surface_of(*s.sim, so, own);  // the row's own surface and its cost
       r.surface_cost = own * fps;
       // At the reference's surface settings, so that only the dynamics differ; a preset row is
-      // judged as a whole, at its own.
-      double t_ref = 0;
-      const SurfaceMesh m =
-          surface_of(*s.sim, r.family == "preset" ? surface_options(c) : ref_so, t_ref);
+      // judged as a whole, at its own (the mesh just made, as is a row already at them).
+      if (r.family != "preset" && !(so == ref_so)) {
+        double t_ref = 0;
+        m = surface_of(*s.sim, ref_so, t_ref);
+      }
       const MeshDistance md = mesh_distance(m, ref_mesh);
       r.hausdorff = md.hausdorff, r.mesh_mean = md.mean;
       r.volume = m.volume() / ref_mesh.volume() - 1;

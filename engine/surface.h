@@ -36,6 +36,9 @@ struct SurfaceOptions {
   float cube = 0;          // grid node spacing, m
   float iso = 0.5f;        // level of the colour field
   float smoothing = 0.9f;  // anisotropic: Laplacian smoothing lambda of the kernel centres
+  bool operator==(const SurfaceOptions& o) const {
+    return mode == o.mode && cube == o.cube && iso == o.iso && smoothing == o.smoothing;
+  }
 };
 
 // The colour field of the sorted particles of g (densities rho, mass m) on the grid of
