@@ -171,9 +171,9 @@ const Spec* find_spec(const Spec& parent, std::string_view name) {
 
 // Defaults of the accuracy knobs per preset, taken from the Pareto front that
 // `ferro bench accuracy cases/magnet_below.toml` measured (docs/accuracy.md gives each preset's
-// error and cost). The tree field method is in all three: its error at theta 0.5 / 0.3 / 0.2
-// (1.5e-4 / 1.1e-5 / below the CG tolerance at a fixed configuration) is below the solve's own
-// at each preset's tolerance, and it is the only field method that scales past ~50k particles.
+// error and cost). All three take field_method "auto": the tree above the measured crossover with
+// all-pairs (engine/magnetics.h), whose error at theta 0.5 / 0.3 / 0.2 (1.5e-4 / 1.1e-5 / below
+// the CG tolerance at a fixed configuration) is below the solve's own at each preset's tolerance.
 // DFSPH is not on the front for the magnet cases (capillary and seed bounds, not the speed of
 // sound, set their step), so the presets keep WCSPH.
 struct Preset {

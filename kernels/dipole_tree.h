@@ -182,9 +182,6 @@ FERRO_HD inline void tree_inner_moments(const DipoleSource* nodes, const TreeMom
 // evaluated on the unit vector n = d / r and scaled by its power of 1/r: a node 10 um away
 // reaches 1/r^6 ~ 1e30, inside float (the raw form's separate 1/r^11 factor was not).
 
-// q as a symmetric matrix times v.
-FERRO_HD inline Vec3 stf2_mul(const float* q, Vec3 v) { return tree_sym_mul(q, v); }
-
 // The vector T(u, v, .) of the rank-3 symmetric tensor o: component a is u . (O_a v), O_a the
 // symmetric matrix o_a.. (xx yy zz xy xz yz order).
 FERRO_HD inline Vec3 stf3_contract(const float* o, Vec3 u, Vec3 v) {
@@ -230,7 +227,7 @@ FERRO_HD inline TreeFarNode tree_far_node(const DipoleSource& node, const TreeMo
 FERRO_HD inline Vec3 tree_far_field(const TreeFarNode& s, Vec3 d) {
   const float ir = fast_rsqrt(norm2(d));
   const Vec3 n = ir * d, M{s.mx, s.my, s.mz};
-  const Vec3 qn = stf2_mul(s.q, n), w = stf3_contract(s.o, n, n);
+  const Vec3 qn = tree_sym_mul(s.q, n), w = stf3_contract(s.o, n, n);
   const Vec3 h1 = M - (3.0f * dot(M, n)) * n;
   const Vec3 h2 = 6.0f * qn - (15.0f * dot(qn, n)) * n;
   const Vec3 h3 = 22.5f * w - (52.5f * dot(w, n)) * n;
@@ -246,7 +243,7 @@ FERRO_HD inline Vec3 tree_far_force(const TreeFarNode& s, Vec3 d, Vec3 mu) {
   const Vec3 n = ir * d, M{s.mx, s.my, s.mz};
   const float un = dot(mu, n), Mn = dot(M, n);
   const Vec3 f1 = (15.0f * Mn * un - 3.0f * dot(M, mu)) * n - (3.0f * un) * M - (3.0f * Mn) * mu;
-  const Vec3 qn = stf2_mul(s.q, n), qu = stf2_mul(s.q, mu);
+  const Vec3 qn = tree_sym_mul(s.q, n), qu = tree_sym_mul(s.q, mu);
   const float qnn = dot(qn, n), qun = dot(qu, n);
   const Vec3 f2 = 3.0f * (2.0f * qu + (35.0f * qnn * un - 10.0f * qun) * n - (10.0f * un) * qn -
                           (5.0f * qnn) * mu);
