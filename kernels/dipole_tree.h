@@ -276,6 +276,7 @@ FERRO_HD inline float tree_far_scale(const ForceSweepOp&) { return -kMu0 / kFour
 // positions only, so they are made once per solve; every sweep of the solve then runs a flat
 // loop per target over its group's lists, all threads of a warp reading the same entries.
 constexpr int kTreeGroup = 32;
+constexpr int kTreeStageThreads = 256;  // CUDA blocks up to this size stage list entries
 
 struct TreeLists {
   // A group's lists are the concatenation of `stride` sub-lists (one per subtree that the
@@ -342,6 +343,39 @@ FERRO_HD inline void tree_list_block(const DipoleTreeView& t, const TreeLists& L
   Vec3 far[B]{};
   for (int k = 0; k < B; ++k) tg[k] = op.target(static_cast<int>(t.perm[slot0 + (k < nb ? k : 0)]));
   const int g0 = g * L.stride, g1 = g0 + L.stride;
+#if defined(__CUDA_ARCH__)
+  // On a GPU (B = 1) a warp is one group (32 consecutive slots, blocks of a multiple of 32): its
+  // lanes load 32 list entries at once into shared memory and then all read each entry there,
+  // instead of each entry being one dependent global load that the whole warp waits for. The
+  // terms and their order are those of the loops below.
+  if (B == 1 && __activemask() == 0xffffffffu && blockDim.x <= kTreeStageThreads) {
+    __shared__ TreeFarNode stage_far[kTreeStageThreads];
+    __shared__ DipoleSource stage_leaf[kTreeStageThreads];
+    const unsigned lane = threadIdx.x & 31u, w0 = threadIdx.x & ~31u;
+    TreeFarNode* sf = stage_far + w0;
+    DipoleSource* sl = stage_leaf + w0;
+    const uint32_t f0 = L.far_start[g0], f1 = L.far_start[g1];
+    for (uint32_t a = f0; a < f1; a += 32) {
+      const uint32_t cnt = f1 - a < 32 ? f1 - a : 32;
+      __syncwarp();
+      if (lane < cnt) sf[lane] = t.far_node[L.far[a + lane]];
+      __syncwarp();
+      for (uint32_t j = 0; j < cnt; ++j) far[0] += tree_far_terms(op, tg[0], sf[j]);
+    }
+    for (uint32_t a = L.near_start[g0]; a < L.near_start[g1]; ++a) {
+      const TreeNode n = t.topo[L.near[a]];
+      for (int q = n.begin; q < n.begin + n.count; q += 32) {
+        const int cnt = n.begin + n.count - q < 32 ? n.begin + n.count - q : 32;
+        __syncwarp();
+        if (int(lane) < cnt) sl[lane] = t.leaf[q + lane];
+        __syncwarp();
+        for (int j = 0; j < cnt; ++j) op.template pair<true>(tg[0], sl[j], near[0]);
+      }
+    }
+    op.out[t.perm[slot0]] = Op::result(near[0]) + tree_far_scale(op) * far[0];
+    return;
+  }
+#endif
   for (uint32_t a = L.far_start[g0]; a < L.far_start[g1]; ++a) {
     const TreeFarNode s = t.far_node[L.far[a]];
     for (int k = 0; k < B; ++k) far[k] += tree_far_terms(op, tg[k], s);
