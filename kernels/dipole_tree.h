@@ -344,11 +344,12 @@ FERRO_HD inline void tree_list_block(const DipoleTreeView& t, const TreeLists& L
   for (int k = 0; k < B; ++k) tg[k] = op.target(static_cast<int>(t.perm[slot0 + (k < nb ? k : 0)]));
   const int g0 = g * L.stride, g1 = g0 + L.stride;
 #if defined(__CUDA_ARCH__)
-  // On a GPU (B = 1) a warp is one group (32 consecutive slots, blocks of a multiple of 32): its
-  // lanes load 32 list entries at once into shared memory and then all read each entry there,
-  // instead of each entry being one dependent global load that the whole warp waits for. The
-  // terms and their order are those of the loops below.
-  if (B == 1 && __activemask() == 0xffffffffu && blockDim.x <= kTreeStageThreads) {
+  // On a GPU (B = 1) a full group is one warp (32 consecutive slots; blocks are multiples of 32
+  // threads, engine cuda_block_size): its lanes load 32 list entries at once into shared memory
+  // and then all read each entry there, instead of each entry being one dependent global load
+  // that the whole warp waits for. The terms and their order are those of the loops below; a
+  // short last group takes those loops.
+  if (B == 1 && (g + 1) * kTreeGroup <= t.n && blockDim.x <= kTreeStageThreads) {
     __shared__ TreeFarNode stage_far[kTreeStageThreads];
     __shared__ DipoleSource stage_leaf[kTreeStageThreads];
     const unsigned lane = threadIdx.x & 31u, w0 = threadIdx.x & ~31u;

@@ -4,9 +4,10 @@
 # method, and the surface benchmark. Each part has its own time limit so one slow part cannot
 # take the call; logs go to $OUT.
 #   GIT_REV=<commit> bash scripts/device_issue6.sh [parts...]
-#   parts: tests tree leaf base prof mb acc surf
-#   env: TESTS_R (test name regex), TESTS_S TREE_S ACC_S (limits, s), THETAS, LEAF, MB_THETA, MB_METHODS ("tree all_pairs"),
-#        ACC_END (simulated s), ACC_GRID (default | quick | FILE)
+#   parts: tests tree leaf base prof ncu blk mb acc surf
+#   env: TESTS_R (test name regex), TESTS_S TREE_S ACC_S (limits, s), THETAS, TREE_SIZES, LEAF,
+#        BASE_THETAS, MB_THETA, MB_METHODS ("tree all_pairs"), ACC_END (simulated s),
+#        ACC_GRID (default | quick | FILE), NCU_K (kernel regex, mangled names)
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out=${OUT:-device-out}
@@ -49,6 +50,30 @@ for p in $parts; do
       FERRO_KERNEL_TIMES=1 timeout 60 build-dev/ferro bench --tree --backend cuda \
         --particles 1000000 --theta 0.3 --steps 5 2>&1 | grep -v '^{' | tee "$out/prof.txt" |
         head -24
+      ;;
+    ncu)
+      # Hardware counters of the first field sweep at 1M, theta 0.3, in this build and the
+      # baseline's (Nsight Compute; clocks left alone, as METHOD.md asks).
+      for b in build-dev .old/build-dev; do
+        [[ -x $b/ferro ]] || continue
+        tag=$([[ $b == build-dev ]] && echo this || echo base)
+        timeout 120 ncu --clock-control none --kernel-name-base mangled \
+          -k "regex:${NCU_K:-tree_sweep.*FieldSweepOp}" -c 1 --section SpeedOfLight \
+          --section Occupancy --section LaunchStats --section WarpStateStats \
+          --section SchedulerStats --section MemoryWorkloadAnalysis \
+          --section ComputeWorkloadAnalysis \
+          $b/ferro bench --tree --backend cuda --particles 1000000 --theta 0.3 --steps 1 \
+          >"$out/ncu_$tag.txt" 2>&1
+        grep -E "Duration|Throughput|Registers|Achieved Occupancy|Warp Cycles Per Issued|Issued Ipc|Hit Rate|Stall|Block Limit|Theoretical Occ" \
+          "$out/ncu_$tag.txt" | sed "s/^/$tag /" | head -40
+      done
+      ;;
+    blk)
+      # CUDA block size (FERRO_CUDA_BLOCK) at 1M, theta 0.3.
+      for B in 128 512; do
+        FERRO_CUDA_BLOCK=$B timeout 40 build-dev/ferro bench --tree --backend cuda \
+          --particles 1000000 --theta 0.3 --steps 5 2>&1 | grep '^cuda' | sed "s/^/block $B /"
+      done | tee "$out/blk.txt"
       ;;
     mb)
       for fm in ${MB_METHODS:-tree all_pairs}; do
