@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 #include "kernels/dipole_ops.h"
@@ -162,16 +163,49 @@ void tree_list_fill(const Exec& ex, DipoleTreeView t, int items, int nk, int roo
   });
 }
 
+// FERRO_TREE_SWEEP (benchmarking only, read once): "far" or "near" run only that part of
+// the sweeps, "unstaged" the plain loops on a GPU too, "prefetch" the GPU's double-buffered far
+// batches; unset or anything else: all of both, staged (kSweepAll).
+int tree_sweep_mode() {
+  static const int mode = [] {
+    const char* e = std::getenv("FERRO_TREE_SWEEP");
+    const std::string v = e ? e : "";
+    if (v == "far") return int(kSweepFar);
+    if (v == "near") return int(kSweepNear);
+    if (v == "unstaged") return kSweepAll | kSweepUnstaged;
+    if (v == "prefetch") return kSweepAll | kSweepPrefetch;
+    return int(kSweepAll);
+  }();
+  return mode;
+}
+
 // A thread a target on CUDA, a thread a group of kTreeGroup targets on the CPU
 // (tree_list_block).
-template <class Op>
-void tree_sweep(const Exec& ex, const char* name, DipoleTreeView t, TreeLists L, Op op) {
+template <int Mode, class Op>
+void tree_sweep_as(const Exec& ex, const char* name, DipoleTreeView t, TreeLists L, Op op) {
   if (ex.cuda()) {
-    parallel_for(ex, name, t.n, [=] FERRO_HD(int s) { tree_list_block<1>(t, L, op, s); });
+    parallel_for(ex, name, t.n, [=] FERRO_HD(int s) { tree_list_block<1, Op, Mode>(t, L, op, s); });
   } else {
     const int groups = (t.n + kTreeGroup - 1) / kTreeGroup;
-    parallel_for(ex, name, groups,
-                 [=] FERRO_HD(int g) { tree_list_block<kTreeGroup>(t, L, op, g * kTreeGroup); });
+    parallel_for(ex, name, groups, [=] FERRO_HD(int g) {
+      tree_list_block<kTreeGroup, Op, Mode>(t, L, op, g * kTreeGroup);
+    });
+  }
+}
+
+template <class Op>
+void tree_sweep(const Exec& ex, const char* name, DipoleTreeView t, TreeLists L, Op op) {
+  switch (tree_sweep_mode()) {
+    case kSweepFar:
+      return tree_sweep_as<kSweepFar>(ex, name, t, L, op);
+    case kSweepNear:
+      return tree_sweep_as<kSweepNear>(ex, name, t, L, op);
+    case kSweepAll | kSweepUnstaged:
+      return tree_sweep_as<kSweepAll | kSweepUnstaged>(ex, name, t, L, op);
+    case kSweepAll | kSweepPrefetch:
+      return tree_sweep_as<kSweepAll | kSweepPrefetch>(ex, name, t, L, op);
+    default:
+      return tree_sweep_as<kSweepAll>(ex, name, t, L, op);
   }
 }
 

@@ -329,7 +329,97 @@ FERRO_HD FERRO_NOINLINE inline void tree_group_traverse(const DipoleTreeView& t,
 // targets in turn: a GPU runs B = 1 (a thread a target, a warp a group), the CPU B = kTreeGroup
 // (a thread a group, so that the loop over the targets vectorizes). Either way each target adds
 // the same terms in the same order.
-template <int B, class Op>
+// How a sweep runs (tree_sweep picks one; the default is kSweepAll): which parts it adds (the
+// far nodes, the near particles: the benchmark times them apart with FERRO_TREE_SWEEP) and, on
+// a GPU, how a warp reads the lists (staged in shared memory, staged with the next far batch
+// loaded while the current one is summed, or one global load an entry).
+enum TreeSweepMode : int {
+  kSweepFar = 1,
+  kSweepNear = 2,
+  kSweepAll = 3,
+  kSweepUnstaged = 4,   // with kSweepAll: the plain loops on a GPU too
+  kSweepPrefetch = 8,   // with kSweepAll: far batches double-buffered through registers
+};
+
+#if defined(__CUDA_ARCH__)
+// The sums of one full group, a warp (B = 1 path of tree_list_block): the lanes load 32 list
+// entries at once into shared memory (coalesced, independent loads) and then all read each entry
+// there, instead of each entry being one dependent global load that the whole warp waits for.
+// The near leaves are flattened into batches of 32 particles (a leaf holds 4 to 32), found with
+// a warp scan of the leaf counts. Each target adds the terms of the plain loops in their order.
+template <int Mode, class Op>
+__device__ inline void tree_warp_sums(const DipoleTreeView& t, const TreeLists& L, const Op& op,
+                                      int g, const typename Op::Target& tg,
+                                      typename Op::Acc& near, Vec3& far) {
+  __shared__ TreeFarNode stage_far[kTreeStageThreads];
+  __shared__ DipoleSource stage_leaf[kTreeStageThreads];
+  constexpr unsigned full = 0xffffffffu;
+  const int lane = int(threadIdx.x & 31u), w0 = int(threadIdx.x & ~31u);
+  TreeFarNode* sf = stage_far + w0;
+  DipoleSource* sl = stage_leaf + w0;
+  const int g0 = g * L.stride, g1 = g0 + L.stride;
+  if (Mode & kSweepFar) {
+    const uint32_t f0 = L.far_start[g0], f1 = L.far_start[g1];
+    if (Mode & kSweepPrefetch) {
+      TreeFarNode next{};
+      if (f0 + lane < f1) next = t.far_node[L.far[f0 + lane]];
+      for (uint32_t a = f0; a < f1; a += 32) {
+        const uint32_t cnt = f1 - a < 32 ? f1 - a : 32;
+        __syncwarp();
+        sf[lane] = next;
+        __syncwarp();
+        if (a + 32 + lane < f1) next = t.far_node[L.far[a + 32 + lane]];
+        for (uint32_t j = 0; j < cnt; ++j) far += tree_far_terms(op, tg, sf[j]);
+      }
+    } else {
+      for (uint32_t a = f0; a < f1; a += 32) {
+        const uint32_t cnt = f1 - a < 32 ? f1 - a : 32;
+        __syncwarp();
+        if (uint32_t(lane) < cnt) sf[lane] = t.far_node[L.far[a + lane]];
+        __syncwarp();
+        for (uint32_t j = 0; j < cnt; ++j) far += tree_far_terms(op, tg, sf[j]);
+      }
+    }
+  }
+  if (Mode & kSweepNear) {
+    const uint32_t n0 = L.near_start[g0], n1 = L.near_start[g1];
+    for (uint32_t a = n0; a < n1; a += 32) {
+      int begin = 0, count = 0;
+      if (a + lane < n1) {
+        const TreeNode nd = t.topo[L.near[a + lane]];
+        begin = nd.begin, count = nd.count;
+      }
+      int incl = count;  // inclusive scan of the 32 leaves' counts
+      for (int off = 1; off < 32; off <<= 1) {
+        const int v = __shfl_up_sync(full, incl, off);
+        if (lane >= off) incl += v;
+      }
+      const int excl = incl - count, total = __shfl_sync(full, incl, 31);
+      for (int p0 = 0; p0 < total; p0 += 32) {
+        const int p = p0 + lane;
+        int j = 0;  // the leaf of flat particle p: the number of leaves with incl <= p
+        for (int step = 16; step > 0; step >>= 1)
+          if (__shfl_sync(full, incl, j + step - 1) <= p) j += step;
+        const int b = __shfl_sync(full, begin, j), e = __shfl_sync(full, excl, j);
+        __syncwarp();
+        if (p < total) sl[lane] = t.leaf[b + p - e];
+        __syncwarp();
+        const int cnt = total - p0 < 32 ? total - p0 : 32;
+        for (int k = 0; k < cnt; ++k) op.template pair<true>(tg, sl[k], near);
+      }
+    }
+  }
+}
+#endif
+
+// The sums for the B targets in Morton slots [slot0, slot0 + B) (one group; fewer at the end of
+// the particles) over their group's lists, with an all-pairs Op (kernels/dipole_ops.h: the
+// field or the force sweep) for the particles and its node terms; a target's own slot is skipped
+// through the Safe pair (r = 0). Each node and leaf particle is read once and applied to the B
+// targets in turn: a GPU runs B = 1 (a thread a target, a warp a group), the CPU B = kTreeGroup
+// (a thread a group, so that the loop over the targets vectorizes). Either way each target adds
+// the same terms in the same order.
+template <int B, class Op, int Mode = kSweepAll>
 FERRO_HD inline void tree_list_block(const DipoleTreeView& t, const TreeLists& L, const Op& op,
                                      int slot0) {
   const int g = slot0 / kTreeGroup;
@@ -342,52 +432,30 @@ FERRO_HD inline void tree_list_block(const DipoleTreeView& t, const TreeLists& L
   typename Op::Acc near[B]{};
   Vec3 far[B]{};
   for (int k = 0; k < B; ++k) tg[k] = op.target(static_cast<int>(t.perm[slot0 + (k < nb ? k : 0)]));
-  const int g0 = g * L.stride, g1 = g0 + L.stride;
 #if defined(__CUDA_ARCH__)
-  // On a GPU (B = 1) a full group is one warp (32 consecutive slots; blocks are multiples of 32
-  // threads, engine cuda_block_size): its lanes load 32 list entries at once into shared memory
-  // and then all read each entry there, instead of each entry being one dependent global load
-  // that the whole warp waits for. The terms and their order are those of the loops below; a
-  // short last group takes those loops.
-  if (B == 1 && (g + 1) * kTreeGroup <= t.n && blockDim.x <= kTreeStageThreads) {
-    __shared__ TreeFarNode stage_far[kTreeStageThreads];
-    __shared__ DipoleSource stage_leaf[kTreeStageThreads];
-    const unsigned lane = threadIdx.x & 31u, w0 = threadIdx.x & ~31u;
-    TreeFarNode* sf = stage_far + w0;
-    DipoleSource* sl = stage_leaf + w0;
-    const uint32_t f0 = L.far_start[g0], f1 = L.far_start[g1];
-    for (uint32_t a = f0; a < f1; a += 32) {
-      const uint32_t cnt = f1 - a < 32 ? f1 - a : 32;
-      __syncwarp();
-      if (lane < cnt) sf[lane] = t.far_node[L.far[a + lane]];
-      __syncwarp();
-      for (uint32_t j = 0; j < cnt; ++j) far[0] += tree_far_terms(op, tg[0], sf[j]);
-    }
-    for (uint32_t a = L.near_start[g0]; a < L.near_start[g1]; ++a) {
-      const TreeNode n = t.topo[L.near[a]];
-      for (int q = n.begin; q < n.begin + n.count; q += 32) {
-        const int cnt = n.begin + n.count - q < 32 ? n.begin + n.count - q : 32;
-        __syncwarp();
-        if (int(lane) < cnt) sl[lane] = t.leaf[q + lane];
-        __syncwarp();
-        for (int j = 0; j < cnt; ++j) op.template pair<true>(tg[0], sl[j], near[0]);
-      }
-    }
+  // A full group is one warp (32 consecutive slots; blocks are multiples of 32 threads, engine
+  // cuda_block_size); a short last group takes the plain loops.
+  if (B == 1 && !(Mode & kSweepUnstaged) && (g + 1) * kTreeGroup <= t.n &&
+      blockDim.x <= kTreeStageThreads) {
+    tree_warp_sums<Mode>(t, L, op, g, tg[0], near[0], far[0]);
     op.out[t.perm[slot0]] = Op::result(near[0]) + tree_far_scale(op) * far[0];
     return;
   }
 #endif
-  for (uint32_t a = L.far_start[g0]; a < L.far_start[g1]; ++a) {
-    const TreeFarNode s = t.far_node[L.far[a]];
-    for (int k = 0; k < B; ++k) far[k] += tree_far_terms(op, tg[k], s);
-  }
-  for (uint32_t a = L.near_start[g0]; a < L.near_start[g1]; ++a) {
-    const TreeNode n = t.topo[L.near[a]];
-    for (int q = n.begin; q < n.begin + n.count; ++q) {
-      const DipoleSource p = t.leaf[q];
-      for (int k = 0; k < B; ++k) op.template pair<true>(tg[k], p, near[k]);
+  const int g0 = g * L.stride, g1 = g0 + L.stride;
+  if (Mode & kSweepFar)
+    for (uint32_t a = L.far_start[g0]; a < L.far_start[g1]; ++a) {
+      const TreeFarNode s = t.far_node[L.far[a]];
+      for (int k = 0; k < B; ++k) far[k] += tree_far_terms(op, tg[k], s);
     }
-  }
+  if (Mode & kSweepNear)
+    for (uint32_t a = L.near_start[g0]; a < L.near_start[g1]; ++a) {
+      const TreeNode n = t.topo[L.near[a]];
+      for (int q = n.begin; q < n.begin + n.count; ++q) {
+        const DipoleSource p = t.leaf[q];
+        for (int k = 0; k < B; ++k) op.template pair<true>(tg[k], p, near[k]);
+      }
+    }
   for (int k = 0; k < nb; ++k)
     op.out[t.perm[slot0 + k]] = Op::result(near[k]) + tree_far_scale(op) * far[k];
 }
