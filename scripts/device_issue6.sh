@@ -4,7 +4,7 @@
 # method, and the surface benchmark. Each part has its own time limit so one slow part cannot
 # take the call; logs go to $OUT.
 #   GIT_REV=<commit> bash scripts/device_issue6.sh [parts...]
-#   parts: tests tree leaf base prof ncu blk mb acc surf
+#   parts: tests tree leaf base prof ncu sweep blk mb acc surf
 #   env: TESTS_R (test name regex), TESTS_S TREE_S ACC_S (limits, s), THETAS, TREE_SIZES, LEAF,
 #        BASE_THETAS, MB_THETA, MB_METHODS ("tree all_pairs"), ACC_END (simulated s),
 #        ACC_GRID (default | quick | FILE), NCU_K (kernel regex, mangled names)
@@ -52,21 +52,27 @@ for p in $parts; do
         head -24
       ;;
     ncu)
-      # Hardware counters of the first field sweep at 1M, theta 0.3, in this build and the
-      # baseline's (Nsight Compute; clocks left alone, as METHOD.md asks).
-      for b in build-dev .old/build-dev; do
-        [[ -x $b/ferro ]] || continue
-        tag=$([[ $b == build-dev ]] && echo this || echo base)
-        timeout 120 ncu --clock-control none --kernel-name-base mangled \
+      # Hardware counters of the first field sweep at 1M, theta 0.3, staged (the default) and
+      # unstaged (FERRO_TREE_SWEEP); Nsight Compute, clocks left alone as METHOD.md asks.
+      for mode in stage unstaged; do
+        FERRO_TREE_SWEEP=$mode timeout 120 ncu --clock-control none --kernel-name-base mangled \
           -k "regex:${NCU_K:-tree_sweep.*FieldSweepOp}" -c 1 --section SpeedOfLight \
           --section Occupancy --section LaunchStats --section WarpStateStats \
           --section SchedulerStats --section MemoryWorkloadAnalysis \
           --section ComputeWorkloadAnalysis \
-          $b/ferro bench --tree --backend cuda --particles 1000000 --theta 0.3 --steps 1 \
-          >"$out/ncu_$tag.txt" 2>&1
-        grep -E "Duration|Throughput|Registers|Achieved Occupancy|Warp Cycles Per Issued|Issued Ipc|Hit Rate|Stall|Block Limit|Theoretical Occ" \
-          "$out/ncu_$tag.txt" | sed "s/^/$tag /" | head -40
+          build-dev/ferro bench --tree --backend cuda --particles 1000000 --theta 0.3 --steps 1 \
+          >"$out/ncu_$mode.txt" 2>&1
+        grep -E "Duration|Throughput|Registers|Achieved Occupancy|Warp Cycles Per Issued|Issued Ipc|Hit Rate|Block Limit|Theoretical Occ|Shared Memory Config" \
+          "$out/ncu_$mode.txt" | sed "s/^/$mode /" | head -32
       done
+      ;;
+    sweep)
+      # The sweep's variants (FERRO_TREE_SWEEP) at 1M, theta 0.3: staged (default), unstaged,
+      # prefetch, and far / near only (their errors are meaningless: timing only).
+      for mode in stage unstaged prefetch far near; do
+        FERRO_TREE_SWEEP=$mode timeout 40 build-dev/ferro bench --tree --backend cuda \
+          --particles 1000000 --theta ${SWEEP_THETA:-0.3} --steps 5 2>&1 | grep '^cuda' | sed "s/^/$mode /"
+      done | tee "$out/sweep.txt"
       ;;
     blk)
       # CUDA block size (FERRO_CUDA_BLOCK) at 1M, theta 0.3.
