@@ -23,6 +23,9 @@ TEST(GpuTree, FieldForceAndSolveAgreeWithCpu) {
     for (int j = 0; j < 40; ++j)
       for (int i = 0; i < 40; ++i)
         pts.push_back({(i + 0.5f + u(rng)) * s, (j + 0.5f + u(rng)) * s, (k + 0.5f + u(rng)) * s});
+  // 15,993 particles: on CUDA the full groups take the warp-staged sums, the short last group
+  // the plain loops; both must agree with the CPU.
+  pts.resize(pts.size() - 7);
   const MagnetSet mags = single_bar({0.02f, 0.02f, -0.012f}, {0.01f, 0.01f, 0.01f}, {0, 0, 9e5f});
   std::vector<Vec3> out[2][4];
   for (int k = 0; k < 2; ++k) {
