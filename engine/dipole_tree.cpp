@@ -164,8 +164,8 @@ void tree_list_fill(const Exec& ex, DipoleTreeView t, int items, int nk, int roo
 }
 
 // FERRO_TREE_SWEEP (benchmarking only, read once): "far" or "near" run only that part of
-// the sweeps, "unstaged" the plain loops on a GPU too, "prefetch" the GPU's double-buffered far
-// batches; unset or anything else: all of both, staged (kSweepAll).
+// the sweeps, "unstaged" the plain loops on a GPU too; unset or anything else: all of both,
+// staged (kSweepAll).
 int tree_sweep_mode() {
   static const int mode = [] {
     const char* e = std::getenv("FERRO_TREE_SWEEP");
@@ -173,7 +173,6 @@ int tree_sweep_mode() {
     if (v == "far") return int(kSweepFar);
     if (v == "near") return int(kSweepNear);
     if (v == "unstaged") return kSweepAll | kSweepUnstaged;
-    if (v == "prefetch") return kSweepAll | kSweepPrefetch;
     return int(kSweepAll);
   }();
   return mode;
@@ -202,8 +201,6 @@ void tree_sweep(const Exec& ex, const char* name, DipoleTreeView t, TreeLists L,
       return tree_sweep_as<kSweepNear>(ex, name, t, L, op);
     case kSweepAll | kSweepUnstaged:
       return tree_sweep_as<kSweepAll | kSweepUnstaged>(ex, name, t, L, op);
-    case kSweepAll | kSweepPrefetch:
-      return tree_sweep_as<kSweepAll | kSweepPrefetch>(ex, name, t, L, op);
     default:
       return tree_sweep_as<kSweepAll>(ex, name, t, L, op);
   }

@@ -331,14 +331,12 @@ FERRO_HD FERRO_NOINLINE inline void tree_group_traverse(const DipoleTreeView& t,
 // the same terms in the same order.
 // How a sweep runs (tree_sweep picks one; the default is kSweepAll): which parts it adds (the
 // far nodes, the near particles: the benchmark times them apart with FERRO_TREE_SWEEP) and, on
-// a GPU, how a warp reads the lists (staged in shared memory, staged with the next far batch
-// loaded while the current one is summed, or one global load an entry).
+// a GPU, how a warp reads the lists (staged in shared memory, or one global load an entry).
 enum TreeSweepMode : int {
   kSweepFar = 1,
   kSweepNear = 2,
   kSweepAll = 3,
-  kSweepUnstaged = 4,   // with kSweepAll: the plain loops on a GPU too
-  kSweepPrefetch = 8,   // with kSweepAll: far batches double-buffered through registers
+  kSweepUnstaged = 4,  // with kSweepAll: the plain loops on a GPU too
 };
 
 #if defined(__CUDA_ARCH__)
@@ -360,25 +358,18 @@ __device__ inline void tree_warp_sums(const DipoleTreeView& t, const TreeLists& 
   const int g0 = g * L.stride, g1 = g0 + L.stride;
   if (Mode & kSweepFar) {
     const uint32_t f0 = L.far_start[g0], f1 = L.far_start[g1];
-    if (Mode & kSweepPrefetch) {
-      TreeFarNode next{};
-      if (f0 + lane < f1) next = t.far_node[L.far[f0 + lane]];
-      for (uint32_t a = f0; a < f1; a += 32) {
-        const uint32_t cnt = f1 - a < 32 ? f1 - a : 32;
-        __syncwarp();
-        sf[lane] = next;
-        __syncwarp();
-        if (a + 32 + lane < f1) next = t.far_node[L.far[a + 32 + lane]];
-        for (uint32_t j = 0; j < cnt; ++j) far += tree_far_terms(op, tg, sf[j]);
-      }
-    } else {
-      for (uint32_t a = f0; a < f1; a += 32) {
-        const uint32_t cnt = f1 - a < 32 ? f1 - a : 32;
-        __syncwarp();
-        if (uint32_t(lane) < cnt) sf[lane] = t.far_node[L.far[a + lane]];
-        __syncwarp();
-        for (uint32_t j = 0; j < cnt; ++j) far += tree_far_terms(op, tg, sf[j]);
-      }
+    // Double-buffered: each lane loads its entry of the next batch into registers while the
+    // warp sums the batch in shared memory (measured at 1M on an H100: 11.2 ms a field sweep
+    // against 13.0 staged without it and 30.4 unstaged).
+    TreeFarNode next{};
+    if (f0 + lane < f1) next = t.far_node[L.far[f0 + lane]];
+    for (uint32_t a = f0; a < f1; a += 32) {
+      const uint32_t cnt = f1 - a < 32 ? f1 - a : 32;
+      __syncwarp();
+      sf[lane] = next;
+      __syncwarp();
+      if (a + 32 + lane < f1) next = t.far_node[L.far[a + 32 + lane]];
+      for (uint32_t j = 0; j < cnt; ++j) far += tree_far_terms(op, tg, sf[j]);
     }
   }
   if (Mode & kSweepNear) {

@@ -68,8 +68,8 @@ for p in $parts; do
       ;;
     sweep)
       # The sweep's variants (FERRO_TREE_SWEEP) at 1M, theta 0.3: staged (default), unstaged,
-      # prefetch, and far / near only (their errors are meaningless: timing only).
-      for mode in stage unstaged prefetch far near; do
+      # and far / near only (their errors are meaningless: timing only).
+      for mode in stage unstaged far near; do
         FERRO_TREE_SWEEP=$mode timeout 40 build-dev/ferro bench --tree --backend cuda \
           --particles 1000000 --theta ${SWEEP_THETA:-0.3} --steps 5 2>&1 | grep '^cuda' | sed "s/^/$mode /"
       done | tee "$out/sweep.txt"
