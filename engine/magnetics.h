@@ -69,10 +69,11 @@ class DipoleField_AllPairs final : public DipoleFieldMethod {
 std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name, float theta = 0.3f);
 // field_method = "auto": the tree from this many fluid particles, all-pairs below, where the
 // tree's build and many small passes cost more than the n^2 sum (docs/benchmarks.md). CPU, 2
-// cores: the tree is 1.1x faster at 1,024 (field + build). H100: all-pairs 2.1 ms against the
-// tree's 2.3 ms a sweep at 47k, 8.0 against 3.6 at 98k.
+// cores: the tree is 1.1x faster at 1,024 (field + build). H100 (staged sweeps): a sweep costs
+// the same at 23k (0.49 ms), the tree 0.61 against 0.8 ms at 29k and 0.62 against 1.2 at 35k,
+// with a 0.7-0.9 ms build a solve.
 constexpr int kTreeCrossoverCpu = 1000;
-constexpr int kTreeCrossoverCuda = 60000;
+constexpr int kTreeCrossoverCuda = 30000;
 // The method "auto" stands for at n fluid particles on backend b (other names unchanged).
 std::string resolve_field_method(const std::string& name, int n, Backend b);
 

@@ -347,8 +347,8 @@ enum TreeSweepMode : int {
 // a warp scan of the leaf counts. Each target adds the terms of the plain loops in their order.
 template <int Mode, class Op>
 __device__ inline void tree_warp_sums(const DipoleTreeView& t, const TreeLists& L, const Op& op,
-                                      int g, const typename Op::Target& tg,
-                                      typename Op::Acc& near, Vec3& far) {
+                                      int g, const typename Op::Target& tg, typename Op::Acc& near,
+                                      Vec3& far) {
   __shared__ TreeFarNode stage_far[kTreeStageThreads];
   __shared__ DipoleSource stage_leaf[kTreeStageThreads];
   constexpr unsigned full = 0xffffffffu;
