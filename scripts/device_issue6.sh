@@ -7,7 +7,8 @@
 #   parts: tests tree leaf base prof ncu sweep blk mb acc surf
 #   env: TESTS_R (test name regex), TESTS_S TREE_S ACC_S (limits, s), THETAS, TREE_SIZES, LEAF,
 #        BASE_THETAS, MB_THETA, MB_METHODS ("tree all_pairs"), ACC_END (simulated s),
-#        ACC_GRID (default | quick | FILE), NCU_K (kernel regex, mangled names)
+#        ACC_GRID (default | quick | FILE), NCU_K (kernel regex, mangled names), LEAVES,
+#        LEAF_SIZES, LEAF_THETAS (the leaf part's grid)
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out=${OUT:-device-out}
@@ -33,9 +34,10 @@ for p in $parts; do
         --steps 5 2>&1 | tee "$out/tree.txt" | grep -v '^{'
       ;;
     leaf)
-      for L in 16 64; do
-        FERRO_TREE_LEAF=$L timeout 40 build-dev/ferro bench --tree --backend cuda \
-          --particles 1000000 --theta 0.3 --steps 5 2>&1 | grep '^cuda' | sed "s/^/leaf $L /"
+      for L in ${LEAVES:-16 64}; do
+        FERRO_TREE_LEAF=$L timeout 60 build-dev/ferro bench --tree --backend cuda \
+          --particles ${LEAF_SIZES:-1000000} --theta ${LEAF_THETAS:-0.3} --steps 5 2>&1 |
+          grep '^cuda' | sed "s/^/leaf $L /"
       done | tee "$out/leaf.txt"
       ;;
     base)
