@@ -274,7 +274,8 @@ FERRO_HD inline float tree_far_scale(const ForceSweepOp&) { return -kMu0 / kFour
 // the distance from the node's centre to the box: no target of the group is nearer), lists the
 // nodes the group uses whole and the leaf nodes it sums directly. The lists depend on the
 // positions only, so they are made once per solve; every sweep of the solve then runs a flat
-// loop per target over its group's lists, all threads of a warp reading the same entries.
+// loop per target over its group's lists (on a GPU a warp a group, the entries staged in shared
+// memory: tree_warp_sums).
 constexpr int kTreeGroup = 32;
 constexpr int kTreeStageThreads = 256;  // CUDA blocks up to this size stage list entries
 
@@ -322,13 +323,6 @@ FERRO_HD FERRO_NOINLINE inline void tree_group_traverse(const DipoleTreeView& t,
   }
 }
 
-// The sums for the B targets in Morton slots [slot0, slot0 + B) (one group; fewer at the end of
-// the particles) over their group's lists, with an all-pairs Op (kernels/dipole_ops.h: the
-// field or the force sweep) for the particles and its node terms; a target's own slot is skipped
-// through the Safe pair (r = 0). Each node and leaf particle is read once and applied to the B
-// targets in turn: a GPU runs B = 1 (a thread a target, a warp a group), the CPU B = kTreeGroup
-// (a thread a group, so that the loop over the targets vectorizes). Either way each target adds
-// the same terms in the same order.
 // How a sweep runs (tree_sweep picks one; the default is kSweepAll): which parts it adds (the
 // far nodes, the near particles: the benchmark times them apart with FERRO_TREE_SWEEP) and, on
 // a GPU, how a warp reads the lists (staged in shared memory, or one global load an entry).
@@ -467,7 +461,7 @@ FERRO_HD inline Vec3 tree_smoothed_field_at(const DipoleTreeView& t, const Dipol
     const Vec3 d{p.x - s.x, p.y - s.y, p.z - s.z};
     const float r2 = norm2(d);
     if (s.pad0 * s.pad0 < t.theta2 * r2 && sqrtf(r2) - s.pad0 >= k.H) {
-      H += (-1.0f / kFourPi) * tree_far_field(t.far_node[kk], d);
+      H += tree_far_scale(FieldSweepOp{}) * tree_far_field(t.far_node[kk], d);
       continue;
     }
     const TreeNode n = t.topo[kk];
