@@ -1,19 +1,30 @@
-set(FERRO_ENGINE_SOURCES neighbor_search.cpp sph_wcsph.cpp sph_dfsph.cpp simulation.cpp scene.cpp run.cpp
-  bench.cpp bench_surface.cpp magnets.cpp magnetics.cpp magnetics_stages.cpp fieldlines.cpp bench_magnetics.cpp
-  checkpoint.cpp surface.cpp seeds.cpp spikes.cpp dipole_tree.cpp bench_tree.cpp bench_accuracy.cpp
-  accuracy_metrics.cpp)
+# Three layers (docs/architecture.md):
+#   ferro_engine: the services (simulation, neighbour search, tree, magnetics, surface, field
+#                 lines, metrics) and the step's stages (stages/, built from stages/registry.cpp);
+#   ferro_cli:    the run loop and the benchmark programs, on top of the engine;
+#   ferro:        the command line (cli/main.cpp).
+set(FERRO_ENGINE_SOURCES neighbor_search.cpp simulation.cpp scene.cpp magnets.cpp magnetics.cpp
+  fieldlines.cpp checkpoint.cpp surface.cpp dipole_tree.cpp accuracy_metrics.cpp
+  stages/sph_wcsph.cpp stages/sph_dfsph.cpp stages/magnetics_stages.cpp
+  stages/seeds.cpp stages/spikes.cpp)
 add_library(ferro_engine STATIC ${FERRO_ENGINE_SOURCES})
-ferro_device_sources(neighbor_search.cpp sph_wcsph.cpp sph_dfsph.cpp magnetics.cpp magnetics_stages.cpp
-  fieldlines.cpp surface.cpp seeds.cpp spikes.cpp dipole_tree.cpp)
+ferro_device_sources(neighbor_search.cpp magnetics.cpp fieldlines.cpp surface.cpp dipole_tree.cpp
+  stages/sph_wcsph.cpp stages/sph_dfsph.cpp stages/magnetics_stages.cpp stages/seeds.cpp
+  stages/spikes.cpp)
 target_link_libraries(ferro_engine PUBLIC ferro_io ferro_kernels ferro_options)
-add_dependencies(ferro_engine ferro_git_rev)
-target_include_directories(ferro_engine PRIVATE ${CMAKE_BINARY_DIR})
+
+set(FERRO_CLI_SOURCES cli/run.cpp cli/bench.cpp cli/bench_surface.cpp cli/bench_magnetics.cpp
+  cli/bench_tree.cpp cli/bench_accuracy.cpp)
+add_library(ferro_cli STATIC ${FERRO_CLI_SOURCES})
+target_link_libraries(ferro_cli PUBLIC ferro_engine)
+add_dependencies(ferro_cli ferro_git_rev)
+target_include_directories(ferro_cli PRIVATE ${CMAKE_BINARY_DIR})
 # bench accuracy finds scripts/accuracy_plot.py here.
-target_compile_definitions(ferro_engine PRIVATE FERRO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(ferro_cli PRIVATE FERRO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 find_package(CLI11 CONFIG QUIET)
-add_executable(ferro main.cpp)
-target_link_libraries(ferro PRIVATE ferro_engine)
+add_executable(ferro cli/main.cpp)
+target_link_libraries(ferro PRIVATE ferro_cli)
 if(CLI11_FOUND)
   target_link_libraries(ferro PRIVATE CLI11::CLI11)
 endif()

@@ -1,4 +1,4 @@
-// Error metrics of `ferro bench accuracy` (engine/bench_accuracy.cpp): each compares one run's
+// Error metrics of `ferro bench accuracy` (engine/cli/bench_accuracy.cpp): each compares one run's
 // state with the reference run's, host-side, in double precision. SI units (m, A/m, kg/m^3).
 // Definitions and their reasons: docs/accuracy.md.
 #pragma once

@@ -7,7 +7,7 @@
 
 #include "engine/magnetics.h"
 #include "engine/scene.h"
-#include "engine/seeds.h"
+#include "engine/stages/seeds.h"
 #include "engine/state.h"
 #include "engine/surface.h"
 #include "io/case.h"
@@ -50,7 +50,7 @@ struct SimParams {
   MagneticsParams mag;
   bool magnets_move = false;  // keyframes: the MagnetMotion stage is built
   bool body_contact = false;  // a magnet body reaches into the container
-  // Spikes: only when the case has [spikes] (engine/seeds.h, engine/spikes.h).
+  // Spikes: only when the case has [spikes] (engine/stages/seeds.h, engine/stages/spikes.h).
   bool spikes = false;
   SeedParams seed;
   float spike_beta = 0;              // m^2/A, C0 = beta |H|
@@ -189,32 +189,32 @@ class Simulation {
 // Solver registry: [sph] solver = NAME -> the list of stages of one step.
 using SolverFactory = std::vector<std::unique_ptr<Stage>> (*)(const SimParams&);
 const std::map<std::string, SolverFactory>& solver_registry();
-// A stage that calls fn, named n in run.json (engine/sph_wcsph.cpp).
+// A stage that calls fn, named n in run.json (engine/stages/sph_wcsph.cpp).
 std::unique_ptr<Stage> make_fn_stage(const char* n, void (*fn)(Simulation&));
 
-// Bender & Koschier 2015/2017, divergence-free SPH ([sph] solver = "dfsph"): engine/sph_dfsph.cpp.
+// Bender & Koschier 2015/2017, divergence-free SPH ([sph] solver = "dfsph"): engine/stages/sph_dfsph.cpp.
 struct Solver_DFSPH_Bender2015 {
   static std::vector<std::unique_ptr<Stage>> stages(const SimParams& P);
 };
 
-// Magnetics stages (engine/magnetics_stages.cpp), built only for cases with magnets.
-void stage_sort(Simulation& sim);     // engine/sph_wcsph.cpp
-void stage_density(Simulation& sim);  // engine/sph_wcsph.cpp
-// Stages both solvers build (engine/sph_wcsph.cpp): akinci normals, surface tension; gravity,
+// Magnetics stages (engine/stages/magnetics_stages.cpp), built only for cases with magnets.
+void stage_sort(Simulation& sim);     // engine/stages/sph_wcsph.cpp
+void stage_density(Simulation& sim);  // engine/stages/sph_wcsph.cpp
+// Stages both solvers build (engine/stages/sph_wcsph.cpp): akinci normals, surface tension; gravity,
 // wall contact and viscosity without pressure (DFSPH's non-pressure accelerations); the CFL
 // step on velocity alone (DFSPH: no speed-of-sound term), with the same blow-up guard.
 void stage_normals(Simulation& sim);
 void stage_surface_tension(Simulation& sim);
 void stage_nonpressure_forces(Simulation& sim);
 void stage_timestep_velocity(Simulation& sim);
-// DFSPH stages (engine/sph_dfsph.cpp), public for the tests: density and alpha; the divergence
+// DFSPH stages (engine/stages/sph_dfsph.cpp), public for the tests: density and alpha; the divergence
 // solve (corrects v, records its iterations in sim.dfsph()).
 void stage_dfsph_density_alpha(Simulation& sim);
 void stage_dfsph_divergence_solve(Simulation& sim);
 // out[i] = a[i] + the pressure acceleration of DFSPH's stored kappa (for the seeds).
 void dfsph_acceleration_with_pressure(Simulation& sim, Vec3* out);
 // Largest |v| and |a| of n particles (+inf if any is not finite); sv, sa: n floats of scratch
-// that then hold each particle's |v| and |a|. engine/sph_wcsph.cpp.
+// that then hold each particle's |v| and |a|. engine/stages/sph_wcsph.cpp.
 void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, float* sv, float* sa,
                          double& vmax, double& amax);
 void stage_magnet_motion(Simulation& sim);

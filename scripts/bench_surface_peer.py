@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Surface reconstruction on the CPU: ferro (isotropic and anisotropic) against pysplashsurf.
 
-Both get the same particle set (engine/bench_surface.cpp builds it, this script rebuilds it bit
+Both get the same particle set (engine/cli/bench_surface.cpp builds it, this script rebuilds it bit
 for bit in numpy): nx x nx x 2nx lattice cell centres at s = 0.01 m, each coordinate moved by
 0.25 s (2u - 1), u from splitmix64(3 index + axis). The same kernel support (2 s: splashsurf's
 smoothing_length = s, its compact support is twice that), the same marching-cubes cube

@@ -9,7 +9,7 @@ function(ferro_test_exe name label)
     return()
   endif()
   add_executable(${name} ${srcs})
-  target_link_libraries(${name} PRIVATE ferro_engine ferro_io ferro_kernels GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE ferro_cli ferro_engine ferro_io ferro_kernels GTest::gtest_main)
   target_compile_definitions(${name} PRIVATE FERRO_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     FERRO_BINARY="$<TARGET_FILE:ferro>")
   add_dependencies(${name} ferro)

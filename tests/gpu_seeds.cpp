@@ -9,7 +9,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "engine/seeds.h"
+#include "engine/stages/seeds.h"
 #include "engine/simulation.h"
 #include "io/case.h"
 

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "engine/spikes.h"
+#include "engine/stages/spikes.h"
 #include "engine/surface.h"
 
 using namespace ferro;

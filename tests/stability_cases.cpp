@@ -9,7 +9,7 @@
 #include <cstdio>
 
 #include "engine/numerical_error.h"
-#include "engine/seeds.h"
+#include "engine/stages/seeds.h"
 #include "io/case.h"
 #include "tests/sim_helpers.h"
 

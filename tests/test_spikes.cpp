@@ -10,9 +10,9 @@
 #include <map>
 #include <string>
 
-#include "engine/seeds.h"
+#include "engine/stages/seeds.h"
 #include "engine/simulation.h"
-#include "engine/spikes.h"
+#include "engine/stages/spikes.h"
 #include "engine/surface.h"
 #include "io/case.h"
 #include "kernels/spike_height.h"
@@ -179,7 +179,7 @@ TEST(Spikes, SeedsStayOnTheSurfaceAndLeaveWithTheField) {
 }
 
 // The same layer under DFSPH ([sph] solver = "dfsph"): seeds take the fluid's acceleration with
-// DFSPH's pressure added back (engine/sph_dfsph.cpp), and stay on the surface as under WCSPH.
+// DFSPH's pressure added back (engine/stages/sph_dfsph.cpp), and stay on the surface as under WCSPH.
 // Measured: farthest seed 0.98 spacings (WCSPH 0.92); without the pressure added back 0.44, so
 // this bound holds either way: it checks the combination runs and keeps seeds on the surface.
 TEST(Spikes, DfsphSeedsStayOnTheSurface) {

@@ -1,4 +1,4 @@
-#include "engine/bench.h"
+#include "engine/cli/bench.h"
 
 #include <algorithm>
 #include <chrono>
@@ -6,7 +6,7 @@
 #include <cstdio>
 #include <iostream>
 
-#include "engine/run.h"
+#include "engine/cli/run.h"
 #include "engine/simulation.h"
 #include "git_rev.h"  // FERRO_GIT_REV, written at build time
 

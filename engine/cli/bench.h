@@ -18,7 +18,7 @@ struct BenchOptions {
   int warmup = 10;
   std::string kernel = "cubic";
   bool magnetics = false;  // time the all-pairs sweeps and a solve instead of the dam break
-  bool surface = false;    // time the surface reconstruction instead (engine/bench_surface.cpp)
+  bool surface = false;    // time the surface reconstruction instead (engine/cli/bench_surface.cpp)
   bool tree = false;       // time the Barnes-Hut field against all-pairs (bench_tree.cpp)
   std::vector<double> theta{0.15, 0.2, 0.3, 0.5};
   long all_pairs_max = 300000;  // --tree: above this, all-pairs time is extrapolated
@@ -49,7 +49,7 @@ int run_bench_tree(const BenchOptions& o);
 // The particle set of the surface bench (jittered block, spacing s, about `particles`).
 std::vector<Vec3> surface_bench_particles(long particles, float s);
 
-// `ferro bench accuracy CASE` (engine/bench_accuracy.cpp; docs/accuracy.md).
+// `ferro bench accuracy CASE` (engine/cli/bench_accuracy.cpp; docs/accuracy.md).
 struct AccuracyOptions {
   std::string backend;            // "" = cuda when a device is present
   double end = 0.05;              // s simulated per run (or the case's time.end if smaller)

@@ -17,9 +17,9 @@
 #include <sstream>
 
 #include "engine/accuracy_metrics.h"
-#include "engine/bench.h"
+#include "engine/cli/bench.h"
 #include "engine/numerical_error.h"
-#include "engine/run.h"
+#include "engine/cli/run.h"
 #include "engine/simulation.h"
 #include "git_rev.h"
 

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <cstdio>
 
-#include "engine/bench.h"
+#include "engine/cli/bench.h"
 #include "engine/magnetics.h"
 #include "engine/neighbor_search.h"
-#include "engine/run.h"
+#include "engine/cli/run.h"
 #include "git_rev.h"
 
 namespace ferro {

@@ -9,9 +9,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "engine/bench.h"
+#include "engine/cli/bench.h"
 #include "engine/neighbor_search.h"
-#include "engine/spikes.h"
+#include "engine/stages/spikes.h"
 #include "engine/state.h"
 #include "engine/surface.h"
 #include "git_rev.h"

@@ -7,7 +7,7 @@
 #include <random>
 
 #include "engine/accuracy_metrics.h"
-#include "engine/bench.h"
+#include "engine/cli/bench.h"
 #include "engine/dipole_tree.h"
 #include "engine/magnetics.h"
 #include "git_rev.h"

@@ -2,8 +2,8 @@
 #include <CLI/CLI.hpp>
 #include <iostream>
 
-#include "engine/bench.h"
-#include "engine/run.h"
+#include "engine/cli/bench.h"
+#include "engine/cli/run.h"
 #include "io/case.h"
 
 using namespace ferro;

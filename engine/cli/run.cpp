@@ -1,4 +1,4 @@
-#include "engine/run.h"
+#include "engine/cli/run.h"
 
 #include <unistd.h>
 
@@ -16,7 +16,7 @@
 #include "engine/fieldlines.h"
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
-#include "engine/spikes.h"
+#include "engine/stages/spikes.h"
 #include "git_rev.h"  // FERRO_GIT_REV, written at build time
 #include "io/checkpoint.h"
 #include "io/run_json.h"

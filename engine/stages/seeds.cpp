@@ -11,7 +11,7 @@
 // from every other seed while the count is below target, and retire (ramping out) where the
 // surface is no longer supercritical, where they lost the liquid, or, weakest first, while the
 // count exceeds the target by more than 15% (hysteresis: no flicker at a steady field).
-#include "engine/seeds.h"
+#include "engine/stages/seeds.h"
 
 #include <algorithm>
 #include <cmath>

@@ -56,7 +56,7 @@ struct SeedHost {
 SeedHost seeds_to_host(const SeedState& s);
 void seeds_from_host(SeedState& s, Backend b, const SeedHost& h);
 
-// The stages (engine/seeds.cpp), in step order.
+// The stages (engine/stages/seeds.cpp), in step order.
 void stage_seed_count(Simulation& sim);      // spawn / retire at update times (host decisions)
 void stage_seed_density(Simulation& sim);    // seeds' mass into the fluid density
 void stage_seed_forces(Simulation& sim);     // seed accelerations, field at the seeds

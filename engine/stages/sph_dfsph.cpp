@@ -180,7 +180,7 @@ void dfsph_solve(Simulation& sim, bool divergence) {
 
 // out = a + the pressure acceleration of the stored kappa (the last density solve's, over the
 // last step, and this step's divergence solve's): DFSPH applies pressure to v inside its solves,
-// so a alone lacks it, and seeds take the fluid's whole acceleration (engine/seeds.cpp).
+// so a alone lacks it, and seeds take the fluid's whole acceleration (engine/stages/seeds.cpp).
 void dfsph_acceleration_with_pressure(Simulation& sim, Vec3* out) {
   FluidState& f = sim.fluid();
   BoundaryState& b = sim.boundary();

@@ -1,7 +1,7 @@
 // Spike mapping (paper Sec. 3.2): refine near seeds, displace along the field, per-vertex |H|.
 // The per-edge and per-vertex work runs through parallel_for on the host's OpenMP backend (the
 // mesh lives on the host); the height field itself is kernels/spike_height.h.
-#include "engine/spikes.h"
+#include "engine/stages/spikes.h"
 
 #include <algorithm>
 #include <cmath>

@@ -4,7 +4,7 @@
 #pragma once
 #include <vector>
 
-#include "engine/seeds.h"
+#include "engine/stages/seeds.h"
 #include "engine/surface.h"
 #include "kernels/exec.h"
 #include "kernels/spike_height.h"
