@@ -21,19 +21,6 @@ MagSolver mag_solver_from_name(const std::string& s) {
   throw std::runtime_error("unknown magnetization solver " + s);
 }
 
-const char* mag_solver_stage_name(MagSolver s) {
-  switch (s) {
-    case MagSolver::None:
-      return "Magnetization_ExternalField";
-    case MagSolver::Jacobi:
-      return "Magnetization_DampedJacobi";
-    case MagSolver::CG:
-      return "Magnetization_ConjugateGradient";
-    default:
-      return "Magnetization_GaussSeidel";
-  }
-}
-
 // ---- All-pairs sweeps ----
 
 void DipoleField_AllPairs::field(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* H) {

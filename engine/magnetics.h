@@ -16,7 +16,6 @@ namespace ferro {
 
 enum class MagSolver { None, Jacobi, CG, GaussSeidel };
 MagSolver mag_solver_from_name(const std::string& s);
-const char* mag_solver_stage_name(MagSolver s);
 
 struct MagneticsParams {
   MagnetizationLaw law;

@@ -8,6 +8,8 @@
 #include "engine/dipole_tree.h"
 #include "engine/neighbor_search.h"
 #include "engine/scene.h"
+#include "engine/stages/registry.h"
+#include "engine/stages/seeds.h"  // seed_area_factor: derive_params fills the seeds' parameters too
 #include "engine/surface.h"
 
 namespace ferro {
@@ -237,8 +239,7 @@ Simulation::Simulation(const Case& c, Backend backend) {
   surface_.mode =
       c.surface.mode == "anisotropic" ? SurfaceMode::Anisotropic : SurfaceMode::Isotropic;
   surface_.smoothing = float(c.surface.smoothing);
-  auto it = solver_registry().find(c.sph.solver);
-  if (it == solver_registry().end()) throw std::runtime_error("unknown solver " + c.sph.solver);
+  stages_ = build_step(c, params_);
   if (params_.magnetics) {
     mag_ = std::make_unique<MagneticsState>(
         c.magnets, params_.mag,
@@ -255,23 +256,15 @@ Simulation::Simulation(const Case& c, Backend backend) {
     seeds_from_host(*seeds_, backend, SeedHost{});
   }
   if (c.sph.solver == "dfsph") dfsph_ = std::make_unique<DfsphState>();
-  stages_ = it->second(params_);
-  for (const auto& s : stages_) timing_.push_back({s->name(), 0.0, 0});
+  for (const StageEntry* s : stages_) timing_.push_back({s->name, 0.0, 0});
   init_particles(c, fs);
-  // Sort and compute densities once before the first frame, so frame 0 (and its surface)
-  // shows the real state; the first step's own sort of sorted particles changes nothing.
-  if (fluid_.n > 0) {
-    stage_sort(*this);
-    if (dfsph_)
-      stage_dfsph_density_alpha(*this);  // p stays 0 until the first density solve
-    else
-      stage_density(*this);
-  }
-  if (mag_) {
-    // Solve the magnetization once before the first frame, so frame 0 shows H and M.
-    stage_magnetization(*this);
-    mag_->force.zero();
-  }
+  // The registry's start-up stages once before the first frame, so frame 0 (and its surface)
+  // shows the real state: sorted particles, densities (DFSPH's p stays 0 until the first
+  // density solve), and the solved H and M. The first step's own sort of sorted particles
+  // changes nothing.
+  for (const StageEntry* s : stages_)
+    if (s->at_start) s->run(*this);
+  if (mag_) mag_->force.zero();
   // Viscous and capillary limits do not change during a run: fold them into dt_limit_.
   const double h = 0.5 * params_.kernel.H;
   dt_limit_ = params_.dt_max;
@@ -476,7 +469,7 @@ void Simulation::step(double t_limit) {
 
 std::vector<std::string> Simulation::stage_names() const {
   std::vector<std::string> v;
-  for (const auto& s : stages_) v.push_back(s->name());
+  for (const StageEntry* s : stages_) v.push_back(s->name);
   return v;
 }
 

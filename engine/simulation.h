@@ -1,13 +1,11 @@
 // The simulation: particle state plus the step, built from the stages the case needs.
 #pragma once
-#include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "engine/magnetics.h"
 #include "engine/scene.h"
-#include "engine/stages/seeds.h"
 #include "engine/state.h"
 #include "engine/surface.h"
 #include "io/case.h"
@@ -17,6 +15,7 @@
 #include "kernels/eos_tait.h"
 #include "kernels/exec.h"
 #include "kernels/fieldline.h"
+#include "kernels/seed_forces.h"
 #include "kernels/sph_kernel.h"
 #include "kernels/surface_tension.h"
 #include "kernels/viscosity.h"
@@ -72,15 +71,7 @@ float surface_tension_gamma(float sigma, float rho0, float H);
 // Bulk internal pressure (Pa) the cohesion term creates (virial of the pair force).
 float cohesion_internal_pressure(float gamma, float rho0, float H);
 
-class Simulation;
-
-// One stage of the step. A stage exists only if the case needs it.
-class Stage {
- public:
-  virtual ~Stage() = default;
-  virtual const char* name() const = 0;
-  virtual void run(Simulation& sim) = 0;
-};
+struct StageEntry;  // engine/stages/registry.h
 
 struct StageTiming {
   std::string name;
@@ -180,46 +171,10 @@ class Simulation {
   double boundary_mass_per_volume() const {
     return params_.mass / (double(params_.spacing) * params_.spacing * params_.spacing);
   }
-  std::vector<std::unique_ptr<Stage>> stages_;
+  std::vector<const StageEntry*> stages_;  // the step, from build_step (registry.h)
   std::vector<StageTiming> timing_;
   double t_ = 0, dt_ = 0, dt_limit_ = 0, t_limit_ = 0, dt_scale_ = 1;
   long long steps_ = 0;
 };
-
-// Solver registry: [sph] solver = NAME -> the list of stages of one step.
-using SolverFactory = std::vector<std::unique_ptr<Stage>> (*)(const SimParams&);
-const std::map<std::string, SolverFactory>& solver_registry();
-// A stage that calls fn, named n in run.json (engine/stages/sph_wcsph.cpp).
-std::unique_ptr<Stage> make_fn_stage(const char* n, void (*fn)(Simulation&));
-
-// Bender & Koschier 2015/2017, divergence-free SPH ([sph] solver = "dfsph"): engine/stages/sph_dfsph.cpp.
-struct Solver_DFSPH_Bender2015 {
-  static std::vector<std::unique_ptr<Stage>> stages(const SimParams& P);
-};
-
-// Magnetics stages (engine/stages/magnetics_stages.cpp), built only for cases with magnets.
-void stage_sort(Simulation& sim);     // engine/stages/sph_wcsph.cpp
-void stage_density(Simulation& sim);  // engine/stages/sph_wcsph.cpp
-// Stages both solvers build (engine/stages/sph_wcsph.cpp): akinci normals, surface tension; gravity,
-// wall contact and viscosity without pressure (DFSPH's non-pressure accelerations); the CFL
-// step on velocity alone (DFSPH: no speed-of-sound term), with the same blow-up guard.
-void stage_normals(Simulation& sim);
-void stage_surface_tension(Simulation& sim);
-void stage_nonpressure_forces(Simulation& sim);
-void stage_timestep_velocity(Simulation& sim);
-// DFSPH stages (engine/stages/sph_dfsph.cpp), public for the tests: density and alpha; the divergence
-// solve (corrects v, records its iterations in sim.dfsph()).
-void stage_dfsph_density_alpha(Simulation& sim);
-void stage_dfsph_divergence_solve(Simulation& sim);
-// out[i] = a[i] + the pressure acceleration of DFSPH's stored kappa (for the seeds).
-void dfsph_acceleration_with_pressure(Simulation& sim, Vec3* out);
-// Largest |v| and |a| of n particles (+inf if any is not finite); sv, sa: n floats of scratch
-// that then hold each particle's |v| and |a|. engine/stages/sph_wcsph.cpp.
-void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, float* sv, float* sa,
-                         double& vmax, double& amax);
-void stage_magnet_motion(Simulation& sim);
-void stage_magnetization(Simulation& sim);
-void stage_magnetic_force(Simulation& sim);
-void stage_body_contact(Simulation& sim);
 
 }  // namespace ferro

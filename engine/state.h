@@ -1,6 +1,8 @@
 // Particle state as structure-of-arrays buffers in the backend's memory space.
 #pragma once
 #include <cstdint>
+#include <limits>
+#include <vector>
 
 #include "kernels/buffer.h"
 #include "kernels/grid.h"
@@ -61,5 +63,45 @@ struct DfsphState {
   Buffer<float> kappa_v;  // dt kappa of the last divergence solve, m^5/(kg s)
   PressureSolveStats density, divergence;
 };
+
+// Seeds ([spikes], engine/stages/seeds.cpp): light surface particles, one per spike.
+// Seed arrays live in the backend's memory, sized to max_seeds; n of them are in use.
+struct SeedState {
+  int n = 0;
+  int capacity = 0;
+  Buffer<Vec3> x, v, a;        // m, m/s, m/s^2
+  Buffer<Vec3> H;              // total field at the seed (A/m), interpolated from the particles
+  Buffer<Vec3> normal;         // outward unit surface normal at the seed (colour gradient)
+  Buffer<Vec3> anchor;         // method "fixed": the lateral place the seed keeps
+  Buffer<float> w, rate;       // weight in [0, 1] and its rate (1/s)
+  Buffer<float> Mrel;          // |M| / M_c at the seed (interpolated)
+  Buffer<float> rho;           // the seed's density as a fluid particle would see it, kg/m^3
+  Buffer<float> speed, accel;  // scratch of the time-step bound: |v|, |a| (m/s, m/s^2)
+  Buffer<int32_t> id;          // creation order
+  Buffer<uint32_t> rho_fixed;  // per fluid particle: the seeds' density (kSeedRhoFixed units)
+  int next_id = 0;
+  double next_update = 0;  // s, time of the next count update
+  bool placed = false;     // method "fixed": seeds placed (once)
+  // One record per count update: the rule's inputs and outcome (run.json, tests).
+  struct Update {
+    double t = 0;
+    int seeds = 0;      // seeds not retiring after the update
+    double target = 0;  // supercritical area / hexagonal cell area
+    double area = 0;    // m^2, supercritical free-surface area
+    int spawned = 0, retired = 0;
+  };
+  std::vector<Update> history;
+  double dt_bound = std::numeric_limits<double>::infinity();
+};
+
+// Host copy of the live seeds, in slot order.
+struct SeedHost {
+  std::vector<Vec3> x, v, H, normal, anchor;
+  std::vector<float> w, rate, Mrel, rho;
+  std::vector<int32_t> id;
+  int n() const { return int(x.size()); }
+};
+SeedHost seeds_to_host(const SeedState& s);
+void seeds_from_host(SeedState& s, Backend b, const SeedHost& h);
 
 }  // namespace ferro

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "engine/stages/stages.h"
 #include "tests/reference_checks.h"
 #include "tests/sim_helpers.h"
 

@@ -18,9 +18,10 @@
 
 #include "engine/accuracy_metrics.h"
 #include "engine/cli/bench.h"
-#include "engine/numerical_error.h"
 #include "engine/cli/run.h"
+#include "engine/numerical_error.h"
 #include "engine/simulation.h"
+#include "engine/stages/stages.h"
 #include "git_rev.h"
 
 namespace ferro {

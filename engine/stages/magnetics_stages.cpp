@@ -5,6 +5,7 @@
 
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
+#include "engine/stages/stages.h"
 #include "kernels/body_contact.h"
 
 namespace ferro {

@@ -1,13 +1,15 @@
 // Solver_DFSPH_Bender2015: divergence-free SPH (Bender & Koschier 2015/2017), built as stages
-// in the order of SPlisHSPlasH's TimeStepDFSPH. Every lambda runs unchanged as a CUDA kernel or
-// an OpenMP loop (kernels/exec.h); the physics lives in kernels/dfsph.h. Non-pressure stages
-// (viscosity, wall contact, surface tension, magnetics, seeds) are WCSPH's own.
+// in the order of SPlisHSPlasH's TimeStepDFSPH (the rows of engine/stages/registry.cpp). Every
+// lambda runs unchanged as a CUDA kernel or an OpenMP loop (kernels/exec.h); the physics lives in
+// kernels/dfsph.h. Non-pressure stages (viscosity, wall contact, surface tension, magnetics, seeds)
+// are WCSPH's own.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
+#include "engine/stages/stages.h"
 #include "kernels/density.h"
 #include "kernels/dfsph.h"
 #include "kernels/integrate.h"
@@ -243,37 +245,6 @@ void stage_integrate_position(Simulation& sim) {
   const Vec3* v = f.v.data();
   parallel_for(sim.exec(), "integrate_position", f.n,
                [=] FERRO_HD(int i) { x[i] = euler_position(x[i], v[i], dt); });
-}
-
-// Bender & Koschier 2015, "Divergence-free smoothed particle hydrodynamics" (SCA).
-std::vector<std::unique_ptr<Stage>> Solver_DFSPH_Bender2015::stages(const SimParams& P) {
-  std::vector<std::unique_ptr<Stage>> s;
-  const auto add = [&](const char* n, void (*fn)(Simulation&)) {
-    s.push_back(make_fn_stage(n, fn));
-  };
-  if (P.magnetics && P.magnets_move) add("MagnetMotion_Keyframes", stage_magnet_motion);
-  add("NeighborSearch_UniformGrid", stage_sort);
-  add("DensityAlpha_DFSPH_Bender2015", stage_dfsph_density_alpha);
-  if (P.dfsph.divergence_solve)
-    add("DivergenceSolve_DFSPH_Bender2015", stage_dfsph_divergence_solve);
-  if (P.spikes) {
-    add(P.seed.fixed ? "SeedCount_Fixed_Ishikawa2012" : "SeedCount_Rosensweig_Ishikawa2013",
-        stage_seed_count);
-    add("SeedDensity_Ishikawa2013", stage_seed_density);
-  }
-  if (P.surface_tension) add("SurfaceNormals_Akinci2013", stage_normals);
-  if (P.magnetics) add(mag_solver_stage_name(P.mag.solver), stage_magnetization);
-  add("NonPressureForces_Gravity_Viscosity_WallContact", stage_nonpressure_forces);
-  if (P.surface_tension) add("SurfaceTension_Akinci2013", stage_surface_tension);
-  if (P.magnetics) add("MagneticForce_Kelvin", stage_magnetic_force);
-  if (P.body_contact) add("MagnetBodies_Contact", stage_body_contact);
-  if (P.spikes) add("SeedForces_LennardJones_Ishikawa2013", stage_seed_forces);
-  add("TimeStep_CFL_Velocity", stage_timestep_velocity);
-  add("Integrator_Velocity_SymplecticEuler", stage_integrate_velocity);
-  add("DensitySolve_DFSPH_Bender2015", stage_dfsph_density_solve);
-  add("Integrator_Position_SymplecticEuler", stage_integrate_position);
-  if (P.spikes) add("SeedIntegrator_SymplecticEuler", stage_seed_integrate);
-  return s;
 }
 
 }  // namespace ferro

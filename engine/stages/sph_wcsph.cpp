@@ -1,4 +1,5 @@
-// Solver_WCSPH_Becker2007: weakly compressible SPH (Becker & Teschner 2007), built as stages.
+// Solver_WCSPH_Becker2007: weakly compressible SPH (Becker & Teschner 2007), built as stages
+// (the rows of engine/stages/registry.cpp), and the SPH stages DFSPH shares.
 // Every lambda here runs unchanged as a CUDA kernel or an OpenMP loop (kernels/exec.h);
 // the physics itself lives in kernels/*.h.
 #include <cmath>
@@ -10,6 +11,8 @@
 #include "engine/neighbor_search.h"
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
+#include "engine/stages/seeds.h"
+#include "engine/stages/stages.h"
 #include "kernels/density.h"
 #include "kernels/integrate.h"
 #include "kernels/pressure_force.h"
@@ -239,67 +242,6 @@ void stage_integrate(Simulation& sim) {
   const Vec3* a = f.a.data();
   parallel_for(sim.exec(), "symplectic_euler", f.n,
                [=] FERRO_HD(int i) { symplectic_euler(x[i], v[i], a[i], dt); });
-}
-
-// ---- stage classes: the names that appear in run.json ----
-namespace {
-using StageFn = void (*)(Simulation&);
-class FnStage final : public Stage {
- public:
-  FnStage(const char* n, StageFn f) : name_(n), fn_(f) {}
-  const char* name() const override { return name_; }
-  void run(Simulation& s) override { fn_(s); }
-
- private:
-  const char* name_;
-  StageFn fn_;
-};
-}  // namespace
-
-std::unique_ptr<Stage> make_fn_stage(const char* n, void (*fn)(Simulation&)) {
-  return std::make_unique<FnStage>(n, fn);
-}
-namespace {
-std::unique_ptr<Stage> make_stage(const char* n, StageFn f) { return make_fn_stage(n, f); }
-}  // namespace
-
-// Becker & Teschner 2007, "Weakly compressible SPH for free surface flows" ([sph] solver =
-// "wcsph"): the step's stages, surface tension only when the case has it.
-struct Solver_WCSPH_Becker2007 {
-  static std::vector<std::unique_ptr<Stage>> stages(const SimParams& P);
-};
-
-std::vector<std::unique_ptr<Stage>> Solver_WCSPH_Becker2007::stages(const SimParams& P) {
-  std::vector<std::unique_ptr<Stage>> s;
-  if (P.magnetics && P.magnets_move)
-    s.push_back(make_stage("MagnetMotion_Keyframes", stage_magnet_motion));
-  s.push_back(make_stage("NeighborSearch_UniformGrid", stage_sort));
-  s.push_back(make_stage("Density_Summation_Tait", stage_density));
-  if (P.spikes) {
-    s.push_back(make_stage(
-        P.seed.fixed ? "SeedCount_Fixed_Ishikawa2012" : "SeedCount_Rosensweig_Ishikawa2013",
-        stage_seed_count));
-    s.push_back(make_stage("SeedDensity_Ishikawa2013", stage_seed_density));
-  }
-  if (P.surface_tension) s.push_back(make_stage("SurfaceNormals_Akinci2013", stage_normals));
-  if (P.magnetics)
-    s.push_back(make_stage(mag_solver_stage_name(P.mag.solver), stage_magnetization));
-  s.push_back(make_stage("Forces_WCSPH_Becker2007", stage_forces));
-  if (P.surface_tension)
-    s.push_back(make_stage("SurfaceTension_Akinci2013", stage_surface_tension));
-  if (P.magnetics) s.push_back(make_stage("MagneticForce_Kelvin", stage_magnetic_force));
-  if (P.body_contact) s.push_back(make_stage("MagnetBodies_Contact", stage_body_contact));
-  if (P.spikes) s.push_back(make_stage("SeedForces_LennardJones_Ishikawa2013", stage_seed_forces));
-  s.push_back(make_stage("TimeStep_CFL", stage_timestep));
-  s.push_back(make_stage("Integrator_SymplecticEuler", stage_integrate));
-  if (P.spikes) s.push_back(make_stage("SeedIntegrator_SymplecticEuler", stage_seed_integrate));
-  return s;
-}
-
-const std::map<std::string, SolverFactory>& solver_registry() {
-  static const std::map<std::string, SolverFactory> r{{"wcsph", &Solver_WCSPH_Becker2007::stages},
-                                                      {"dfsph", &Solver_DFSPH_Bender2015::stages}};
-  return r;
 }
 
 }  // namespace ferro
