@@ -1,9 +1,10 @@
-// The ferro command line: check, run and bench.
+// The ferro command line: check, run, bench and stages.
 #include <CLI/CLI.hpp>
 #include <iostream>
 
 #include "engine/cli/bench.h"
 #include "engine/cli/run.h"
+#include "engine/stages/registry.h"
 #include "io/case.h"
 
 using namespace ferro;
@@ -44,6 +45,11 @@ int main(int argc, char** argv) {
                   "continue the run in DIR from its newest valid checkpoint");
   run->add_option("--stop-after-steps", ro.stop_after_steps,
                   "testing: stop abruptly after N steps, as a killed run would");
+
+  CLI::App* stages = app.add_subcommand(
+      "stages",
+      "List every stage a step can be built from, the case keys that build it and its "
+      "method (Markdown)");
 
   BenchOptions bo;
   CLI::App* bench =
@@ -97,6 +103,10 @@ int main(int argc, char** argv) {
       std::cout << case_path << ": ok (" << c.name << ", ~" << static_cast<long long>(est.fluid)
                 << " fluid and ~" << static_cast<long long>(est.boundary)
                 << " boundary particles)\n";
+      return kExitOk;
+    }
+    if (*stages) {
+      std::cout << stage_registry_markdown();
       return kExitOk;
     }
     if (*run) {
