@@ -36,3 +36,14 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/cli/CMakeLists.txt)
   add_subdirectory(cli)
 endif()
+
+# Every path cited in README.md, docs/, cases/README.md, comments and scripts exists; and the
+# check does find a dead one (--self-test: a made-up tree with one live and one dead path).
+find_package(Python3 COMPONENTS Interpreter QUIET)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME DocPaths.NoDeadPath COMMAND Python3::Interpreter
+    ${CMAKE_SOURCE_DIR}/scripts/check_paths.py)
+  add_test(NAME DocPaths.FindsADeadPath COMMAND Python3::Interpreter
+    ${CMAKE_SOURCE_DIR}/scripts/check_paths.py --self-test)
+  set_tests_properties(DocPaths.NoDeadPath DocPaths.FindsADeadPath PROPERTIES LABELS unit)
+endif()
