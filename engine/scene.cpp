@@ -42,9 +42,9 @@ FluidSample sample_fluid(const Case& c) {
     out.x.push_back(make_vec3(float(x), float(y), float(z)));
     out.v.push_back(to_vec3(vel));
   };
-  // The same lattice rule as estimate_particles() (io/case.cpp): n = floor(L/s + 1/2) points
-  // per axis at lo + (i + 1/2) s; a sphere keeps the points of its bounding box's lattice with
-  // |p - c| <= r.
+  // The same lattice rule as estimate_particles() (io/case_geometry.cpp): n = floor(L/s + 1/2)
+  // points per axis at lo + (i + 1/2) s; a sphere keeps the points of its bounding box's lattice
+  // with |p - c| <= r.
   auto count = [&](double len) { return static_cast<int>(std::floor(len / s + 0.5)); };
   for (const FluidBlock& b : c.fluid.blocks) {
     const bool box = b.shape == FluidBlock::Shape::Box;

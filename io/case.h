@@ -57,8 +57,8 @@ struct Case {
   std::string source_text;             // the TOML text as read (before --set overrides)
   std::vector<std::string> overrides;  // the --set key=value strings applied, in order
 
-  // [quality] preset: defaults for the accuracy knobs (io/case.cpp kPresets; values measured in
-  // docs/accuracy.md). Keys set in the case or by --set override it. "" = no preset.
+  // [quality] preset: defaults for the accuracy knobs (io/case_schema.cpp kPresets; values measured
+  // in docs/accuracy.md). Keys set in the case or by --set override it. "" = no preset.
   struct Quality {
     std::string preset;
   } quality;

@@ -58,7 +58,7 @@ surface surface.mode=anisotropic
 surface surface.cube=1
 surface surface.cube=0.5
 surface surface.cube=0.25
-# The [quality] presets, as their overrides (io/case.cpp kPresets).
+# The [quality] presets, as their overrides (io/case_schema.cpp kPresets).
 preset quality.preset=preview
 preset quality.preset=balanced
 preset quality.preset=final
