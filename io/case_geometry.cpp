@@ -97,7 +97,7 @@ using case_detail::to_eigen;
 using case_detail::Vec3;
 
 // The local axes {ex, ey, ez} of a bar magnet whose local z is `axis` (any nonzero vector; it is
-// normalised). Not in io/case.h yet; the engine needs the same rule (see cases/README.md,
+// normalised), declared in io/case.h for the engine, which needs the same rule (cases/README.md,
 // "Bar magnet axes"): ez = axis / |axis|; ex = normalize(world_y x ez), unless ez is parallel to
 // world y (|world_y x ez| < 1e-6), then ex = normalize(ez x world_x); ey = ez x ex. For
 // axis = +z this gives ex = +x, ey = +y.

@@ -12,11 +12,6 @@ namespace ferro::case_detail {
 
 namespace {
 
-// toml++ 3.3.0 reaches __builtin_unreachable (undefined behaviour) on some non-ASCII code
-// points outside strings: found by fuzzing (U+0499 in a table header, in its whitespace
-// classifier). TOML 1.0 allows non-ASCII only inside strings and comments, so such input is
-// rejected here, before toml++ sees it. Returns the 1-based line and column (code points) of
-// the first offending byte, or line 0 if there is none.
 // The code points toml++ 3.3.0's whitespace classifier (is_non_ascii_horizontal_whitespace)
 // sends to __builtin_unreachable, wherever its lexer looks at them: U+00A1-U+0499,
 // U+2C5E-U+2FFF, U+3001-U+3057 and U+FB26-U+FEFE (child tables with no case; found by fuzzing).
@@ -56,6 +51,11 @@ BadChar unreadable_code_point(const std::string& text) {
   return {};
 }
 
+// toml++ 3.3.0 reaches __builtin_unreachable (undefined behaviour) on some non-ASCII code
+// points outside strings: found by fuzzing (U+0499 in a table header, in its whitespace
+// classifier). TOML 1.0 allows non-ASCII only inside strings and comments, so such input is
+// rejected here, before toml++ sees it. Returns the 1-based line and column (code points) of
+// the first offending byte, or line 0 if there is none.
 std::pair<int, int> non_ascii_outside_strings(const std::string& text) {
   enum { Code, Comment, Basic, Literal, MlBasic, MlLiteral } st = Code;
   int line = 1, col = 1;
