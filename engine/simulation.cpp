@@ -26,6 +26,17 @@ double lattice_kernel_sum(const SphKernel& K, double s) {
         sum += K.W(static_cast<float>(s * std::sqrt(double(i * i + j * j + k * k))));
   return sum;
 }
+// sum_f V W at a wall sample of the first layer under a flat liquid half-space on the lattice
+// (the samples continue the fluid's lattice, so the nearest liquid layer is one spacing away).
+double wall_wetness_reference(const SphKernel& K, double s, double V) {
+  const int m = static_cast<int>(std::ceil(K.H / s)) + 1;
+  double sum = 0;
+  for (int k = 1; k <= m; ++k)
+    for (int j = -m; j <= m; ++j)
+      for (int i = -m; i <= m; ++i)
+        sum += V * K.W(static_cast<float>(s * std::sqrt(double(i * i + j * j + k * k))));
+  return sum;
+}
 }  // namespace
 
 namespace {
@@ -59,8 +70,10 @@ float cohesion_internal_pressure(float gamma, float rho0, float H) {
 
 // Strength of the wall contact term relative to c^2 (kernels/wall_contact.h).
 constexpr double kWallContactKappa = 0.1;
+// Ambient pressure over the magnetic pressure bound (derive_params).
+constexpr double kAmbientMargin = 1.25;
 
-double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x) {
+double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x, double* traction) {
   const MagnetSystem sys(c.magnets);
   std::vector<double> times{0.0};
   for (const MagnetSpec& m : c.magnets)
@@ -76,13 +89,19 @@ double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x) 
                                   : std::log(std::sinh(xi) / xi);
     return mu0 * Ms * Ms / (3 * chi) * lnsh;
   };
+  // M(h): chi h, or Ms L(3 chi h / Ms).
+  const auto magnetization = [&](double h) {
+    if (c.magnetics.law != "langevin") return chi * h;
+    const double Ms = c.magnetics.saturation, xi = 3 * chi * h / Ms;
+    return xi < 1e-4 ? chi * h : Ms * (1 / std::tanh(xi) - 1 / xi);
+  };
   // With the magnets' field alone (solver "none") the force is mu0 (m . grad) H_ext, the
   // gradient of that pressure: what drives the fluid is its difference across the fluid at one
   // instant (none in a uniform field), the largest along the magnets' paths. With a mutual
   // solve the fluid's own field adds the surface traction mu0 M^2 / 2 even in a uniform field,
   // so the whole pressure up to the strongest field counts.
   const bool mutual = c.magnetics.solver != "none";
-  double pmax = 0;
+  double pmax = 0, tmax = 0;
   for (double t : times) {
     const MagnetSet set = sys.at(t);
     double hmin = INFINITY, hmax = 0;
@@ -92,7 +111,12 @@ double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x) 
       hmax = std::max(hmax, h);
     }
     if (hmax > 0) pmax = std::max(pmax, pressure(hmax) - (mutual ? 0.0 : pressure(hmin)));
+    // The largest pull on a free surface: mu0 Mn^2/2 + mu0 int_0^H M dh with the field inside
+    // at most the strongest external one (the needle-shaped tip of a tall spike reaches it).
+    const double m = magnetization(hmax);
+    tmax = std::max(tmax, pressure(hmax) + mu0 * m * m / 2);
   }
+  if (traction) *traction = tmax;
   return pmax;
 }
 
@@ -140,11 +164,20 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
   // Magnetic pressure: the Kelvin force is balanced by a pressure rise of up to
   // mu0 int_0^H M dh (ferrohydrostatics, Rosensweig 1985 Sec. 5.2), often far above rho g h
   // near a magnet; c must hold that within the density error too.
+  double pm = 0, traction = 0;
   if (!c.magnets.empty()) {
-    const double pm = fluid_x ? magnetic_pressure_bound(c, *fluid_x)
-                              : magnetic_pressure_bound(c, sample_fluid(c).x);
+    pm = fluid_x ? magnetic_pressure_bound(c, *fluid_x, &traction)
+                 : magnetic_pressure_bound(c, sample_fluid(c).x, &traction);
     v2 = std::max(v2, pm / c.fluid.density);
   }
+  // Ambient pressure on the free surface (kernels/ambient_pressure.h): with the fluid's own
+  // field (a mutual solve) the surface is pulled out by up to `traction`; 1.25 times that
+  // carries it with a margin. The liquid then sits at up to p_a + pm (the magnetic pressure
+  // near a magnet): c holds that within the density error.
+  const bool mutual = !c.magnets.empty() && c.magnetics.solver != "none";
+  P.ambient.p = float(c.fluid.ambient_pressure >= 0 ? c.fluid.ambient_pressure
+                                                    : (mutual ? kAmbientMargin * traction : 0.0));
+  if (P.ambient.p > 0) v2 = std::max(v2, (pm + P.ambient.p) / c.fluid.density);
   const double v_ref = std::max(std::sqrt(v2), 1e-2);
   P.c = float(c.sph.speed_of_sound > 0 ? c.sph.speed_of_sound
                                        : v_ref / std::sqrt(c.sph.max_density_error));
@@ -156,6 +189,10 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
   P.visc.nu_fluid = P.nu_physical + float(c.sph.artificial_viscosity) * h * P.c / 10.0f;
   P.visc.nu_boundary = P.nu_physical;
   P.visc.eps_h2 = 0.01f * h * h;
+
+  P.ambient.inv_Wdp = 1.0f / P.kernel.W(P.spacing);
+  P.ambient.inv_rho0 = 1.0f / P.rho0;
+  P.ambient.inv_wet_ref = float(1.0 / wall_wetness_reference(P.kernel, s, P.mass / P.rho0));
 
   P.contact.lo = P.domain_min;
   P.contact.hi = P.domain_max;

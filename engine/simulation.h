@@ -11,6 +11,7 @@
 #include "io/case.h"
 #include "io/checkpoint.h"
 #include "io/point_data.h"
+#include "kernels/ambient_pressure.h"
 #include "kernels/dfsph.h"
 #include "kernels/eos_tait.h"
 #include "kernels/exec.h"
@@ -37,6 +38,8 @@ struct SimParams {
   bool surface_tension = false;
   SurfaceTensionParams st;
   float sigma = 0;  // N/m
+  // Ambient pressure on the free surface (kernels/ambient_pressure.h); stage built when p > 0.
+  AmbientPressureParams ambient;
   Vec3 gravity{0, 0, -9.81f};
   float cfl = 0.4f;
   float dt_max = 1e-3f;
@@ -65,7 +68,10 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x = nullpt
 // magnetization integrated up to the strongest external field at the fluid's initial positions
 // along the magnets' paths (fluid drawn closer to a magnet can see more; the blow-up guard
 // catches a speed of sound that proves too low).
-double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x);
+// traction (optional): the largest magnetic pull on a free surface, mu0 Mn^2/2 + mu0 int M dh,
+// with the field inside at most the strongest external field (Pa).
+double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x,
+                               double* traction = nullptr);
 // gamma (m^4 kg^-1 s^-2) of Akinci's model for a physical sigma (N/m); see surface_tension.h.
 float surface_tension_gamma(float sigma, float rho0, float H);
 // Bulk internal pressure (Pa) the cohesion term creates (virial of the pair force).

@@ -36,6 +36,7 @@ struct BoundaryState {
   int n = 0;
   Buffer<Vec3> x;     // sorted by cell once at start
   Buffer<float> psi;  // Akinci 2012 Psi_b = rho0 V_b, kg
+  Buffer<float> wet;  // AmbientPressure only: how much liquid covers the sample, 0..1
   SortedGrid grid;
 };
 

@@ -99,6 +99,9 @@ struct Case {
     double density = 1000;       // kg/m^3, rest density
     double viscosity = 1e-3;     // Pa*s, dynamic
     double surface_tension = 0;  // N/m (sigma); 0 builds no surface-tension stage
+    // Pa, ambient pressure on the free surface (kernels/ambient_pressure.h); < 0: absent,
+    // derived from the magnets (1.25 x the magnetic pressure bound with a mutual solve, else 0).
+    double ambient_pressure = -1;
     std::vector<FluidBlock> blocks;
   } fluid;
 

@@ -239,6 +239,10 @@ Case Loader::build(const toml::table& root) {
     n = opt_number(t, "surface_tension", "fluid", c.fluid.surface_tension);
     FERRO_CHECK(c.fluid.surface_tension >= 0, n, "fluid.surface_tension",
                 "must be >= 0 (got " + fmt(c.fluid.surface_tension) + ")");
+    n = opt_number(t, "ambient_pressure", "fluid", c.fluid.ambient_pressure);
+    FERRO_CHECK(!n || (c.fluid.ambient_pressure >= 0 && c.fluid.ambient_pressure <= 1e7), n,
+                "fluid.ambient_pressure",
+                "must be in [0, 1e7] Pa (got " + fmt(c.fluid.ambient_pressure) + ")");
     if (const toml::node* bn = t->get("block")) {
       auto arr = bn->as_array();
       if (!arr)

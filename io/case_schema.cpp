@@ -50,6 +50,7 @@ const Spec& schema() {
             {"density", Kind::Value, {}},
             {"viscosity", Kind::Value, {}},
             {"surface_tension", Kind::Value, {}},
+            {"ambient_pressure", Kind::Value, {}},
             {"block",
              Kind::TableArray,
              {{"shape", Kind::Value, {}},

@@ -40,7 +40,8 @@ Case everything(const std::string& solver) {
 }  // namespace
 
 // The order of the step before the registry existed (the two solver factories of 1834fc3),
-// for a case with every optional stage: the table keeps it for both solvers.
+// for a case with every optional stage: the table keeps it for both solvers. The one stage added
+// since, AmbientPressure_Monaghan2000 (issue 15), comes after surface tension.
 TEST(Registry, FullStepKeepsEachSolversOrder) {
   const std::vector<std::string> wcsph{"MagnetMotion_Keyframes",
                                        "NeighborSearch_UniformGrid",
@@ -51,6 +52,7 @@ TEST(Registry, FullStepKeepsEachSolversOrder) {
                                        "Magnetization_ConjugateGradient",
                                        "Forces_WCSPH_Becker2007",
                                        "SurfaceTension_Akinci2013",
+                                       "AmbientPressure_Monaghan2000",
                                        "MagneticForce_Kelvin",
                                        "MagnetBodies_Contact",
                                        "SeedForces_LennardJones_Ishikawa2013",
@@ -68,6 +70,7 @@ TEST(Registry, FullStepKeepsEachSolversOrder) {
                                        "Magnetization_ConjugateGradient",
                                        "NonPressureForces_Gravity_Viscosity_WallContact",
                                        "SurfaceTension_Akinci2013",
+                                       "AmbientPressure_Monaghan2000",
                                        "MagneticForce_Kelvin",
                                        "MagnetBodies_Contact",
                                        "SeedForces_LennardJones_Ishikawa2013",

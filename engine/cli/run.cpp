@@ -107,6 +107,7 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
   p.set("speed_of_sound_m_s", P.c);
   p.set("nu_fluid_m2_s", P.visc.nu_fluid);
   p.set("surface_tension_gamma", P.st.gamma);
+  p.set("ambient_pressure_Pa", P.ambient.p);  // 0: no AmbientPressure stage
   j.set("parameters", p);
   Json stages = Json::array();
   for (const StageTiming& t : sim.timings()) {

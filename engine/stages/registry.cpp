@@ -82,6 +82,11 @@ const std::vector<StageEntry>& stage_registry() {
       {"SurfaceTension_Akinci2013", "fluid.surface_tension > 0",
        "cohesion and curvature (Akinci, Akinci & Teschner 2013)",
        [](C, P p) { return p.surface_tension; }, stage_surface_tension, false},
+      {"AmbientPressure_Monaghan2000",
+       "[[magnet]] with magnetics.solver other than \"none\" (fluid.ambient_pressure absent), or fluid.ambient_pressure > 0",
+       "the surroundings' pressure on the free surface, artificial stress against pairing "
+       "(Monaghan 2000)",
+       [](C, P p) { return p.ambient.p > 0; }, stage_ambient_pressure, false},
       {"MagneticForce_Kelvin", "[[magnet]]",
        "Kelvin force mu0 (m.grad) H (Ishikawa et al. 2013, Eq. A5, sign toward the magnet)",
        [](C, P p) { return p.magnetics; }, stage_magnetic_force, false},

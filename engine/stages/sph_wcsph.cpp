@@ -13,6 +13,7 @@
 #include "engine/simulation.h"
 #include "engine/stages/seeds.h"
 #include "engine/stages/stages.h"
+#include "kernels/ambient_pressure.h"
 #include "kernels/density.h"
 #include "kernels/integrate.h"
 #include "kernels/pressure_force.h"
@@ -156,6 +157,42 @@ void stage_surface_tension(Simulation& sim) {
     for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
       if (j == i) return;
       acc += surface_tension_acc(P.st, P.mass, rhoi, ldg(rho + j), ni, ldg(nrm + j), d, sqrtf(r2));
+    });
+    a[i] += acc;
+  });
+}
+
+void stage_ambient_pressure(Simulation& sim) {
+  FluidState& f = sim.fluid();
+  BoundaryState& b = sim.boundary();
+  const SimParams P = sim.params();
+  const GridView fg = f.grid.view(f.x.data());
+  const GridView bg = b.grid.view(b.x.data());
+  const float* psi = b.psi.data();
+  const Vec3* x = f.x.data();
+  Vec3* a = f.a.data();
+  if (b.wet.size() != size_t(b.n)) b.wet.reset(sim.exec().backend, b.n);
+  float* wet = b.wet.data();
+  const Vec3* bx = b.x.data();
+  parallel_for(sim.exec(), "ambient_wall_wetness", b.n, [=] FERRO_HD(int k) {
+    const SphKernel& K = P.kernel;
+    float sum = 0.0f;
+    for_each_neighbor(fg, bx[k], K.H * K.H, [&](int, Vec3, float r2) { sum += K.W(sqrtf(r2)); });
+    wet[k] = ambient_wetness(sum * P.mass / P.rho0, P.ambient);
+  });
+  parallel_for(sim.exec(), "ambient_pressure", f.n, [=] FERRO_HD(int i) {
+    const SphKernel& K = P.kernel;
+    const float H2 = K.H * K.H;
+    const Vec3 xi = x[i];
+    Vec3 acc{0, 0, 0};
+    for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
+      if (j == i) return;
+      const float r = sqrtf(r2);
+      acc += ambient_acc_fluid(P.ambient, P.mass, K.W(r), K.gradW(d, r));
+    });
+    for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
+      const float r = sqrtf(r2);
+      acc += ambient_acc_boundary(P.ambient, ldg(psi + j), ldg(wet + j), K.W(r), K.gradW(d, r));
     });
     a[i] += acc;
   });

@@ -19,6 +19,7 @@ void stage_normals(Simulation& sim);
 void stage_forces(Simulation& sim);
 void stage_nonpressure_forces(Simulation& sim);
 void stage_surface_tension(Simulation& sim);
+void stage_ambient_pressure(Simulation& sim);
 void stage_timestep(Simulation& sim);
 void stage_timestep_velocity(Simulation& sim);
 void stage_integrate(Simulation& sim);
