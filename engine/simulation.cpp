@@ -242,7 +242,8 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
     // pulls with a tenth of the seed's weight one spacing off the line.
     const double g = std::max(1e-6, double(norm(P.gravity)));
     const Rosensweig ro =
-        rosensweig(c.magnetics.susceptibility, c.fluid.density, g, c.fluid.surface_tension);
+        rosensweig(c.magnetics.susceptibility, c.fluid.density, g, c.fluid.surface_tension,
+                   c.magnetics.law == "langevin" ? c.magnetics.saturation : 0.0);
     P.spikes = true;
     P.seed.alpha = float(c.spikes.alpha);
     P.seed.Mc = float(ro.critical_magnetization);

@@ -7,6 +7,8 @@
 // higher, repulsive power positive, U = 4 eps [(s/d)^q - (s/d)^p]: repulsive up close, weakly
 // attractive beyond its minimum at d = (q/p)^(1/(q-p)) s = sqrt(2) s (p = 2, q = 4), depth eps.
 #pragma once
+#include <cmath>
+
 #include "kernels/hd.h"
 #include "kernels/vec.h"
 
@@ -41,19 +43,46 @@ FERRO_HD inline Vec3 seed_lj_force(const SeedLJ& P, Vec3 d) {
 
 // Rosensweig instability of a flat ferrofluid layer in a normal field (Cowley & Rosensweig
 // 1967; Rosensweig, Ferrohydrodynamics, Sec. 7.1): spikes appear once the magnetization
-// exceeds M_c with mu0 M_c^2 = 2 (2 + chi)/(1 + chi) sqrt(rho g sigma), at the capillary
-// wavelength lambda_c = 2 pi sqrt(sigma / (rho g)), on a hexagonal pattern of spacing
-// a = 2 lambda_c / sqrt(3).
+// exceeds M_c with mu0 M_c^2 = 2 (1 + 1/r0) sqrt(rho g sigma), r0 = sqrt(mu_c mu_t) / mu0 from
+// the chord and tangent permeabilities 1 + M/H and 1 + dM/dH at the critical state (Rosensweig
+// Eq. 7.33; linear law: r0 = 1 + chi, so 2 (2 + chi)/(1 + chi)), at the capillary wavelength
+// lambda_c = 2 pi sqrt(sigma / (rho g)), on a hexagonal pattern of spacing a = 2 lambda_c / sqrt3.
+// With Langevin's law (Ms > 0) M_c is found by fixed-point iteration; for APG512a (Gollwitzer et
+// al. 2007: chi0 1.172, Ms 14.59 kA/m) it gives B_c = mu0 (H + M_c) = 17.22 mT, their theory's
+// 17.2 mT, where the linear form would be 2.5% low in M_c.
 struct Rosensweig {
   double critical_magnetization;  // A/m
   double wavelength;              // m
   double spacing;                 // m, hexagonal nearest-neighbour distance
+  double critical_field;          // A/m, the field inside the flat layer at onset
 };
-inline Rosensweig rosensweig(double chi, double rho, double g, double sigma_surface) {
+inline Rosensweig rosensweig(double chi, double rho, double g, double sigma_surface,
+                             double Ms = 0) {
   const double mu0 = 4e-7 * 3.14159265358979;
-  const double mc2 = 2.0 * (2.0 + chi) / (1.0 + chi) * std::sqrt(rho * g * sigma_surface) / mu0;
+  const double cap = std::sqrt(rho * g * sigma_surface);
+  double M = std::sqrt(2.0 * (2.0 + chi) / (1.0 + chi) * cap / mu0), H = M / chi;
+  if (Ms > 0) {
+    const auto L = [](double x) { return x < 1e-4 ? x / 3 : 1 / std::tanh(x) - 1 / x; };
+    const auto dL = [](double x) {
+      return x < 1e-4 ? 1.0 / 3 : 1 / (x * x) - 1 / (std::sinh(x) * std::sinh(x));
+    };
+    for (int it = 0; it < 100; ++it) {
+      if (M >= Ms) break;                  // no onset below saturation: keep the last estimate
+      double lo = 0, hi = 1e3 * Ms / chi;  // H with Ms L(3 chi H / Ms) = M, by bisection
+      for (int k = 0; k < 200; ++k) {
+        const double h = 0.5 * (lo + hi);
+        (Ms * L(3 * chi * h / Ms) < M ? lo : hi) = h;
+      }
+      H = 0.5 * (lo + hi);
+      const double r0 = std::sqrt((1 + M / H) * (1 + 3 * chi * dL(3 * chi * H / Ms)));
+      const double next = std::sqrt(2.0 * (1.0 + 1.0 / r0) * cap / mu0);
+      const bool done = std::abs(next - M) < 1e-10 * M;
+      M = next;
+      if (done) break;
+    }
+  }
   const double lambda = 2.0 * 3.14159265358979 * std::sqrt(sigma_surface / (rho * g));
-  return {std::sqrt(mc2), lambda, 2.0 * lambda / std::sqrt(3.0)};
+  return {M, lambda, 2.0 * lambda / std::sqrt(3.0), H};
 }
 
 }  // namespace ferro

@@ -53,3 +53,20 @@ TEST(Rosensweig, ScalesOfATypicalFerrofluid) {
   EXPECT_NEAR(r.critical_magnetization, 6470, 20);
   EXPECT_NEAR(r.spacing, 2 * r.wavelength / std::sqrt(3.0), 1e-12);
 }
+
+// Against published values, Gollwitzer, Matthies, Richter, Rehberg & Tobiska 2007 (J. Fluid
+// Mech. 571, 455), fluid APG512a: rho 1236 kg/m^3, sigma 30.57 mN/m, chi0 1.172, Ms 14.59 kA/m
+// (Langevin). Their linear theory for this law gives the onset at B_c = 17.2 mT, and
+// k_c = sqrt(rho g / sigma) = 629.8 1/m (lambda_c = 9.98 mm, hexagonal spacing 11.5 mm).
+TEST(Rosensweig, LangevinOnsetMatchesGollwitzer2007) {
+  const Rosensweig r = rosensweig(1.172, 1236, 9.81, 0.03057, 14590);
+  const double mu0 = 4e-7 * M_PI;
+  const double Bc = mu0 * (r.critical_field + r.critical_magnetization);  // flat layer: B = mu0 H0
+  EXPECT_NEAR(Bc, 17.2e-3, 0.1e-3);
+  EXPECT_NEAR(2 * M_PI / r.wavelength, 629.8, 1.0);
+  EXPECT_NEAR(r.spacing, 11.5e-3, 0.05e-3);
+  // The linear form of the same fluid's initial susceptibility is 2.5% low in M_c: the chord
+  // and tangent permeabilities of the Langevin law are lower than 1 + chi0 at the onset.
+  const Rosensweig lin = rosensweig(1.172, 1236, 9.81, 0.03057);
+  EXPECT_NEAR(lin.critical_magnetization / r.critical_magnetization, 0.975, 0.003);
+}
