@@ -71,11 +71,11 @@ struct SeedState {
   int n = 0;
   int capacity = 0;
   Buffer<Vec3> x, v, a;        // m, m/s, m/s^2
-  Buffer<Vec3> H;              // total field at the seed (A/m), interpolated from the particles
+  Buffer<Vec3> H;              // field just outside the surface at the seed (A/m): H_in + (M.n) n
   Buffer<Vec3> normal;         // outward unit surface normal at the seed (colour gradient)
   Buffer<Vec3> anchor;         // method "fixed": the lateral place the seed keeps
   Buffer<float> w, rate;       // weight in [0, 1] and its rate (1/s)
-  Buffer<float> Mrel;          // |M| / M_c at the seed (interpolated)
+  Buffer<float> Mrel;          // |M.n| / M_c at the seed (interpolated; |M| off the surface)
   Buffer<float> rho;           // the seed's density as a fluid particle would see it, kg/m^3
   Buffer<float> speed, accel;  // scratch of the time-step bound: |v|, |a| (m/s, m/s^2)
   Buffer<int32_t> id;          // creation order

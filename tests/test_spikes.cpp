@@ -10,8 +10,8 @@
 #include <map>
 #include <string>
 
-#include "engine/stages/seeds.h"
 #include "engine/simulation.h"
+#include "engine/stages/seeds.h"
 #include "engine/stages/spikes.h"
 #include "engine/surface.h"
 #include "io/case.h"
@@ -179,9 +179,9 @@ TEST(Spikes, SeedsStayOnTheSurfaceAndLeaveWithTheField) {
 }
 
 // The same layer under DFSPH ([sph] solver = "dfsph"): seeds take the fluid's acceleration with
-// DFSPH's pressure added back (engine/stages/sph_dfsph.cpp), and stay on the surface as under WCSPH.
-// Measured: farthest seed 0.98 spacings (WCSPH 0.92); without the pressure added back 0.44, so
-// this bound holds either way: it checks the combination runs and keeps seeds on the surface.
+// DFSPH's pressure added back (engine/stages/sph_dfsph.cpp), and stay on the surface as under
+// WCSPH. Measured: farthest seed 0.98 spacings (WCSPH 0.92); without the pressure added back 0.44,
+// so this bound holds either way: it checks the combination runs and keeps seeds on the surface.
 TEST(Spikes, DfsphSeedsStayOnTheSurface) {
   const Case c = load_case_text(
       layer_case(0.04, 0.04, 0.004, uniform(4e4),
@@ -299,4 +299,54 @@ TEST(Spikes, MappedSurfaceIsClosedAndResolved) {
   const long euler1 = long(m.vertex.size()) - long(m.triangles()) * 3 / 2 + long(m.triangles());
   EXPECT_EQ(euler0, euler1);
   EXPECT_NEAR(st.max_displacement, 3 * 5e-4, 0.15 * 3 * 5e-4);  // tip near 3 C0
+}
+
+// Spikes follow the field outside the liquid (issue 15): in an oblique uniform field at 20
+// degrees from the normal, B.n and the tangential H are continuous across the flat surface, so
+// inside the field leans atan((1 + chi) tan 20) = 43.4 degrees (chi = 1.6) and outside 20. The
+// seeds' field is H_in + (M.n) n; the spike axes must lean 20 +- 2 degrees.
+TEST(Spikes, ObliqueFieldSpikesLeanAlongTheOutsideField) {
+  const double deg = M_PI / 180, H0 = 3.0e4;
+  char mag[300];
+  std::snprintf(mag, sizeof mag, "[[magnet]]\nkind = \"uniform\"\nfield = [%g, 0, %g]\n",
+                H0 * std::sin(20 * deg), H0 * std::cos(20 * deg));
+  // A wide, thin layer (120 x 120 x 2 mm): a finite plate demagnetizes the tangential field too
+  // (in-plane factor ~ thickness / width), which tilts the outside field at the centre to 15.9
+  // degrees at 30 x 30 x 3 mm and 17.6 at 60 x 60 x 2 mm, 19.6 here (measured). Before issue 15
+  // the spikes followed the interpolated field inside, 43 degrees in the continuum.
+  std::string text = layer_case(0.12, 0.12, 0.002, mag);
+  const size_t at = text.find("law = \"langevin\"");
+  text.replace(at, std::string("law = \"langevin\"\nsaturation = 3.5e4\nsolver = \"none\"").size(),
+               "solver = \"cg\"\ntolerance = 1e-5\nfield_method = \"auto\"");  // linear chi 1.6
+  const Case c = load_case_text(text, "oblique.toml");
+  Simulation sim(c, Backend::Cpu);
+  // Seeds placed on the flat surface away from the walls (the count rule would put them at the
+  // edges first, where the field concentrates), and no count update to move them.
+  SeedHost put;
+  for (float x : {0.055f, 0.065f})
+    for (float y : {0.055f, 0.065f}) {
+      put.x.push_back({x, y, 0.0019f});
+      put.v.push_back({0, 0, 0});
+      put.H.push_back({0, 0, 0});
+      put.normal.push_back({0, 0, 1});
+      put.anchor.push_back({x, y, 0.0019f});
+      put.w.push_back(1.0f);
+      put.rate.push_back(0.0f);
+      put.Mrel.push_back(0.0f);
+      put.rho.push_back(1210.0f);
+      put.id.push_back(int(put.id.size()));
+    }
+  SeedState& S = *sim.seeds();
+  seeds_from_host(S, Backend::Cpu, put);
+  S.next_update = 1e9;
+  sim.step(1.0);  // the seed stage interpolates the field at the seeds
+  const std::vector<SpikeSeed> spikes = spike_seeds(seeds_with_outside_field(sim), sim.params());
+  int n = 0;
+  for (const SpikeSeed& s : spikes) {
+    const double tilt = std::acos(std::min(1.0f, s.dir.z)) / deg;
+    EXPECT_NEAR(tilt, 20.0, 2.0) << "seed at " << s.x.x << ", " << s.x.y;
+    EXPECT_GT(s.dir.x, 0.0f);  // toward the applied field's side
+    ++n;
+  }
+  EXPECT_EQ(n, 4);
 }

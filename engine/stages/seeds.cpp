@@ -58,17 +58,25 @@ void seed_probe_kernel(const Exec& ex, GridView fg, GridView bg, const float* ps
     const SphKernel& K = P.kernel;
     const float H2 = K.H * K.H;
     const Vec3 xi = fg.x[i];
-    Vec3 gc{0, 0, 0};
+    Vec3 gc{0, 0, 0}, mw{0, 0, 0};
+    float wsum = 0.0f;
     for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
-      if (j != i) gc += (P.mass / P.rho0) * K.gradW(d, sqrtf(r2));
+      const float r = sqrtf(r2), W = K.W(r);
+      mw += W * ldg(m + j);
+      wsum += W;
+      if (j != i) gc += (P.mass / P.rho0) * K.gradW(d, r);
     });
     for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
       gc += (ldg(psi + j) / P.rho0) * K.gradW(d, sqrtf(r2));
     });
     const float g = norm(gc);
     area[i] = P.seed.area_factor * (P.mass / P.rho0) * g;
-    mrel[i] = norm(m[i]) / (P.mag.volume * P.seed.Mc);
-    nrm[i] = g > 0.0f ? (-1.0f / g) * gc : Vec3{0, 0, 0};
+    const Vec3 n = g > 0.0f ? (-1.0f / g) * gc : Vec3{0, 0, 0};
+    // The normal magnetization M.n of the Rosensweig criterion, averaged over the kernel (the
+    // layer of surface particles alone reads about 8% above the bulk).
+    const Vec3 mavg = (1.0f / wsum) * mw;
+    mrel[i] = (g > 0.0f ? fabsf(dot(mavg, n)) : norm(mavg)) / (P.mag.volume * P.seed.Mc);
+    nrm[i] = n;
   });
 }
 
@@ -270,8 +278,8 @@ void seed_force_kernel(const Exec& ex, GridView fg, GridView bg, const float* ps
     const float H2 = K.H * K.H;
     const Vec3 xi = sx[i], vi = sv[i];
     float rho = P.mass * K.W0;  // as a fluid particle here would have it
-    Vec3 acc{0, 0, 0}, visc{0, 0, 0}, Hs{0, 0, 0}, gc{0, 0, 0};
-    float Ms = 0.0f, shep = 0.0f;
+    Vec3 acc{0, 0, 0}, visc{0, 0, 0}, Hs{0, 0, 0}, gc{0, 0, 0}, Ms{0, 0, 0};
+    float shep = 0.0f;
     for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
       const float r = sqrtf(r2);
       const Vec3 gw = K.gradW(d, r);
@@ -282,7 +290,7 @@ void seed_force_kernel(const Exec& ex, GridView fg, GridView bg, const float* ps
       acc += (Vj * W) * (ldg(fa + j) - P.gravity);
       visc += viscosity_acc(P.visc.nu_fluid, Vj, vi - ldg(fv + j), d, r2, gw, P.visc.eps_h2);
       Hs += (Vj * W) * ldg(fH + j);
-      Ms += Vj * W * norm(ldg(fm + j));
+      Ms += (Vj * W) * ldg(fm + j);
       shep += Vj * W;
       gc += Vj * gw;
     });
@@ -309,12 +317,21 @@ void seed_force_kernel(const Exec& ex, GridView fg, GridView bg, const float* ps
     a += (1.0f / ms) * F;
     if (P.seed.fixed) a = dot(a, P.seed.up) * P.seed.up;
     sa[i] = a;
-    sH[i] = shep > 0.0f ? (1.0f / shep) * Hs : external_field(mags, xi);
-    sMrel[i] = shep > 0.0f ? Ms / (shep * P.mag.volume * P.seed.Mc) : 0.0f;
     // Outward normal, or 0 for a seed that is not at a free surface (|grad c| H below 0.05:
     // sunk under the liquid or off it), which maps no spike and is retired at the next update.
     const float g = norm(gc);
-    snrm[i] = g * K.H > 0.05f ? (-1.0f / g) * gc : Vec3{0, 0, 0};
+    const Vec3 n = g * K.H > 0.05f ? (-1.0f / g) * gc : Vec3{0, 0, 0};
+    snrm[i] = n;
+    // The field just outside the surface orients the spike and sets its amplitude: B.n and the
+    // tangential H are continuous, so H_out = H_in + (M.n) n (refraction: inside, the field of
+    // a 20-degree oblique applied field leans 43 degrees at chi 1.6). The count rule reads the
+    // normal magnetization M.n, the quantity of the Rosensweig criterion.
+    const Vec3 M = shep > 0.0f ? (1.0f / (shep * P.mag.volume)) * Ms : Vec3{0, 0, 0};
+    const float Mn = dot(M, n);
+    // With solver "none" there is no demagnetizing field: H_ext is the field on both sides.
+    const float jump = P.mag.solver == MagSolver::None ? 0.0f : Mn;
+    sH[i] = shep > 0.0f ? (1.0f / shep) * Hs + jump * n : external_field(mags, xi);
+    sMrel[i] = (norm2(n) > 0.0f ? fabsf(Mn) : norm(M)) / P.seed.Mc;
     srho[i] = rho;
   });
 }
@@ -379,11 +396,30 @@ void stage_seed_integrate(Simulation& sim) {
                         S.a.data(), S.w.data(), S.rate.data(), S.anchor.data());
 }
 
+void seed_outside_field_kernel(const Exec& ex, MagnetSet mags, FluidDipoles fd, float lift, int ns,
+                               const Vec3* x, const Vec3* nrm, Vec3* H) {
+  parallel_for(ex, "seed_outside_field", ns,
+               [=] FERRO_HD(int i) { H[i] = total_field(mags, fd, x[i] + lift * nrm[i]); });
+}
+
+SeedHost seeds_with_outside_field(const Simulation& sim) {
+  const SeedState& S = *sim.seeds();
+  SeedHost h = seeds_to_host(S);
+  if (S.n == 0 || !sim.magnetics()) return h;
+  Buffer<Vec3> H;
+  H.reset(sim.backend(), S.n);
+  seed_outside_field_kernel(sim.exec(), sim.magnetics()->now, sim.fluid_dipoles(),
+                            sim.params().kernel.H, S.n, S.x.data(), S.normal.data(), H.data());
+  h.H = H.to_host();
+  h.H.resize(S.n);
+  return h;
+}
+
 PointCloud seed_cloud(const Simulation& sim) {
   PointCloud pc;
   const SeedState* S = sim.seeds();
   if (!S) return pc;
-  const SeedHost h = seeds_to_host(*S);
+  const SeedHost h = seeds_with_outside_field(sim);
   const SimParams& P = sim.params();
   const int n = h.n();
   pc.xyz.resize(3 * n);

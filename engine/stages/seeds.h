@@ -27,6 +27,13 @@ std::vector<float> seed_nearest_distances(const SeedHost& h, const SimParams& P)
 // spacing; Eq. 4 alone grows without bound near a strong magnet).
 float spike_amplitude(float w, float H, float d, const SimParams& P);
 
+// The host copy of the seeds with H the field outside the liquid: the total field (magnets and
+// the fluid's smoothed dipoles, the field lines' evaluator) one support radius out along each
+// seed's normal (at the seed itself when it has none). It orients the spikes and sets C0.
+// (The step's own estimate, H_in + (M.n) n from the interpolated fluid, leans ~2 degrees short
+// of it in an oblique field: the surface particles' M reads high.)
+SeedHost seeds_with_outside_field(const Simulation& sim);
+
 // Points with arrays weight, H, |H|, M_over_Mc, amplitude (C0, m), d_min (m), id.
 PointCloud seed_cloud(const Simulation& sim);
 

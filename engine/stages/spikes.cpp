@@ -346,7 +346,7 @@ PointCloud spiked_surface_cloud(const Simulation& sim, float cube, float iso,
   SurfaceMesh m = sim.surface_mesh(cube, iso);
   const SeedState* S = sim.seeds();
   const std::vector<SpikeSeed> seeds =
-      S ? spike_seeds(seeds_to_host(*S), sim.params()) : std::vector<SpikeSeed>{};
+      S ? spike_seeds(seeds_with_outside_field(sim), sim.params()) : std::vector<SpikeSeed>{};
   refine_near_spikes(m, seeds, sim.params().spike_refine, stats, 10, sim.exec());
   const std::vector<float> H = field_magnitude_at(sim, m.vertex);
   if (undisplaced) {
