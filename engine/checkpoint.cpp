@@ -49,6 +49,7 @@ CheckpointData Simulation::checkpoint() const {
     d.scalars["mag_total_iterations"] = double(mag_->total_iterations);
     d.scalars["mag_max_residual"] = mag_->max_residual;
     d.scalars["mag_steps_since_solve"] = mag_->steps_since_solve;
+    d.scalars["mag_hext_norm_at_solve"] = mag_->hext_norm_at_solve;
     std::vector<double> st, it, res, conv;
     for (const SolveRecord& r : mag_->history) {
       st.push_back(double(r.step));
@@ -138,6 +139,7 @@ void Simulation::restore(const CheckpointData& d) {
     mag_->total_iterations = static_cast<long long>(d.scalar("mag_total_iterations"));
     mag_->max_residual = d.scalar("mag_max_residual");
     mag_->steps_since_solve = static_cast<int>(d.scalar("mag_steps_since_solve"));
+    mag_->hext_norm_at_solve = d.scalar_or("mag_hext_norm_at_solve", 0.0);  // older: unscaled
     mag_->history.clear();
     const auto& st = d.f64.at("solve_step");
     const auto& it = d.f64.at("solve_iterations");

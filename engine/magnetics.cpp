@@ -163,6 +163,14 @@ void MagnetizationSolver::apply_K(const Exec& ex, const Vec3* x, const GridView&
   mag_near_field(ex, g, P_.kernel, x, m, n, out);
 }
 
+double MagnetizationSolver::external_norm(const Exec& ex, const MagnetSet& mags, const Vec3* x,
+                                          int n) {
+  if (n <= 0) return 0;
+  ensure(ex.backend, n);
+  mag_external(ex, mags, x, n, h_.data());
+  return std::sqrt(std::max(0.0, mag_dot(ex, h_.data(), h_.data(), n, s1_.data())));
+}
+
 double MagnetizationSolver::residual(const Exec& ex, const Vec3* x, const GridView& g, int n,
                                      const Vec3* m, Vec3* H) {
   apply_K(ex, x, g, n, m, q_.data());

@@ -95,6 +95,10 @@ class MagnetizationSolver {
   // F: out, mu0 (m . grad) H_ext alone (the magnets' part of force()).
   void external_force(const Exec& ex, int n, const MagnetSet& mags, const Vec3* x, const Vec3* m,
                       Vec3* F);
+  // |H_ext| over the particles (A/m, the 2-norm of the n field vectors); solve() records it for
+  // its own positions (last_external_norm).
+  double external_norm(const Exec& ex, const MagnetSet& mags, const Vec3* x, int n);
+  double last_external_norm() const { return hnorm_; }
   // out = K m: the field of all particles' smoothed dipoles at each particle, self included.
   void apply_K(const Exec& ex, const Vec3* x, const GridView& g, int n, const Vec3* m, Vec3* out);
   const DipoleFieldMethod& field_method() const { return *field_; }
@@ -138,6 +142,8 @@ struct MagneticsState {
   // The fluid's mutual part of the force (N) from the last solve: with update_every > 1 the
   // moments are held between solves, and so is the force they exert on each other (the
   // magnets' part is recomputed every step). Follows the particles.
+  // |H_ext| over the fluid at the last solve (A/m): held steps scale the held force by it.
+  double hext_norm_at_solve = 0;
   Buffer<Vec3> mutual;
   long long solves = 0, unconverged = 0, total_iterations = 0;
   double max_residual = 0;

@@ -340,3 +340,56 @@ TEST(MagneticForce, FluidIsPulledTowardTheMagnet) {
     if (p.z > zmax) zmax = p.z, xz = p.x;
   EXPECT_NEAR(xz, 0.045f, 0.012f);
 }
+
+// magnetics.update_every > 1 holds the moments between solves (issue 15): the magnets' field
+// ramps from 1e4 to 5e4 A/m over 1 ms, so a force held 7 steps after its solve is stale by
+// about (|H| ratio)^2 - 1 unless it is rescaled. The held force (rescaled by s and s^2) and the
+// same force unscaled are compared with a fresh solve and force at the same positions and
+// field. The rescaling is exact for a linear law in a uniformly scaled field only while the
+// particles stay where the solve saw them; here they moved for 7 steps (measured: 17.7% left,
+// 88% unscaled).
+TEST(MagneticForce, HeldForceFollowsARampedField) {
+  Case c = water_case({0, 0, 0}, {0.02, 0.02, 0.02}, 0.002);
+  c.fluid.density = 1210;
+  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.02, 0.02, 0.006}));
+  MagnetSpec m;
+  m.kind = MagnetSpec::Kind::Uniform;
+  m.field = {0, 0, 1e4};
+  m.keys.push_back(MagnetKey{0.001, {}, {}, {}, Vec3d{0, 0, 5e4}});
+  c.magnets.push_back(m);
+  c.magnetics.susceptibility = 1.6;
+  c.magnetics.solver = "cg";
+  c.magnetics.tolerance = 1e-6;
+  c.magnetics.update_every = 8;
+  Simulation sim(c, Backend::Cpu);
+  MagneticsState& g = *sim.magnetics();
+  while (sim.time() < 3e-4 || g.steps_since_solve != 7) sim.step(1.0);
+  FluidState& f = sim.fluid();
+  const int n = f.n;
+  const std::vector<Vec3> held = g.force.to_host();
+  const double ramp =
+      g.solver.external_norm(sim.exec(), g.now, f.x.data(), n) / g.hext_norm_at_solve;
+  ASSERT_GT(ramp, 1.1);  // the field did change since the solve
+  Buffer<Vec3> mb, Hb, Fb, Fu;
+  mb.from_host(Backend::Cpu, g.m.to_host());
+  Hb.reset(Backend::Cpu, n);
+  Fb.reset(Backend::Cpu, n);
+  Fu.reset(Backend::Cpu, n);
+  g.solver.external_force(sim.exec(), n, g.now, f.x.data(), g.m.data(), Fu.data());
+  std::vector<Vec3> unscaled = Fu.to_host();
+  const std::vector<Vec3> mutual = g.mutual.to_host();
+  for (int i = 0; i < n; ++i) unscaled[i] += mutual[i];
+  const GridView grid = f.grid.view(f.x.data());
+  g.solver.solve(sim.exec(), f.x.data(), grid, n, g.now, mb.data(), Hb.data());
+  g.solver.force(sim.exec(), f.x.data(), grid, n, g.now, mb.data(), Fb.data(), true);
+  const std::vector<Vec3> ref = Fb.to_host();
+  double e_held = 0, e_unscaled = 0, den = 0;
+  for (int i = 0; i < n; ++i) {
+    e_held += norm2(held[i] - ref[i]);
+    e_unscaled += norm2(unscaled[i] - ref[i]);
+    den += norm2(ref[i]);
+  }
+  const double rel_held = std::sqrt(e_held / den), rel_unscaled = std::sqrt(e_unscaled / den);
+  EXPECT_LT(rel_held, 0.3 * rel_unscaled) << "ramp " << ramp << ", held " << rel_held;
+  EXPECT_GT(rel_unscaled, 0.5);  // the test would see a missing rescale
+}

@@ -24,6 +24,7 @@ void stage_magnetization(Simulation& sim) {
   g.steps_since_solve = 0;
   const SolveResult r = g.solver.solve(sim.exec(), f.x.data(), f.grid.view(f.x.data()), f.n, g.now,
                                        g.m.data(), g.H.data());
+  g.hext_norm_at_solve = g.solver.last_external_norm();
   g.solves++;
   g.total_iterations += r.iterations;
   g.history.push_back({sim.steps(), r.iterations, r.residual, r.converged});
@@ -54,6 +55,12 @@ void magnetics_axpy(const Exec& ex, const Vec3* a, float s, const Vec3* b, Vec3*
   parallel_for(ex, "magnetic_force_mutual", n, [=] FERRO_HD(int i) { out[i] = a[i] + s * b[i]; });
 }
 
+// out = a A + b B
+void magnetics_scaled_sum(const Exec& ex, float a, const Vec3* A, float b, const Vec3* B, Vec3* out,
+                          int n) {
+  parallel_for(ex, "magnetic_force_held", n, [=] FERRO_HD(int i) { out[i] = a * A[i] + b * B[i]; });
+}
+
 void stage_magnetic_force(Simulation& sim) {
   MagneticsState& g = *sim.magnetics();
   FluidState& f = sim.fluid();
@@ -70,8 +77,16 @@ void stage_magnetic_force(Simulation& sim) {
       magnetics_axpy(sim.exec(), g.force.data(), -1.0f, f.tmp3.data(), g.mutual.data(), n);
     }
   } else {
-    g.solver.external_force(sim.exec(), n, g.now, f.x.data(), g.m.data(), g.force.data());
-    magnetics_axpy(sim.exec(), g.force.data(), 1.0f, g.mutual.data(), g.force.data(), n);
+    // Between solves the moments are held; the field the magnets apply may have changed (a
+    // ramp, a moving magnet). A linear law's moments scale with that field, so the magnets'
+    // part (linear in m) is scaled by s = |H_ext now| / |H_ext at the solve| (2-norms over the
+    // fluid) and the fluid's mutual part (quadratic in m) by s^2. Exact for a linear law, a
+    // field scaled by one factor everywhere, and particles that have not moved since the solve;
+    // otherwise the first-order estimate the next solve corrects.
+    const double now = g.solver.external_norm(sim.exec(), g.now, f.x.data(), n);
+    const float s = g.hext_norm_at_solve > 0 ? float(now / g.hext_norm_at_solve) : 1.0f;
+    g.solver.external_force(sim.exec(), n, g.now, f.x.data(), g.m.data(), f.tmp3.data());
+    magnetics_scaled_sum(sim.exec(), s, f.tmp3.data(), s * s, g.mutual.data(), g.force.data(), n);
   }
   const float inv_mass = 1.0f / sim.params().mass;
   const Vec3* F = g.force.data();
