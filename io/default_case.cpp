@@ -1,12 +1,13 @@
 // The case `ferro run` uses when no case file is given: spikes on a small ferrofluid layer as a
-// magnet rises under it, about a minute on two CPU cores. Keys are documented in cases/README.md.
+// magnet rises under it, about a minute and a half on two CPU cores. Keys are documented in
+// cases/README.md.
 #include "io/case.h"
 
 namespace ferro {
 
 const char* default_case_text() {
   return R"toml(# Built-in default case: spikes rising on a ferrofluid as a magnet approaches from below
-# (paper Fig. 7, at a size for two CPU cores: about a minute). The full-resolution scenes are in
+# (paper Fig. 7, at a size for two CPU cores: about a minute and a half). The full-resolution scenes are in
 # cases/ (magnet_approach.toml and others, sized for a GPU).
 name = "default_spikes"
 gravity = [0, 0, -9.81]
