@@ -9,7 +9,9 @@ walls) at the end: mean and RMS height, largest speed.
   /usr/bin/python3 scripts/layer_sweep.py --ferro build/ferro --out runs/layer_sweep \\
       [--k 0 0.5 1 2 3.5 5] [--solvers wcsph dfsph] [--ambient on off] [--set key=value ...]
 Writes OUT/sweep.jsonl and prints a Markdown table (docs/physics.md quotes one). Needs VTK's
-Python (Debian's python3-paraview, hence /usr/bin/python3) and scipy.
+Python (Debian's python3-paraview, hence /usr/bin/python3) and scipy where they exist; without
+them (the GPU machine) it reads the built-in writer's files with numpy alone. GIT_REV names the
+commit where there is no .git.
 """
 import argparse
 import json
@@ -34,8 +36,13 @@ def frames(run):
 
 
 def load(run, f):
-    from vtkmodules.util.numpy_support import vtk_to_numpy
-    from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+    """Positions, densities, velocities of one frame: through VTK's Python where it exists,
+    else (the GPU machine: numpy only) from the built-in writer's base64 arrays."""
+    try:
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+        from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
+    except ImportError:
+        return load_builtin(os.path.join(run, f))
     r = vtkXMLUnstructuredGridReader()
     r.SetFileName(os.path.join(run, f))
     r.Update()
@@ -45,12 +52,55 @@ def load(run, f):
             vtk_to_numpy(pd.GetArray("velocity")))
 
 
+def load_builtin(path):
+    # io/vtk_writer.cpp's built-in format: <DataArray format="binary">, base64 of a UInt32 byte
+    # count and the raw little-endian data.
+    import base64
+    text = open(path).read()
+    arrays = {}
+    for m in re.finditer(r'<DataArray type="(\w+)"(?: Name="([^"]*)")?(?: NumberOfComponents='
+                         r'"(\d+)")? format="binary">\s*([A-Za-z0-9+/=]*)\s*</DataArray>', text):
+        kind, name, comps, data = m.group(1), m.group(2) or "", int(m.group(3) or 1), m.group(4)
+        raw = base64.b64decode(data)[4:]
+        dt = {"Float32": np.float32, "Int32": np.int32, "Float64": np.float64}.get(kind, np.uint8)
+        a = np.frombuffer(raw, dtype=dt)
+        arrays.setdefault(name or "Points", a.reshape(-1, comps) if comps > 1 else a)
+    return arrays["Points"], arrays["density"], arrays["velocity"]
+
+
 def detached(x, s):
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-    from scipy.spatial import cKDTree
-    p = cKDTree(x).query_pairs(1.6 * s, output_type="ndarray")
+    """Particles outside the largest cluster of links shorter than 1.6 s."""
     n = len(x)
+    try:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+        from scipy.spatial import cKDTree
+    except ImportError:  # numpy only: a cell grid and union-find
+        parent = np.arange(n)
+
+        def find(i):
+            while parent[i] != i:
+                parent[i] = parent[parent[i]]
+                i = parent[i]
+            return i
+        h = 1.6 * s
+        cell = np.floor(x / h).astype(np.int64)
+        cells = {}
+        for i, c in enumerate(map(tuple, cell)):
+            cells.setdefault(c, []).append(i)
+        for c, members in cells.items():
+            near = [j for dx in (-1, 0, 1) for dy in (-1, 0, 1) for dz in (-1, 0, 1)
+                    for j in cells.get((c[0] + dx, c[1] + dy, c[2] + dz), [])]
+            near = np.array(near)
+            for i in members:
+                d2 = np.sum((x[near] - x[i]) ** 2, axis=1)
+                for j in near[d2 < h * h]:
+                    ri, rj = find(i), find(j)
+                    if ri != rj:
+                        parent[ri] = rj
+        roots = np.array([find(i) for i in range(n)])
+        return int(n - np.bincount(roots).max())
+    p = cKDTree(x).query_pairs(1.6 * s, output_type="ndarray")
     g = coo_matrix((np.ones(len(p)), (p[:, 0], p[:, 1])), shape=(n, n)) if len(p) else \
         coo_matrix((n, n))
     _, lab = connected_components(g, directed=False)
@@ -104,10 +154,15 @@ def main():
         if kv.startswith("fluid.spacing="):
             s = float(kv.split("=", 1)[1])
     lo, hi = (0, 0), (0.025, 0.025)
+    for kv in a.sets:
+        if kv.startswith("domain.max="):
+            v = json.loads(kv.split("=", 1)[1])
+            hi = (v[0], v[1])
     mc = critical_magnetization(chi, rho0, g, sigma)
     os.makedirs(a.out, exist_ok=True)
-    rev = subprocess.run(["git", "rev-parse", "--short=12", "HEAD"], capture_output=True,
-                         text=True).stdout.strip() or "unknown"
+    rev = os.environ.get("GIT_REV") or subprocess.run(
+        ["git", "rev-parse", "--short=12", "HEAD"], capture_output=True,
+        text=True).stdout.strip() or "unknown"
     rows = []
     with open(os.path.join(a.out, "sweep.jsonl"), "w") as jl:
         for amb in a.ambient:
