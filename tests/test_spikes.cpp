@@ -350,3 +350,38 @@ TEST(Spikes, ObliqueFieldSpikesLeanAlongTheOutsideField) {
   }
   EXPECT_EQ(n, 4);
 }
+
+// The count rule's magnetization: the normal M.n of the flat layer's bulk, M = chi H0 / (1 + chi)
+// (linear law, a normal field H0; Rosensweig 1985 Sec. 7.1), read by the probe at the top
+// surface particles as M.n averaged over the kernel. Measured: the discrete layer's inner
+// particles read 1.933 Mc against the continuum's 1.925, its surface layers 2.131 (+10.7%, what
+// |M| of the surface particle gave before issue 15), the kernel average at the surface 2.096
+// (+8.9%): the average does not yet reach the bulk (averaging only over the particles beneath
+// reads 1.933, but changed which particles spawn seeds and is not kept). The bound holds the
+// average and fails the surface particle's own value. A wide thin layer, its centre (a finite
+// plate's edges concentrate the field).
+TEST(Spikes, SurfaceProbeReadsTheBulkNormalMagnetization) {
+  const double H0 = 2.0e4, chi = 1.6;
+  std::string text = layer_case(0.12, 0.12, 0.004, uniform(H0));
+  const size_t at = text.find("law = \"langevin\"");
+  text.replace(at, std::string("law = \"langevin\"\nsaturation = 3.5e4\nsolver = \"none\"").size(),
+               "solver = \"cg\"\ntolerance = 1e-5\nfield_method = \"auto\"");
+  const Case c = load_case_text(text, "probe_mn.toml");
+  Simulation sim(c, Backend::Cpu);
+  const SurfaceProbe p = probe_surface(sim);
+  const std::vector<Vec3> x = sim.positions();
+  const std::vector<int32_t> id = sim.fluid().id.to_host();  // probe order is sorted order
+  const double bulk = chi * H0 / (1 + chi) / sim.params().seed.Mc;
+  double sum = 0;
+  int n = 0;
+  for (size_t i = 0; i < p.Mrel.size(); ++i) {
+    const Vec3 q = x[id[i]];
+    if (q.z < 0.0035f || q.x < 0.04f || q.x > 0.08f || q.y < 0.04f || q.y > 0.08f) continue;
+    sum += p.Mrel[i];
+    ++n;
+  }
+  ASSERT_GT(n, 0);
+  std::printf("top particles: M.n / Mc %.4f, flat-layer bulk %.4f (%d particles)\n", sum / n, bulk,
+              n);
+  EXPECT_NEAR(sum / n / bulk, 1.0, 0.1);
+}
