@@ -50,15 +50,10 @@ void stage_magnetization(Simulation& sim) {
   }
 }
 
-// out = a + s b
-void magnetics_axpy(const Exec& ex, const Vec3* a, float s, const Vec3* b, Vec3* out, int n) {
-  parallel_for(ex, "magnetic_force_mutual", n, [=] FERRO_HD(int i) { out[i] = a[i] + s * b[i]; });
-}
-
-// out = a A + b B
-void magnetics_scaled_sum(const Exec& ex, float a, const Vec3* A, float b, const Vec3* B, Vec3* out,
-                          int n) {
-  parallel_for(ex, "magnetic_force_held", n, [=] FERRO_HD(int i) { out[i] = a * A[i] + b * B[i]; });
+// out = a A + b B: the mutual part kept at a solve (A - B) and the held force (s A + s^2 B).
+void magnetics_scaled_sum(const Exec& ex, const char* name, float a, const Vec3* A, float b,
+                          const Vec3* B, Vec3* out, int n) {
+  parallel_for(ex, name, n, [=] FERRO_HD(int i) { out[i] = a * A[i] + b * B[i]; });
 }
 
 void stage_magnetic_force(Simulation& sim) {
@@ -74,7 +69,8 @@ void stage_magnetic_force(Simulation& sim) {
     if (held) {  // keep the mutual part until the next solve
       g.mutual.reset(sim.backend(), n);
       g.solver.external_force(sim.exec(), n, g.now, f.x.data(), g.m.data(), f.tmp3.data());
-      magnetics_axpy(sim.exec(), g.force.data(), -1.0f, f.tmp3.data(), g.mutual.data(), n);
+      magnetics_scaled_sum(sim.exec(), "magnetic_force_mutual", 1.0f, g.force.data(), -1.0f,
+                           f.tmp3.data(), g.mutual.data(), n);
     }
   } else {
     // Between solves the moments are held; the field the magnets apply may have changed (a
@@ -86,7 +82,8 @@ void stage_magnetic_force(Simulation& sim) {
     const double now = g.solver.external_norm(sim.exec(), g.now, f.x.data(), n);
     const float s = g.hext_norm_at_solve > 0 ? float(now / g.hext_norm_at_solve) : 1.0f;
     g.solver.external_force(sim.exec(), n, g.now, f.x.data(), g.m.data(), f.tmp3.data());
-    magnetics_scaled_sum(sim.exec(), s, f.tmp3.data(), s * s, g.mutual.data(), g.force.data(), n);
+    magnetics_scaled_sum(sim.exec(), "magnetic_force_held", s, f.tmp3.data(), s * s,
+                         g.mutual.data(), g.force.data(), n);
   }
   const float inv_mass = 1.0f / sim.params().mass;
   const Vec3* F = g.force.data();
