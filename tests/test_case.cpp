@@ -459,6 +459,8 @@ const Bad kBadCases[] = {
     {"negative_viscosity.toml", 10, 13, "fluid.viscosity", "must be >= 0 (got -0.001)"},
     {"ambient_pressure_negative.toml", 10, 20, "fluid.ambient_pressure",
      "must be in [0, 1e7] Pa (got -5)"},
+    {"surface_tension_uncalibrated_support.toml", 13, 11, "sph.support",
+     "with fluid.surface_tension > 0 must be in [2, 3] spacings"},
     {"domain_min_ge_max.toml", 6, 7, "domain.max", "must be > domain.min on every axis (y:"},
     {"block_outside_domain.toml", 13, 7, "fluid.block[0].max",
      "is not inside the domain [0, 0, 0]..[1, 1, 1] (z: 1.5 > 1)"},

@@ -1,3 +1,9 @@
+// CALIBRATION CHECK, not a validation: the factor 3.72 in surface_tension_gamma()
+// (engine/simulation.cpp) was fitted on these very droplets, so this test only checks that the
+// engine still reproduces its own calibration. The validation is the n = 2 droplet oscillation
+// (tests/test_droplet_oscillation.cpp). At supports 2.5 and 3 this Laplace fit does not work at
+// all (the fitted slope is negative or 75% low at 5-10 spacings: measured, docs/physics.md).
+//
 // Surface tension (Akinci et al. 2013 model, gamma derived from sigma) against the
 // Young-Laplace law: a droplet without gravity has an inner pressure jump 2 sigma / R.
 // In a particle model the cohesion also compresses the bulk by a constant internal pressure
