@@ -7,13 +7,13 @@
 // 8% prolate start; the period is the mean over at least 3 oscillations of the quadrupole
 // moment sum (r/R)^2 P2(cos theta) (its upward zero crossings, linearly interpolated).
 //
-// The issue asks for 10%; measured at R = 8 spacings (docs/data/droplet_oscillation_cpu_*.jsonl)
-// the periods are 14-17% off (cubic 2 and 3, Wendland 3 slow, Wendland 2 fast), and at other
-// radii they move (cubic 2: -11% at 6 spacings; no clean oscillation at 11). So the test holds
-// the 20% band that the model meets today, as a guard, and docs/physics.md says that the 10%
-// target is not met. It prints each run as a JSON line ("json: {...}").
-// Shared by tests/test_droplet_oscillation.cpp (the four settings the issue names) and
-// tests/slow_droplet_oscillation.cpp (Wendland 2.5 and another radius).
+// The issue asks for 10%; measured at R = 8 spacings
+// (docs/data/droplet_oscillation_cpu_c87792502a81.jsonl) the periods are 14-17% off (cubic 2 and 3,
+// Wendland 3 slow, Wendland 2 fast), and at other radii they move (cubic 2: -8.6% at 6 spacings; no
+// clean oscillation at 11). So the test holds the 20% band that the model meets today, as a guard,
+// and docs/physics.md says that the 10% target is not met. It prints each run as a JSON line
+// ("json: {...}"). Shared by tests/test_droplet_oscillation.cpp (the four settings the issue names)
+// and tests/slow_droplet_oscillation.cpp (Wendland 2.5 and another radius).
 #pragma once
 #include <gtest/gtest.h>
 
