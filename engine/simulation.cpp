@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <stdexcept>
 
@@ -16,11 +17,12 @@ namespace ferro {
 
 namespace {
 
-// Sum of W over a cubic lattice of spacing s around one site (the site itself included).
-double lattice_kernel_sum(const SphKernel& K, double s) {
+// Sum of W over a cubic lattice of spacing s around one site (the site itself included), or
+// over its layers k >= k_min only.
+double lattice_kernel_sum(const SphKernel& K, double s, int k_min = INT_MIN) {
   const int m = static_cast<int>(std::ceil(K.H / s)) + 1;
   double sum = 0;
-  for (int k = -m; k <= m; ++k)
+  for (int k = std::max(k_min, -m); k <= m; ++k)
     for (int j = -m; j <= m; ++j)
       for (int i = -m; i <= m; ++i)
         sum += K.W(static_cast<float>(s * std::sqrt(double(i * i + j * j + k * k))));
@@ -29,13 +31,7 @@ double lattice_kernel_sum(const SphKernel& K, double s) {
 // sum_f V W at a wall sample of the first layer under a flat liquid half-space on the lattice
 // (the samples continue the fluid's lattice, so the nearest liquid layer is one spacing away).
 double wall_wetness_reference(const SphKernel& K, double s, double V) {
-  const int m = static_cast<int>(std::ceil(K.H / s)) + 1;
-  double sum = 0;
-  for (int k = 1; k <= m; ++k)
-    for (int j = -m; j <= m; ++j)
-      for (int i = -m; i <= m; ++i)
-        sum += V * K.W(static_cast<float>(s * std::sqrt(double(i * i + j * j + k * k))));
-  return sum;
+  return V * lattice_kernel_sum(K, s, 1);
 }
 }  // namespace
 

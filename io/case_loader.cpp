@@ -272,12 +272,12 @@ Case Loader::build(const toml::table& root) {
     n = opt_number(t, "support", "sph", c.sph.support);
     FERRO_CHECK(c.sph.support >= 1.2 && c.sph.support <= 4, n, "sph.support",
                 "must be in [1.2, 4] spacings (got " + fmt(c.sph.support) + ")");
-    // Akinci surface tension is calibrated per kernel at supports 2, 2.5 and 3
-    // (engine/simulation.cpp, surface_tension_calibration).
+    // Surface tension's droplet-oscillation check (tests/droplet_oscillation.h) covers supports
+    // 2 to 3 for both kernels; outside that nothing says how far sigma is off.
     FERRO_CHECK(c.fluid.surface_tension == 0 || (c.sph.support >= 2 && c.sph.support <= 3), n,
                 "sph.support",
-                "with fluid.surface_tension > 0 must be in [2, 3] spacings, where the surface "
-                "tension model is calibrated (got " +
+                "with fluid.surface_tension > 0 must be in [2, 3] spacings, the range the "
+                "surface tension model is checked on (got " +
                     fmt(c.sph.support) + ")");
     n = opt_number(t, "speed_of_sound", "sph", c.sph.speed_of_sound);
     FERRO_CHECK(c.sph.speed_of_sound >= 0, n, "sph.speed_of_sound",

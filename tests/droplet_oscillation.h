@@ -34,12 +34,9 @@ struct Oscillation {
   double amplitude0 = 0, amplitude_end = 0;  // |quadrupole| / R^2 at start and over the last period
 };
 
-inline double legendre(int n, double x) {
-  return n == 2 ? 0.5 * (3 * x * x - 1) : 0.5 * (5 * x * x * x - 3 * x);
-}
-
-inline Oscillation droplet_oscillation(const std::string& kernel, double support, int mode = 2,
-                                       double radius_spacings = 8) {
+// The start is the n = 2 shape only (an affine prolate map), so the mode is fixed at 2.
+inline Oscillation droplet_oscillation(const std::string& kernel, double support,
+                                       double radius_spacings) {
   const double s = 0.0005, R = radius_spacings * s, L = 2 * R + 10 * s, sigma = 0.0728;
   const double rho = 1000, eps = 0.08;
   Case c = water_case({0, 0, 0}, {L, L, L}, s);
@@ -64,8 +61,8 @@ inline Oscillation droplet_oscillation(const std::string& kernel, double support
   }
   const SimParams& P = sim.params();
   const double nu = P.visc.nu_fluid;
-  const double w0sq = mode * (mode - 1) * (mode + 2) * sigma / (rho * Reff * Reff * Reff);
-  const double beta = (mode - 1) * (2 * mode + 1) * nu / (Reff * Reff);
+  const double w0sq = 8 * sigma / (rho * Reff * Reff * Reff);  // n (n-1) (n+2), n = 2
+  const double beta = 5 * nu / (Reff * Reff);                  // (n-1) (2n+1)
   Oscillation o;
   o.rayleigh_s = 2 * M_PI / std::sqrt(w0sq);
   o.expected_s = 2 * M_PI / std::sqrt(w0sq - beta * beta);
@@ -77,10 +74,9 @@ inline Oscillation droplet_oscillation(const std::string& kernel, double support
     double q = 0;
     for (const auto& p : x) {
       const double dx = p.x - cx, dy = p.y - cy, dz = p.z - cz;
-      const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
-      if (r > 0) q += std::pow(r / Reff, mode) * legendre(mode, dz / r);
+      q += dz * dz - 0.5 * (dx * dx + dy * dy);  // r^2 P2(cos theta)
     }
-    return q / n;
+    return q / (n * Reff * Reff);
   };
   const double dt_sample = o.rayleigh_s / 50, t_end = 4.6 * o.rayleigh_s;
   std::vector<double> t{0}, q{quadrupole()};
@@ -106,16 +102,16 @@ inline Oscillation droplet_oscillation(const std::string& kernel, double support
     if (t[k] > t_end - o.rayleigh_s) last = std::max(last, std::abs(q[k] - mean));
   o.amplitude_end = last;
   std::printf(
-      "droplet n=%d: %s support %.1f: %d particles, R %.3f mm, nu %.2e m^2/s: period %.4f s "
+      "droplet n=2: %s support %.1f: %d particles, R %.3f mm, nu %.2e m^2/s: period %.4f s "
       "over %zu crossings, Rayleigh %.4f s, with Lamb's damping %.4f s (%+.1f%%); "
       "quadrupole %.4f -> %.4f\n",
-      mode, kernel.c_str(), support, n, Reff * 1e3, nu, o.period_s, up.size(), o.rayleigh_s,
-      o.expected_s, 100 * (o.period_s / o.expected_s - 1), o.amplitude0, o.amplitude_end);
+      kernel.c_str(), support, n, Reff * 1e3, nu, o.period_s, up.size(), o.rayleigh_s, o.expected_s,
+      100 * (o.period_s / o.expected_s - 1), o.amplitude0, o.amplitude_end);
   return o;
 }
 
 inline void expect_rayleigh(const std::string& kernel, double support, double radius_spacings = 8) {
-  const Oscillation o = droplet_oscillation(kernel, support, 2, radius_spacings);
+  const Oscillation o = droplet_oscillation(kernel, support, radius_spacings);
   std::printf(
       "json: {\"test\": \"droplet_n2\", \"kernel\": \"%s\", \"support\": %.1f, "
       "\"radius_spacings\": %.0f, \"period_s\": %.5f, \"rayleigh_lamb_s\": %.5f, "
