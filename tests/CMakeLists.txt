@@ -22,6 +22,11 @@ ferro_test_exe(ferro_gpu_tests "gpu" gpu_*.cpp)
 ferro_test_exe(ferro_slow_tests "slow" slow_*.cpp)
 ferro_test_exe(ferro_stability_tests "stability" stability_*.cpp)
 
+# The droplet-oscillation sweep program (scripts/droplet_sweep.sh): a measurement, not a test.
+add_executable(ferro_droplet_sweep droplet_sweep.cpp)
+target_link_libraries(ferro_droplet_sweep PRIVATE ferro_engine ferro_io ferro_kernels)
+target_include_directories(ferro_droplet_sweep PRIVATE ${CMAKE_SOURCE_DIR})
+
 # Our iso-extraction against VTK's vtkFlyingEdges3D on the same grid (needs VTK's FiltersCore).
 if(FERRO_VTK)
   find_package(VTK COMPONENTS CommonCore CommonDataModel FiltersCore QUIET)

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# The n = 2 droplet-oscillation sweep (tests/droplet_oscillation.h) behind docs/physics.md: the
+# issue's four settings, Wendland 2.5 (cases/droplet.toml), other radii and sigma, a stiffer
+# speed of sound and DFSPH. One JSON line per run with the commit and the machine.
+#   bash scripts/droplet_sweep.sh [BUILD_DIR]     (default build-cpu; about 15 min on 2 cores)
+# Writes docs/data/droplet_oscillation_cpu_<commit>.jsonl.
+set -uo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.." || exit 1
+build=${1:-build-cpu}
+rev=$(git rev-parse --short=12 HEAD)
+[[ -z $(git status --porcelain -- engine kernels io tests) ]] || rev="$rev-dirty"
+card="CPU ($(nproc) cores, OMP_NUM_THREADS=${OMP_NUM_THREADS:-$(nproc)})"
+out=docs/data/droplet_oscillation_cpu_$rev.jsonl
+: > "$out"
+while read -r args; do
+  [[ -z $args || $args == \#* ]] && continue
+  line=$("$build/tests/ferro_droplet_sweep" $args 2>/dev/null | sed -n 's/^json: //p')
+  [[ -n $line ]] || line="{\"args\": \"$args\", \"failed\": \"no output\"}"
+  python3 -c 'import json,sys; r=json.loads(sys.argv[1]); r["commit"]=sys.argv[2]; r["card"]=sys.argv[3]; r["command"]="scripts/droplet_sweep.sh ("+sys.argv[4]+")"; print(json.dumps(r))' \
+    "$line" "$rev" "$card" "$args" | tee -a "$out"
+done <<'RUNS'
+# kernel support [radius_spacings sigma solver max_density_error]
+cubic 2
+cubic 3
+wendland 2
+wendland 3
+wendland 2.5
+cubic 2 6
+cubic 2 11
+cubic 2 8 0.2912
+cubic 2 8 0.0728 wcsph 0.0025
+cubic 3 8 0.0728 wcsph 0.0025
+cubic 2 8 0.0728 dfsph
+cubic 3 8 0.0728 dfsph
+RUNS
+echo "wrote $out"
