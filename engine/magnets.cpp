@@ -9,7 +9,6 @@ namespace ferro {
 
 namespace {
 Vec3d add(const Vec3d& a, const Vec3d& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
-Vec3d sub(const Vec3d& a, const Vec3d& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
 Vec3d scale(double s, const Vec3d& a) { return {s * a[0], s * a[1], s * a[2]}; }
 double dotd(const Vec3d& a, const Vec3d& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 double lend(const Vec3d& a) { return std::sqrt(dotd(a, a)); }
@@ -147,10 +146,21 @@ int MagnetTrack::segment(double t) const {
   return k;
 }
 
+// Monotone tangents per coordinate (Fritsch & Butland 1984, the weighted harmonic mean of the
+// two neighbouring secants; zero where the path turns or holds, and at the first and last key):
+// each coordinate then stays between its two keys' values on every segment, so a key that holds
+// a magnet still holds it (Catmull-Rom tangents overshot by up to 14 mm: issue 16).
 Vec3d MagnetTrack::tangent(int k) const {
   const int n = static_cast<int>(keys_.size());
   if (k == 0 || k == n - 1) return {0, 0, 0};
-  return scale(1.0 / (keys_[k + 1].t - keys_[k - 1].t), sub(keys_[k + 1].p, keys_[k - 1].p));
+  const double h0 = keys_[k].t - keys_[k - 1].t, h1 = keys_[k + 1].t - keys_[k].t;
+  Vec3d m{0, 0, 0};
+  for (int a = 0; a < 3; ++a) {
+    const double d0 = (keys_[k].p[a] - keys_[k - 1].p[a]) / h0;
+    const double d1 = (keys_[k + 1].p[a] - keys_[k].p[a]) / h1;
+    if (d0 * d1 > 0) m[a] = 3 * (h0 + h1) / ((2 * h1 + h0) / d0 + (h1 + 2 * h0) / d1);
+  }
+  return m;
 }
 
 Vec3d MagnetTrack::position(double t) const {

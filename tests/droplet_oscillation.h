@@ -33,24 +33,24 @@ using namespace ferro;
 
 struct DropletSetup {
   std::string kernel = "cubic";
-  double support = 2;             // spacings
+  double support = 2;  // spacings
   double radius_spacings = 8;
-  double sigma = 0.0728;          // N/m (water)
+  double sigma = 0.0728;  // N/m (water)
   std::string solver = "wcsph";
-  double max_density_error = 0;   // 0: the case default
+  double max_density_error = 0;  // 0: the case default
 };
 
 struct Oscillation {
-  double period_s = 0;     // fitted, 2 pi / w
-  double expected_s = 0;   // Rayleigh with Lamb's damping
-  double rayleigh_s = 0;   // Rayleigh, undamped
-  double beta_fit = 0;     // fitted damping rate, 1/s
-  double beta_lamb = 0;    // 5 nu / R^2, 1/s
-  double fit_r2 = 0;       // 1 - residual / variance of q
-  double amplitude = 0;    // fitted |q| amplitude at the start
-  bool fit_inside = false; // the best fit is not on the edge of the (w, beta) search
+  double period_s = 0;      // fitted, 2 pi / w
+  double expected_s = 0;    // Rayleigh with Lamb's damping
+  double rayleigh_s = 0;    // Rayleigh, undamped
+  double beta_fit = 0;      // fitted damping rate, 1/s
+  double beta_lamb = 0;     // 5 nu / R^2, 1/s
+  double fit_r2 = 0;        // 1 - residual / variance of q
+  double amplitude = 0;     // fitted |q| amplitude at the start
+  bool fit_inside = false;  // the best fit is not on the edge of the (w, beta) search
   int particles = 0;
-  double nu = 0;           // m^2/s
+  double nu = 0;  // m^2/s
 };
 
 // Least-squares fit of q(t) = c0 + c1 t/T + e^{-beta t}(a cos wt + b sin wt): the linear part
@@ -173,9 +173,9 @@ inline Oscillation droplet_oscillation(const DropletSetup& d) {
       "droplet n=2: %s support %.1f, %s: %d particles, R %.3f mm, nu %.2e m^2/s: period %.4f s "
       "(Rayleigh %.4f s, with Lamb's damping %.4f s: %+.1f%%); damping %.1f 1/s (Lamb %.1f); "
       "fit r2 %.3f, amplitude %.4f\n",
-      d.kernel.c_str(), d.support, d.solver.c_str(), n, Reff * 1e3, o.nu, o.period_s,
-      o.rayleigh_s, o.expected_s, 100 * (o.period_s / o.expected_s - 1), o.beta_fit, o.beta_lamb,
-      o.fit_r2, o.amplitude);
+      d.kernel.c_str(), d.support, d.solver.c_str(), n, Reff * 1e3, o.nu, o.period_s, o.rayleigh_s,
+      o.expected_s, 100 * (o.period_s / o.expected_s - 1), o.beta_fit, o.beta_lamb, o.fit_r2,
+      o.amplitude);
   return o;
 }
 

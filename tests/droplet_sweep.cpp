@@ -26,11 +26,12 @@ int main(int argc, char** argv) {
     std::printf("json: %s\n", ferro_test::oscillation_json(d, o).c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
-    std::printf("json: {\"test\": \"droplet_n2\", \"kernel\": \"%s\", \"support\": %.1f, "
-                "\"radius_spacings\": %.0f, \"sigma\": %.4f, \"solver\": \"%s\", "
-                "\"max_density_error\": %g, \"failed\": \"%s\"}\n",
-                d.kernel.c_str(), d.support, d.radius_spacings, d.sigma, d.solver.c_str(),
-                d.max_density_error, "exception (stderr)");
+    std::printf(
+        "json: {\"test\": \"droplet_n2\", \"kernel\": \"%s\", \"support\": %.1f, "
+        "\"radius_spacings\": %.0f, \"sigma\": %.4f, \"solver\": \"%s\", "
+        "\"max_density_error\": %g, \"failed\": \"%s\"}\n",
+        d.kernel.c_str(), d.support, d.radius_spacings, d.sigma, d.solver.c_str(),
+        d.max_density_error, "exception (stderr)");
     return 3;
   }
   return 0;

@@ -309,6 +309,56 @@ TEST(MagnetMotion, KeyframesInterpolateWithContinuousVelocity) {
   EXPECT_NEAR(tr.at(2.0).dipole.moment.z, 1.0f, 1e-6f);
 }
 
+// Hold-then-move keys (issue 16): cases/magnet_recede.toml's bar, keyed at z = -0.011 m until
+// 0.2 s and -0.25 m at 0.5 s, rose 14 mm between 0 and 0.2 s under Catmull-Rom tangents, and a
+// dipole held at -0.02 m until 0.05 s and sent to -1 m by 0.15 s rose to +0.028 m. At every
+// instant each coordinate must lie between the values of the two keys around it.
+TEST(MagnetMotion, HoldThenMoveKeysNeverLeaveTheKeyedPositions) {
+  struct Path {
+    Vec3d start;
+    std::vector<std::pair<double, Vec3d>> keys;
+  };
+  const std::vector<Path> paths = {
+      {{0.03, 0.03, -0.011}, {{0.2, {0.03, 0.03, -0.011}}, {0.5, {0.03, 0.03, -0.25}}}},
+      {{0, 0, -0.02}, {{0.05, {0, 0, -0.02}}, {0.15, {0, 0, -1.0}}}},
+      // A zig-zag with a hold in the middle and unequal segment lengths.
+      {{0, 0, 0},
+       {{0.1, {0.01, -0.02, 0}},
+        {0.15, {0.03, -0.02, 0.05}},
+        {0.6, {0.03, 0.01, 0.05}},
+        {0.65, {-0.02, 0.01, 0.0}}}},
+  };
+  for (const Path& path : paths) {
+    MagnetSpec m;
+    m.kind = MagnetSpec::Kind::Dipole;
+    m.position = path.start;
+    m.moment = {0, 0, 1};
+    std::vector<double> kt{0};
+    std::vector<Vec3d> kp{path.start};
+    for (const auto& [t, p] : path.keys) {
+      m.keys.push_back(MagnetKey{t, p, {}, {}, {}});
+      kt.push_back(t);
+      kp.push_back(p);
+    }
+    const MagnetTrack tr(m);
+    double worst = 0;  // m outside the interval of the two keys around t
+    for (int i = 0; i <= 20000; ++i) {
+      const double t = kt.back() * 1.1 * i / 20000;
+      size_t k = 0;
+      while (k + 2 < kt.size() && t >= kt[k + 1]) ++k;
+      const Vec3d p = tr.position(t);
+      for (int a = 0; a < 3; ++a) {
+        const double lo = std::min(kp[k][a], kp[k + 1][a]), hi = std::max(kp[k][a], kp[k + 1][a]);
+        worst = std::max({worst, lo - p[a], p[a] - hi});
+      }
+    }
+    EXPECT_LE(worst, 1e-12) << "path starting at z = " << path.start[2];
+    // The keys are still met exactly.
+    for (size_t k = 0; k < kt.size(); ++k)
+      for (int a = 0; a < 3; ++a) EXPECT_NEAR(tr.position(kt[k])[a], kp[k][a], 1e-12);
+  }
+}
+
 TEST(MagneticForce, FluidIsPulledTowardTheMagnet) {
   // A shallow pool over a dipole off to one side: the Kelvin force (correct sign) draws the
   // fluid toward the magnet, so its centre of mass moves that way and piles up over it. (The
