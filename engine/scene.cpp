@@ -36,23 +36,32 @@ FluidSample sample_fluid(const Case& c) {
   FluidSample out;
   const double s = c.fluid.spacing;
   HashGrid hash{s, {}};
+  // No particle closer than half a spacing to a wall (the walls' first layer then sits a whole
+  // spacing away, as inside the lattice); the small tolerance keeps the points of a block that
+  // starts at a wall.
+  const double margin = 0.5 * s * (1 - 1e-6);
   auto emit = [&](double x, double y, double z, const Vec3d& vel) {
+    const double p[3] = {x, y, z};
+    for (int a = 0; a < 3; ++a)
+      if (p[a] < c.domain.min[a] + margin || p[a] > c.domain.max[a] - margin) return;
     if (hash.near(out.x, x, y, z, 0.5 * s)) return;
     hash.add(static_cast<int>(out.x.size()), x, y, z);
     out.x.push_back(make_vec3(float(x), float(y), float(z)));
     out.v.push_back(to_vec3(vel));
   };
-  // The same lattice rule as estimate_particles() (io/case_geometry.cpp): n = floor(L/s + 1/2)
-  // points per axis at lo + (i + 1/2) s; a sphere keeps the points of its bounding box's lattice
-  // with |p - c| <= r.
-  auto count = [&](double len) { return static_cast<int>(std::floor(len / s + 0.5)); };
+  // The lattice rule of estimate_particles() (io/case_geometry.cpp, block_lattice_points): a box
+  // gets n = floor(L/s) points per axis (a whole number of spacings within 1e-6) at
+  // lo + (i + 1/2) s, so no particle leaves its block and the block is never over-filled (n =
+  // round(L/s) put 14 layers of 7.3 mm into 0.1 m, the last 1.4 mm from the wall: issue 16); a
+  // sphere keeps the points of its bounding box's lattice, n = round(2r/s), with |p - c| <= r.
+  auto count = [&](double len, bool box) { return int(block_lattice_points(len, s, box)); };
   for (const FluidBlock& b : c.fluid.blocks) {
     const bool box = b.shape == FluidBlock::Shape::Box;
     Vec3d lo = b.min;
     int n[3];
     for (int a = 0; a < 3; ++a) {
       if (!box) lo[a] = b.center[a] - b.radius;
-      n[a] = count(box ? b.max[a] - b.min[a] : 2 * b.radius);
+      n[a] = count(box ? b.max[a] - b.min[a] : 2 * b.radius, box);
     }
     for (int k = 0; k < n[2]; ++k)
       for (int j = 0; j < n[1]; ++j)

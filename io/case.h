@@ -198,5 +198,8 @@ struct ParticleEstimate {
   double fluid = 0, boundary = 0;
 };
 ParticleEstimate estimate_particles(const Case& c);
+// Lattice points of a fluid block along one axis (box side or sphere diameter `length`), the
+// rule engine/scene.cpp samples with: floor(L/s) for a box, round(2r/s) for a sphere.
+double block_lattice_points(double length, double spacing, bool box);
 
 }  // namespace ferro

@@ -114,9 +114,7 @@ std::array<Vec3d, 3> bar_local_axes(const Vec3d& axis) {
 
 namespace {
 
-// Lattice points along one axis: n = floor(length / spacing + 1/2), i.e. the points
-// lo + (i + 1/2) * spacing, i = 0..n-1, that a simple cubic lattice started at lo + spacing/2
-// places in [lo, hi] (rounded to the nearest cell count).
+// The domain's lattice (walls): n = floor(length / spacing + 1/2) cells per axis.
 double lattice_count(double length, double spacing) {
   if (!(length > 0) || !(spacing > 0)) return 0;
   return std::floor(length / spacing + 0.5);
@@ -124,7 +122,7 @@ double lattice_count(double length, double spacing) {
 
 double sphere_count(const FluidBlock& b, double s) {
   const double r = b.radius;
-  const double n = lattice_count(2 * r, s);
+  const double n = block_lattice_points(2 * r, s, false);
   if (n <= 0) return 0;
   if (n * n > 4e6)
     return 4.0 / 3.0 * 3.14159265358979323846 * r * r * r / (s * s * s);  // far above any limit
@@ -157,14 +155,24 @@ double sphere_count(const FluidBlock& b, double s) {
 
 }  // namespace
 
+// Lattice points of a fluid block along one axis, at lo + (i + 1/2) s, i = 0..n-1: a box side
+// of length L holds n = floor(L/s) of them (a whole number of spacings within 1e-6), so none
+// leaves the box; a sphere's bounding lattice has n = round(2r/s) (its points are then kept
+// where |p - c| <= r).
+double block_lattice_points(double length, double spacing, bool box) {
+  if (!(length > 0) || !(spacing > 0)) return 0;
+  return box ? std::floor(length / spacing + 1e-6) : std::floor(length / spacing + 0.5);
+}
+
 ParticleEstimate estimate_particles(const Case& c) {
   ParticleEstimate e;
   const double s = c.fluid.spacing;
   if (!(s > 0)) return e;
   for (const FluidBlock& b : c.fluid.blocks) {
     if (b.shape == FluidBlock::Shape::Box)
-      e.fluid += lattice_count(b.max[0] - b.min[0], s) * lattice_count(b.max[1] - b.min[1], s) *
-                 lattice_count(b.max[2] - b.min[2], s);
+      e.fluid += block_lattice_points(b.max[0] - b.min[0], s, true) *
+                 block_lattice_points(b.max[1] - b.min[1], s, true) *
+                 block_lattice_points(b.max[2] - b.min[2], s, true);
     else
       e.fluid += sphere_count(b, s);
   }

@@ -1177,10 +1177,11 @@ TEST(Case, EstimateParticlesExact) {
   auto e = ferro::estimate_particles(c);
   EXPECT_EQ(e.fluid, 5 * 5 * 3);
   EXPECT_EQ(e.boundary, 14 * 9 * 7 - 10 * 5 * 3);
-  // Box edges that are not whole multiples: lattice points lo + (i + 1/2) s <= hi.
-  c.fluid.blocks[0].max = {0.44, 0.46, 0.3};  // 4.4 -> 4 points; 4.6 -> 5 points
+  // Box edges that are not whole multiples: whole cells only, lo + (i + 1/2) s <= hi - s/2
+  // (4.6 spacings gave 5 points before issue 16, the last cell over-filling the block).
+  c.fluid.blocks[0].max = {0.44, 0.46, 0.3};  // 4.4 -> 4 points; 4.6 -> 4 points
   e = ferro::estimate_particles(c);
-  EXPECT_EQ(e.fluid, 4 * 5 * 3);
+  EXPECT_EQ(e.fluid, 4 * 4 * 3);
   FluidBlock sphere;
   sphere.shape = FluidBlock::Shape::Sphere;
   sphere.center = {0.5, 0.25, 0.15};
