@@ -25,8 +25,9 @@ BodySample sample_body(const MagnetSpec& m, double spacing, int layers);
 class MagnetTrack {
  public:
   explicit MagnetTrack(const MagnetSpec& spec);
-  // The magnet at time t (s). Between keys: position by cubic Hermite with Catmull-Rom
-  // tangents (zero at the first and last key), so the velocity is continuous; the moment
+  // The magnet at time t (s). Between keys: position by cubic Hermite with monotone tangents
+  // per coordinate (engine/magnets.cpp), so the velocity is continuous and the path stays
+  // between its keys; the moment
   // (magnetization, field) direction by slerp and its magnitude linearly, both in an eased
   // parameter (smoothstep), so its rate of change is continuous too. Outside the keys the
   // nearest key's values hold. An implicit key at t = 0 holds the magnet's own values when

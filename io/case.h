@@ -102,6 +102,9 @@ struct Case {
     // Pa, ambient pressure on the free surface (kernels/ambient_pressure.h); < 0: absent,
     // derived from the magnets (1.25 x the magnetic pressure bound with a mutual solve, else 0).
     double ambient_pressure = -1;
+    // Largest start density over rest density - 1 where blocks meet (relative); a start above
+    // it is refused: overlapping lattices put particles closer than a spacing.
+    double max_start_compression = 0.01;
     std::vector<FluidBlock> blocks;
   } fluid;
 
@@ -201,5 +204,11 @@ ParticleEstimate estimate_particles(const Case& c);
 // Lattice points of a fluid block along one axis (box side or sphere diameter `length`), the
 // rule engine/scene.cpp samples with: floor(L/s) for a box, round(2r/s) for a sphere.
 double block_lattice_points(double length, double spacing, bool box);
+
+// The fluid-only start density, over the rest density, at the sampled particles where blocks
+// meet (within a kernel support of each other), on the sampling rule of engine/scene.cpp; 1
+// with fewer than two blocks (one lattice is exact). *block gets the block of the densest
+// particle and *other an earlier block it meets there (both -1 when none).
+double max_start_density_ratio(const Case& c, int* block, int* other);
 
 }  // namespace ferro

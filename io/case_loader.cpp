@@ -222,6 +222,7 @@ Case Loader::build(const toml::table& root) {
   // [fluid] (spacing required)
   const toml::node* spacing_n = nullptr;
   std::vector<const toml::node*> block_nodes;  // each block's table, for the magnet overlap check
+  const toml::node* start_compression_n = nullptr;
   {
     const toml::table* t = table(&root, "fluid", "fluid");
     if (!t) fail(&root, "fluid.spacing", "missing required key (table [fluid] with spacing, m)");
@@ -243,6 +244,11 @@ Case Loader::build(const toml::table& root) {
     FERRO_CHECK(!n || (c.fluid.ambient_pressure >= 0 && c.fluid.ambient_pressure <= 1e7), n,
                 "fluid.ambient_pressure",
                 "must be in [0, 1e7] Pa (got " + fmt(c.fluid.ambient_pressure) + ")");
+    start_compression_n =
+        opt_number(t, "max_start_compression", "fluid", c.fluid.max_start_compression);
+    FERRO_CHECK(c.fluid.max_start_compression >= 0 && c.fluid.max_start_compression <= 10,
+                start_compression_n, "fluid.max_start_compression",
+                "must be in [0, 10] (got " + fmt(c.fluid.max_start_compression) + ")");
     if (const toml::node* bn = t->get("block")) {
       auto arr = bn->as_array();
       if (!arr)
@@ -279,6 +285,21 @@ Case Loader::build(const toml::table& root) {
                 "with fluid.surface_tension > 0 must be in [2, 3] spacings, the range the "
                 "surface tension model is checked on (got " +
                     fmt(c.sph.support) + ")");
+    // Where blocks meet, their lattices may put particles closer than a spacing: a start that
+    // compressed explodes in its first steps. The error names the denser block.
+    {
+      int b = -1, other = -1;
+      const double ratio = max_start_density_ratio(c, &b, &other);
+      char pct[32];
+      std::snprintf(pct, sizeof pct, "%.1f%%", 100 * (ratio - 1));
+      if (ratio - 1 > c.fluid.max_start_compression)
+        fail(block_nodes[size_t(b)], "fluid.block[" + std::to_string(b) + "]",
+             std::string("starts ") + pct + " denser than fluid.density where it meets " +
+                 (other >= 0 ? "fluid.block[" + std::to_string(other) + "]" : "another block") +
+                 " (overlapping lattices); move or resize the blocks so they do not overlap, or "
+                 "raise fluid.max_start_compression (" +
+                 fmt(c.fluid.max_start_compression) + ")");
+    }
     n = opt_number(t, "speed_of_sound", "sph", c.sph.speed_of_sound);
     FERRO_CHECK(c.sph.speed_of_sound >= 0, n, "sph.speed_of_sound",
                 "must be >= 0 (0 = derived) (got " + fmt(c.sph.speed_of_sound) + ")");

@@ -51,6 +51,7 @@ const Spec& schema() {
             {"viscosity", Kind::Value, {}},
             {"surface_tension", Kind::Value, {}},
             {"ambient_pressure", Kind::Value, {}},
+            {"max_start_compression", Kind::Value, {}},
             {"block",
              Kind::TableArray,
              {{"shape", Kind::Value, {}},

@@ -1,5 +1,9 @@
 #include "io/checkpoint.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -85,6 +89,18 @@ std::vector<std::string> names_in(hid_t file, const char* group) {
 }
 }  // namespace
 
+// fsync a file or a directory by path (POSIX): the rename below is atomic, but without these a
+// crash of the machine (not of ferro) can leave the new name pointing at unwritten blocks, or
+// the rename itself unrecorded.
+static void fsync_path(const std::string& p, bool directory) {
+  const int fd = ::open(p.c_str(), directory ? (O_RDONLY | O_DIRECTORY) : O_RDONLY);
+  if (fd < 0) throw CheckpointError(p + ": cannot open to sync: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0) throw CheckpointError(p + ": cannot sync: " + std::strerror(err));
+}
+
 void write_checkpoint(const std::string& path, const CheckpointData& d) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   const std::string tmp = path + ".tmp";
@@ -110,9 +126,12 @@ void write_checkpoint(const std::string& path, const CheckpointData& d) {
     throw;
   }
   if (H5Fclose(f) < 0) throw CheckpointError(tmp + ": cannot close");
+  fsync_path(tmp, false);
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) throw CheckpointError(path + ": cannot rename: " + ec.message());
+  const std::filesystem::path dir = std::filesystem::path(path).parent_path();
+  fsync_path(dir.empty() ? std::string(".") : dir.string(), true);
 }
 
 CheckpointData read_checkpoint(const std::string& path) {

@@ -3,14 +3,15 @@
 # issue's four settings, Wendland 2.5 (cases/droplet.toml), other radii and sigma, a stiffer
 # speed of sound and DFSPH. One JSON line per run with the commit and the machine.
 #   bash scripts/droplet_sweep.sh [BUILD_DIR]     (default build-cpu; about 15 min on 2 cores)
-# Writes docs/data/droplet_oscillation_cpu_<commit>.jsonl.
+# Writes droplet_oscillation_cpu_<commit>.jsonl into docs/data/.
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.." || exit 1
 build=${1:-build-cpu}
 rev=$(git rev-parse --short=12 HEAD)
 [[ -z $(git status --porcelain -- engine kernels io tests) ]] || rev="$rev-dirty"
 card="CPU ($(nproc) cores, OMP_NUM_THREADS=${OMP_NUM_THREADS:-$(nproc)})"
-out=docs/data/droplet_oscillation_cpu_$rev.jsonl
+data=docs/data
+out=$data/droplet_oscillation_cpu_$rev.jsonl
 : > "$out"
 while read -r args; do
   [[ -z $args || $args == \#* ]] && continue

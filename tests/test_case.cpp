@@ -459,6 +459,8 @@ const Bad kBadCases[] = {
     {"negative_viscosity.toml", 10, 13, "fluid.viscosity", "must be >= 0 (got -0.001)"},
     {"ambient_pressure_negative.toml", 10, 20, "fluid.ambient_pressure",
      "must be in [0, 1e7] Pa (got -5)"},
+    {"blocks_overlap_compressed.toml", 15, 1, "fluid.block[1]",
+     "starts 27.0% denser than fluid.density where it meets fluid.block[0]"},
     {"surface_tension_uncalibrated_support.toml", 13, 11, "sph.support",
      "with fluid.surface_tension > 0 must be in [2, 3] spacings"},
     {"domain_min_ge_max.toml", 6, 7, "domain.max", "must be > domain.min on every axis (y:"},
@@ -1194,6 +1196,32 @@ TEST(Case, EstimateParticlesExact) {
   c.fluid.blocks = {sphere, box};  // blocks add up
   c.fluid.blocks[1].max = {0.5, 0.5, 0.3};
   EXPECT_EQ(ferro::estimate_particles(c).fluid, e.fluid + 50 * 50 * 30);
+}
+
+// Blocks that meet: touching at an odd position (0.23 m, not a whole number of spacings from
+// either block's corner) or a sphere beside a box start at no more than the rest density, so the
+// compressed-start check (io/case_start_density.cpp) lets them through; overlapping lattices
+// are refused (tests/bad_cases/blocks_overlap_compressed.toml) unless the key allows them.
+TEST(Case, StartCompressionRefusesOnlyOverlappingLattices) {
+  const std::string head =
+      "name = \"b\"\n[domain]\nmin = [0,0,0]\nmax = [1,1,1]\n[fluid]\nspacing = 0.05\n";
+  const std::string touching = head +
+                               "[[fluid.block]]\nmin = [0,0,0]\nmax = [0.23,0.5,0.5]\n"
+                               "[[fluid.block]]\nmin = [0.23,0,0]\nmax = [0.7,0.5,0.5]\n"
+                               "[[fluid.block]]\nshape = \"sphere\"\ncenter = [0.5,0.25,0.745]\n"
+                               "radius = 0.245\n";
+  EXPECT_NO_THROW(load_case_text(touching, "t.toml"));
+  int b = 0, other = 0;
+  EXPECT_LE(ferro::max_start_density_ratio(load_case_text(touching, "t.toml"), &b, &other),
+            1.005);  // a sphere beside a box: its lattice is offset, 0.05% at most
+  const std::string overlap = head +
+                              "[[fluid.block]]\nmin = [0,0,0]\nmax = [0.5,0.5,0.5]\n"
+                              "[[fluid.block]]\nmin = [0.23,0,0]\nmax = [0.7,0.5,0.5]\n";
+  EXPECT_THROW(load_case_text(overlap, "o.toml"), CaseError);
+  const Case c = load_case_text(overlap + "", "o.toml", {"fluid.max_start_compression=0.5"});
+  EXPECT_NEAR(ferro::max_start_density_ratio(c, &b, &other), 1.270, 0.001);
+  EXPECT_EQ(b, 1);
+  EXPECT_EQ(other, 0);
 }
 
 TEST(Case, TooManyParticlesRejected) {

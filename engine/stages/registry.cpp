@@ -34,7 +34,7 @@ const std::vector<StageEntry>& stage_registry() {
   using P = const SimParams&;
   static const std::vector<StageEntry> r{
       {"MagnetMotion_Keyframes", "[[magnet.key]] (a magnet with keyframes)",
-       "cubic Hermite path, Catmull-Rom tangents (Catmull & Rom 1974)",
+       "cubic Hermite path, monotone tangents (Fritsch & Butland 1984)",
        [](C, P p) { return p.magnetics && p.magnets_move; }, stage_magnet_motion, false},
       {"NeighborSearch_UniformGrid", "always",
        "uniform grid, particles counting-sorted by cell (Green 2010, CUDA particles)",
