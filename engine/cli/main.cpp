@@ -1,5 +1,9 @@
 // The ferro command line: check, run, bench and stages.
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+#include <cstdlib>
+#include <string>
 #include <iostream>
 
 #include "engine/cli/bench.h"
@@ -21,6 +25,15 @@ Case load(const std::string& path, const std::vector<std::string>& sets) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // `ferro run` on a machine with other work: OpenMP's default wait policy spins at every
+  // barrier, and beside one busy process a run took 3.3x its unloaded time; sleeping threads
+  // (OMP_WAIT_POLICY=PASSIVE) take 1.8x, for 8% more unloaded (docs/benchmarks.md, "Threads on
+  // a shared machine"). The runtime reads the variable once, when it loads, so ferro sets it and
+  // runs itself again; a value the user set wins, and `ferro bench` keeps the default.
+  if (argc > 1 && std::string(argv[1]) == "run" && !std::getenv("OMP_WAIT_POLICY")) {
+    setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
+    execv("/proc/self/exe", argv);  // on failure, go on with the default policy
+  }
   CLI::App app{"ferro: SPH ferrofluid simulation with ParaView output"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "ferro 0.1.0");
