@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "kernels/exec.h"
+
 #ifdef FERRO_HAVE_VTK
 #include <vtkCallbackCommand.h>
 #include <vtkCellArray.h>
@@ -400,18 +402,29 @@ struct VtkErrors {
   }
 };
 
+// A VTK that reports a failed allocation by leaving the array short (and a log line) gets a
+// resource failure (exit 4) here. ParaView 5.11's VTK (Debian's paraview-dev) aborts inside
+// SetNumberOfTuples instead, so there a frame too large for the memory left still aborts.
+template <typename A>
+void size_or_throw(A* arr, vtkIdType tuples) {
+  arr->SetNumberOfTuples(tuples);
+  if (arr->GetNumberOfTuples() != tuples)
+    throw OutOfMemory("out of host memory: cannot allocate a VTK array of " +
+                      std::to_string(tuples) + " tuples for the output");
+}
+
 vtkSmartPointer<vtkDataArray> to_vtk(const PointArray& a, vtkIdType n) {
   vtkSmartPointer<vtkDataArray> arr;
   if (a.is_int) {
     auto ia = vtkSmartPointer<vtkIntArray>::New();
     ia->SetNumberOfComponents(a.components);
-    ia->SetNumberOfTuples(n);
+    size_or_throw(ia.Get(), n);
     if (n) std::memcpy(ia->GetPointer(0), a.i32.data(), a.i32.size() * sizeof(int32_t));
     arr = ia;
   } else {
     auto fa = vtkSmartPointer<vtkFloatArray>::New();
     fa->SetNumberOfComponents(a.components);
-    fa->SetNumberOfTuples(n);
+    size_or_throw(fa.Get(), n);
     if (n) std::memcpy(fa->GetPointer(0), a.f32.data(), a.f32.size() * sizeof(float));
     arr = fa;
   }
@@ -428,7 +441,7 @@ void fill_vtk(Grid* grid, const PointCloud& cloud) {
   const vtkIdType n = static_cast<vtkIdType>(cloud.size());
   auto xyz = vtkSmartPointer<vtkFloatArray>::New();
   xyz->SetNumberOfComponents(3);
-  xyz->SetNumberOfTuples(n);
+  size_or_throw(xyz.Get(), n);
   if (n) std::memcpy(xyz->GetPointer(0), cloud.xyz.data(), cloud.xyz.size() * sizeof(float));
   auto points = vtkSmartPointer<vtkPoints>::New();
   points->SetData(xyz);
@@ -446,8 +459,8 @@ vtkSmartPointer<vtkCellArray> point_cells(const PointCloud& cloud) {
                                    : n;
   auto offsets = vtkSmartPointer<vtkIdTypeArray>::New();
   auto conn = vtkSmartPointer<vtkIdTypeArray>::New();
-  offsets->SetNumberOfTuples(ncells + 1);
-  conn->SetNumberOfTuples(tris ? static_cast<vtkIdType>(cloud.triangles.size()) : n);
+  size_or_throw(offsets.Get(), ncells + 1);
+  size_or_throw(conn.Get(), tris ? static_cast<vtkIdType>(cloud.triangles.size()) : n);
   if (tris)
     for (size_t i = 0; i < cloud.triangles.size(); ++i)
       conn->SetValue(static_cast<vtkIdType>(i), cloud.triangles[i]);

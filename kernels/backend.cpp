@@ -216,15 +216,27 @@ void synchronize(Backend b) {
 namespace mem {
 void* alloc(Backend b, size_t bytes) {
   void* p = nullptr;
+  const auto mib = [](size_t n) { return std::to_string((n + (1 << 20) - 1) >> 20) + " MiB"; };
   if (b == Backend::Cuda) {
 #if defined(FERRO_HAVE_CUDA)
-    cuda_check(cudaMalloc(&p, bytes), "cudaMalloc");
+    const cudaError_t e = cudaMalloc(&p, bytes);
+    if (e == cudaErrorMemoryAllocation) {
+      (void)cudaGetLastError();  // clear it: the device stays usable
+      size_t free_b = 0, total_b = 0;
+      cudaMemGetInfo(&free_b, &total_b);
+      throw OutOfMemory("GPU out of memory: cannot allocate " + mib(bytes) + " (" + mib(free_b) +
+                        " free of " + mib(total_b) + "; " + mib(g_bytes[1].load()) +
+                        " held by ferro)");
+    }
+    cuda_check(e, "cudaMalloc");
 #else
     detail::cuda_not_compiled("mem::alloc");
 #endif
   } else {
     p = std::aligned_alloc(64, (bytes + 63) / 64 * 64);
-    if (!p) throw std::bad_alloc();
+    if (!p)
+      throw OutOfMemory("out of host memory: cannot allocate " + mib(bytes) + " (" +
+                        mib(g_bytes[0].load()) + " held by ferro)");
   }
   const size_t now = g_bytes[static_cast<int>(b)] += bytes;
   size_t peak = g_peak[static_cast<int>(b)];

@@ -6,6 +6,7 @@
 #pragma once
 #include <cstddef>
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 
 #include "kernels/hd.h"
@@ -15,6 +16,12 @@ namespace ferro {
 enum class Backend { Cpu, Cuda };
 
 inline const char* backend_name(Backend b) { return b == Backend::Cuda ? "cuda" : "cpu"; }
+
+// An allocation the machine cannot serve (host or device memory): a resource failure, not bad
+// input (the CLI exits 4, engine/cli/run.h).
+struct OutOfMemory : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 struct Exec {
   Backend backend = Backend::Cpu;

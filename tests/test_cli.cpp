@@ -71,6 +71,17 @@ TEST(Cli, UnreadableFileAndBadOverride) {
   EXPECT_FALSE(fs::exists(out));
 }
 
+// Memory the machine cannot give is a resource failure, exit 4 with its own message, not "bad
+// input" (issue 16): a dam break of ~4 million particles under a 250 MB address-space limit.
+TEST(Cli, OutOfMemoryIsAResourceFailureNotBadInput) {
+  const fs::path out = scratch("oom");
+  const Result r = ferro_test::sh("ulimit -v 250000; " + std::string(FERRO_BINARY) + " run " +
+                                  kDam + " --quiet --out " + out.string() +
+                                  " --set fluid.spacing=0.0008 --set time.end=0.0001");
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_NE(r.out.find("out of host memory"), std::string::npos) << r.out;
+}
+
 TEST(Cli, CudaWithoutDeviceIsAnErrorNotAFallback) {
   const fs::path out = scratch("cuda");
   const Result probe =

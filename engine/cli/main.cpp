@@ -3,8 +3,8 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdlib>
-#include <string>
 #include <iostream>
+#include <string>
 
 #include "engine/cli/bench.h"
 #include "engine/cli/run.h"

@@ -256,9 +256,12 @@ class Session {
   int create() {
     try {
       sim_ = std::make_unique<Simulation>(c_, backend_);
+    } catch (const OutOfMemory& e) {
+      std::cerr << "ferro: " << e.what() << " while creating the particles\n";
+      return kExitResource;
     } catch (const std::bad_alloc&) {
-      std::cerr << "ferro: out of memory while creating the particles\n";
-      return kExitError;
+      std::cerr << "ferro: out of host memory while creating the particles\n";
+      return kExitResource;
     } catch (const std::runtime_error& e) {  // a setting this backend cannot run
       std::cerr << "ferro: " << e.what() << "\n";
       return kExitBadInput;
@@ -347,6 +350,16 @@ class Session {
         }
         status = std::string("failed: ") + e.what();
         code = kExitNumerical;
+        break;
+      } catch (const OutOfMemory& e) {
+        std::cerr << (tty ? "\n" : "") << "ferro: " << e.what() << "\n";
+        status = std::string("failed: ") + e.what();
+        code = kExitResource;
+        break;
+      } catch (const std::bad_alloc&) {
+        std::cerr << (tty ? "\n" : "") << "ferro: out of host memory\n";
+        status = "failed: out of host memory";
+        code = kExitResource;
         break;
       } catch (const std::exception& e) {  // a write failure, a device error: say so in run.json
         std::cerr << (tty ? "\n" : "") << "ferro: error: " << e.what() << "\n";
@@ -573,7 +586,15 @@ int run_case(const Case& c, const RunOptions& opt) {
   }
   Session s(c, dir, opt, backend);
   if (const int rc = s.create()) return rc;
-  s.start_fresh();
+  try {  // frame 0, the first checkpoint
+    s.start_fresh();
+  } catch (const OutOfMemory& e) {
+    std::cerr << "ferro: " << e.what() << " while writing the first frame\n";
+    return kExitResource;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "ferro: out of host memory while writing the first frame\n";
+    return kExitResource;
+  }
   return s.loop();
 }
 

@@ -21,6 +21,7 @@ enum ExitCode {
   kExitError = 1,
   kExitBadInput = 2,
   kExitNumerical = 3,
+  kExitResource = 4,      // the machine ran out of something during a run: host or GPU memory
   kExitInterrupted = 130  // SIGINT/SIGTERM: checkpoint written, resumable
 };
 
