@@ -1,6 +1,6 @@
 // Nothing lost: checkpoints, --resume (bit-identical on the CPU), a corrupt checkpoint skipped,
-// SIGINT (checkpoint, exit 130, resumable), and a blow-up (exit 3, outputs and checkpoints
-// kept), all through the ferro CLI as a user meets it.
+// SIGINT and SIGTERM (checkpoint, exit 130, resumable), and a blow-up (exit 3, outputs and
+// checkpoints kept), all through the ferro CLI as a user meets it.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -113,22 +113,34 @@ TEST(Checkpoint, ChecksumCatchesAFlippedByte) {
   EXPECT_THROW(ferro::read_checkpoint(path), ferro::CheckpointError);
 }
 
-TEST(Checkpoint, SigintWritesACheckpointAndExits130) {
+// Start the run, wait (at most 60 s) for its second frame, send `sig`; the run must not have
+// finished (its remaining 0.15 s take seconds, the poll 20 ms).
+static void expect_signal_checkpoints_and_exits130(const char* sig) {
   if (!ferro::checkpoints_available()) GTEST_SKIP() << "built without HDF5";
-  const fs::path d = scratch("sigint");
-  // Start the run, wait for its second frame, interrupt it.
+  const fs::path d = scratch(std::string("signal_") + sig);
+  const std::string frame1 = (d / "particles/particles_000001.vtu").string();
   const std::string cmd = "(" + kFerro + " run " + kCase + kSets + " --out " + d.string() +
-                          " & pid=$!; while [ ! -f " +
-                          (d / "particles/particles_000001.vtu").string() +
-                          " ]; do sleep 0.02; done; kill -INT $pid; wait $pid; echo rc=$?)";
+                          " & pid=$!; i=0; while [ ! -f " + frame1 +
+                          " ] && [ $i -lt 3000 ]; do sleep 0.02; i=$((i+1)); done; "
+                          "[ -f " +
+                          frame1 + " ] || echo no-frame; kill -" + sig +
+                          " $pid; wait $pid; echo rc=$?)";
   Result r = sh(cmd);
-  if (r.out.find("rc=0") != std::string::npos) GTEST_SKIP() << "the run finished first";
+  ASSERT_EQ(r.out.find("no-frame"), std::string::npos) << "no second frame in 60 s\n" << r.out;
+  ASSERT_EQ(r.out.find("rc=0"), std::string::npos) << "the run finished before the signal";
   EXPECT_NE(r.out.find("rc=130"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("SIGINT"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(std::string("SIG") + sig), std::string::npos) << r.out;
   EXPECT_NE(slurp(d / "run.json").find("\"status\": \"interrupted\""), std::string::npos);
   r = sh(kFerro + " run --resume " + d.string() + " --quiet");
   ASSERT_EQ(r.code, 0) << r.out;
   expect_same_frames(d);  // the interrupt's checkpoint is mid-frame: still bit-identical
+}
+
+TEST(Checkpoint, SigintWritesACheckpointAndExits130) {
+  expect_signal_checkpoints_and_exits130("INT");
+}
+TEST(Checkpoint, SigtermWritesACheckpointAndExits130) {
+  expect_signal_checkpoints_and_exits130("TERM");
 }
 
 TEST(Checkpoint, BlowUpExits3AndKeepsOutputs) {
