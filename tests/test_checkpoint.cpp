@@ -10,6 +10,8 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "io/checkpoint.h"
 #include "tests/shell_helpers.h"
@@ -141,6 +143,54 @@ TEST(Checkpoint, SigintWritesACheckpointAndExits130) {
 }
 TEST(Checkpoint, SigtermWritesACheckpointAndExits130) {
   expect_signal_checkpoints_and_exits130("TERM");
+}
+
+// The CPU backend gives the same bits for any thread count (README), so a run killed on one
+// thread count resumes on another bit-identical to the reference (one thread, as ctest runs
+// it): 2 -> 1 and 1 -> 2. The killed run stops after 400 of its ~700 steps, past two
+// checkpoints (every 0.05 s).
+TEST(Checkpoint, ResumeOnAnotherThreadCountIsBitIdentical) {
+  if (!ferro::checkpoints_available()) GTEST_SKIP() << "built without HDF5";
+  for (const auto& [first, second] : {std::pair{"2", "1"}, std::pair{"1", "2"}}) {
+    const fs::path d = scratch(std::string("threads_") + first + "_" + second);
+    Result r = sh(std::string("OMP_NUM_THREADS=") + first + " " + kFerro + " run " + kCase + kSets +
+                  " --out " + d.string() + " --stop-after-steps 400");
+    ASSERT_NE(r.code, 0) << "the run was not stopped\n" << r.out;
+    r = sh(std::string("OMP_NUM_THREADS=") + second + " " + kFerro + " run --resume " + d.string() +
+           " --quiet");
+    ASSERT_EQ(r.code, 0) << r.out;
+    SCOPED_TRACE(std::string(first) + " -> " + second + " threads");
+    expect_same_frames(d);
+  }
+}
+
+// Determinism across thread counts beyond WCSPH: DFSPH (its iterative solves reduce over
+// particles), and a magnet case with the mutual solve and seeds (cases/magnet_below.toml,
+// coarse and short): 1 and 2 threads write the same bytes.
+TEST(Checkpoint, DfsphAndSeedsAreTheSameOnOneAndTwoThreads) {
+  const std::string below = std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml";
+  const std::vector<std::pair<std::string, std::string>> runs = {
+      {"dfsph", kCase + " --quiet --backend cpu --set time.end=0.1 --set output.fps=20 "
+                        "--set output.checkpoint_every=0 --set sph.solver=dfsph"},
+      {"seeds", below + " --quiet --backend cpu --set time.end=0.02 --set output.fps=100 "
+                        "--set output.checkpoint_every=0 --set fluid.spacing=0.003"}};
+  for (const auto& [name, args] : runs) {
+    const fs::path a = scratch(name + "_1"), b = scratch(name + "_2");
+    Result r = sh("OMP_NUM_THREADS=1 " + kFerro + " run " + args + " --out " + a.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    r = sh("OMP_NUM_THREADS=2 " + kFerro + " run " + args + " --out " + b.string());
+    ASSERT_EQ(r.code, 0) << r.out;
+    int frames = 0;
+    for (const char* series : {"particles", "seeds"}) {
+      if (!fs::exists(a / series)) continue;
+      for (const auto& e : fs::directory_iterator(a / series)) {
+        EXPECT_EQ(slurp(e.path()), slurp(b / series / e.path().filename()))
+            << name << ": " << e.path().filename() << " differs between 1 and 2 threads";
+        ++frames;
+      }
+    }
+    EXPECT_GE(frames, name == "seeds" ? 6 : 3) << name;
+  }
 }
 
 TEST(Checkpoint, BlowUpExits3AndKeepsOutputs) {
