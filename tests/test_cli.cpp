@@ -8,9 +8,12 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <regex>
 #include <sstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tests/shell_helpers.h"
 
@@ -80,6 +83,72 @@ TEST(Cli, OutOfMemoryIsAResourceFailureNotBadInput) {
                                   " --set fluid.spacing=0.0008 --set time.end=0.0001");
   EXPECT_EQ(r.code, 4) << r.out;
   EXPECT_NE(r.out.find("out of host memory"), std::string::npos) << r.out;
+}
+
+// Files that are not case files, output paths that cannot be used, and --resume on what is not
+// a resumable run (issue 16): exit 2, a message that names the file, nothing written.
+TEST(Cli, BadFilesOutputPathsAndResumeTargets) {
+  const fs::path d = scratch("badfiles");
+  fs::create_directories(d);
+  const auto write = [&](const std::string& name, const std::string& bytes) {
+    std::ofstream(d / name, std::ios::binary) << bytes;
+    return (d / name).string();
+  };
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {write("empty.toml", ""), "missing required key"},
+      {write("garbage.toml", std::string("\x7f\x45\x4c\x46\x02\x01\x00\x00\xcf\xfd\x11", 11)),
+       "<syntax>"},
+      {write("bad_utf8.toml", "name = \"\xff\xfe\"\n"), "<syntax>"},
+      {(d / "a_directory.toml").string(), "cannot read"}};
+  fs::create_directories(d / "a_directory.toml");
+  for (const auto& [f, what] : files) {
+    const fs::path out = d / ("out_" + fs::path(f).filename().string());
+    const Result r = ferro("run " + f + " --quiet --out " + out.string());
+    EXPECT_EQ(r.code, 2) << f << "\n" << r.out;
+    EXPECT_NE(r.out.find(f + ":"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(what), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(out)) << f;
+  }
+  // --out naming a file: refused, the file untouched.
+  const std::string file_out = write("a_file", "keep me");
+  Result r = ferro("run " + kDam + " --quiet --out " + file_out);
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("not a directory"), std::string::npos) << r.out;
+  std::ifstream kept(file_out);
+  EXPECT_EQ(std::string((std::istreambuf_iterator<char>(kept)), std::istreambuf_iterator<char>()),
+            "keep me");
+  // --out under a directory nobody may write (meaningless as root, who may).
+  if (geteuid() != 0) {
+    fs::create_directories(d / "read_only");
+    fs::permissions(d / "read_only", fs::perms::owner_read | fs::perms::owner_exec);
+    r = ferro("run " + kDam + " --quiet --out " + (d / "read_only" / "run").string());
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_FALSE(fs::exists(d / "read_only" / "run"));
+    fs::permissions(d / "read_only", fs::perms::owner_all);
+  }
+  // --resume on a directory that is not a run.
+  fs::create_directories(d / "not_a_run");
+  r = ferro("run --resume " + (d / "not_a_run").string() + " --quiet");
+  EXPECT_EQ(r.code, 2) << r.out;
+  EXPECT_NE(r.out.find("no checkpoints"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_empty(d / "not_a_run"));
+  // --resume on a run whose every checkpoint is corrupt: each skipped by name, then refused.
+  {  // (a build without HDF5 writes no checkpoints: nothing to corrupt)
+    const fs::path run = d / "corrupt_run";
+    r = ferro("run " + kDam + " --quiet --backend cpu --out " + run.string() +
+              " --set time.end=0.02 --set output.checkpoint_every=0.005 --stop-after-steps 60");
+    int corrupted = 0;
+    if (fs::exists(run / "checkpoints"))
+      for (const auto& e : fs::directory_iterator(run / "checkpoints")) {
+        std::ofstream(e.path(), std::ios::binary | std::ios::trunc) << std::string(500, '\0');
+        ++corrupted;
+      }
+    if (corrupted == 0) GTEST_SKIP() << "no checkpoints written (built without HDF5?)\n" << r.out;
+    r = ferro("run --resume " + run.string() + " --quiet");
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find("skipping checkpoint"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("no readable checkpoint"), std::string::npos) << r.out;
+  }
 }
 
 TEST(Cli, CudaWithoutDeviceIsAnErrorNotAFallback) {
