@@ -7,6 +7,9 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <vector>
+
+#include "kernels/exec.h"
 
 #if defined(FERRO_HAVE_HDF5)
 #include <hdf5.h>
@@ -101,11 +104,32 @@ static void fsync_path(const std::string& p, bool directory) {
   if (rc != 0) throw CheckpointError(p + ": cannot sync: " + std::strerror(err));
 }
 
+// Writes all of `bytes` to fd; false (errno set) on failure.
+static bool write_all(int fd, const char* bytes, size_t n) {
+  while (n > 0) {
+    const ssize_t w = ::write(fd, bytes, n);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      return false;
+    }
+    bytes += w;
+    n -= size_t(w);
+  }
+  return true;
+}
+
 void write_checkpoint(const std::string& path, const CheckpointData& d) {
   H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  const std::string tmp = path + ".tmp";
-  const hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-  if (f < 0) throw CheckpointError(tmp + ": cannot create");
+  // The HDF5 file is built in memory (core driver, no backing store) and its image written
+  // here: every disk error is then ours to see (a full disk is DiskFull, exit 4), and HDF5 never
+  // holds a half-written file open (closing one after a failed write crashed it at exit).
+  const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  if (fapl < 0 || H5Pset_fapl_core(fapl, size_t(1) << 20, 0) < 0)
+    throw CheckpointError(path + ": cannot set up the in-memory file");
+  const hid_t f = H5Fcreate((path + ".image").c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
+  if (f < 0) throw CheckpointError(path + ": cannot create the in-memory file");
+  std::vector<char> image;
   try {
     for (const char* g : {"/s", "/t", "/f", "/i", "/d"}) {
       const hid_t gid = H5Gcreate2(f, g, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
@@ -120,13 +144,33 @@ void write_checkpoint(const std::string& path, const CheckpointData& d) {
     for (const auto& [k, v] : d.f64) write_ds(f, "/d/" + k, H5T_NATIVE_DOUBLE, v.data(), v.size());
     const uint64_t sum = checksum(d);
     write_ds(f, "/checksum", H5T_NATIVE_UINT64, &sum, 1);  // last: its presence marks a whole file
+    if (H5Fflush(f, H5F_SCOPE_GLOBAL) < 0) throw CheckpointError(path + ": cannot flush");
+    const ssize_t size = H5Fget_file_image(f, nullptr, 0);
+    if (size <= 0) throw CheckpointError(path + ": cannot get the file image");
+    image.resize(size_t(size));
+    if (H5Fget_file_image(f, image.data(), image.size()) != size)
+      throw CheckpointError(path + ": cannot get the file image");
   } catch (...) {
     H5Fclose(f);
-    std::remove(tmp.c_str());
     throw;
   }
-  if (H5Fclose(f) < 0) throw CheckpointError(tmp + ": cannot close");
-  fsync_path(tmp, false);
+  H5Fclose(f);
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) {
+    const int err = errno;
+    if (errno_is_disk_full(err)) throw DiskFull("disk full: cannot create " + tmp);
+    throw CheckpointError(tmp + ": cannot create: " + std::strerror(err));
+  }
+  const bool ok = write_all(fd, image.data(), image.size()) && ::fsync(fd) == 0;
+  const int err = errno;
+  ::close(fd);
+  if (!ok) {
+    std::remove(tmp.c_str());
+    if (errno_is_disk_full(err))
+      throw DiskFull("disk full: cannot write " + tmp + ": " + std::strerror(err));
+    throw CheckpointError(tmp + ": cannot write: " + std::strerror(err));
+  }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);
   if (ec) throw CheckpointError(path + ": cannot rename: " + ec.message());

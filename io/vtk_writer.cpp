@@ -22,6 +22,7 @@
 #include <vtkCellType.h>
 #include <vtkCommand.h>
 #include <vtkDataArray.h>
+#include <vtkErrorCode.h>
 #include <vtkFloatArray.h>
 #include <vtkIdList.h>
 #include <vtkIdTypeArray.h>
@@ -63,11 +64,14 @@ void write_text_atomic(const std::string& path, const std::string& text) {
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) fail("cannot open " + tmp + " for writing: " + std::strerror(errno));
+    errno = 0;
     out.write(text.data(), static_cast<std::streamsize>(text.size()));
     out.flush();
     if (!out) {
+      const int err = errno;
       out.close();
       std::remove(tmp.c_str());
+      if (errno_is_disk_full(err)) throw DiskFull("disk full: cannot write " + tmp);
       fail("error writing " + tmp);
     }
   }
@@ -481,10 +485,16 @@ void run_vtk_writer(Writer* writer, const std::string& tmp) {
   writer->EncodeAppendedDataOff();
   writer->SetCompressorTypeToZLib();
   writer->SetHeaderTypeToUInt64();
+  errno = 0;
   const int ok = writer->Write();
+  const int err = errno;
   if (!ok || writer->GetErrorCode() != 0 || !errors.text.empty()) {
     std::remove(tmp.c_str());
-    fail("VTK could not write " + tmp + (errors.text.empty() ? "" : ": " + errors.text));
+    const std::string what =
+        "VTK could not write " + tmp + (errors.text.empty() ? "" : ": " + errors.text);
+    if (writer->GetErrorCode() == vtkErrorCode::OutOfDiskSpaceError || errno_is_disk_full(err))
+      throw DiskFull("disk full: " + what);
+    fail(what);
   }
 }
 

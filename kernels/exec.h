@@ -17,11 +17,21 @@ enum class Backend { Cpu, Cuda };
 
 inline const char* backend_name(Backend b) { return b == Backend::Cuda ? "cuda" : "cpu"; }
 
-// An allocation the machine cannot serve (host or device memory): a resource failure, not bad
-// input (the CLI exits 4, engine/cli/run.h).
-struct OutOfMemory : std::runtime_error {
+// The machine ran out of something a run needs: a resource failure, not bad input (the CLI
+// exits 4, engine/cli/run.h). Out of host or device memory; out of disk (or a file-size limit).
+struct ResourceExhausted : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
+struct OutOfMemory : ResourceExhausted {
+  using ResourceExhausted::ResourceExhausted;
+};
+struct DiskFull : ResourceExhausted {
+  using ResourceExhausted::ResourceExhausted;
+};
+// errno values that mean "no room to write": no space, over quota, over the file-size limit.
+inline bool errno_is_disk_full(int e) {
+  return e == 28 /* ENOSPC */ || e == 122 /* EDQUOT */ || e == 27 /* EFBIG */;
+}
 
 struct Exec {
   Backend backend = Backend::Cpu;

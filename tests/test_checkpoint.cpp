@@ -193,6 +193,28 @@ TEST(Checkpoint, DfsphAndSeedsAreTheSameOnOneAndTwoThreads) {
   }
 }
 
+// A full disk mid-run (issue 16), as a file-size limit of 110 kB with SIGXFSZ ignored, so a
+// write fails with EFBIG: the t = 0 checkpoint (97 kB) and frame 0 (25 kB) fit, frame 1
+// (123 kB) does not. The run stops with the resource code 4 and says "disk full"; what was
+// written stays valid: frame 0 is the reference's, and once there is room again --resume
+// finishes bit-identical to the reference.
+TEST(Checkpoint, FullDiskMidRunExits4AndKeepsTheLastCheckpoint) {
+  if (!ferro::checkpoints_available()) GTEST_SKIP() << "built without HDF5";
+  const fs::path d = scratch("disk_full");
+  // bash: its ulimit -f counts kB (dash's, /bin/sh here, counts 512-byte blocks).
+  Result r = sh("bash -c \"ulimit -f 110; trap '' XFSZ; " + kFerro + " run " + kCase + kSets +
+                " --out " + d.string() + "\"");
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_NE(r.out.find("disk full"), std::string::npos) << r.out;
+  ASSERT_TRUE(fs::exists(d / "checkpoints" / "ckpt_000000.h5")) << r.out;
+  EXPECT_EQ(slurp(d / "particles" / "particles_000000.vtu"),
+            slurp(reference() / "particles" / "particles_000000.vtu"));
+  EXPECT_NE(slurp(d / "run.json").find("\"status\": \"failed: disk full"), std::string::npos);
+  r = sh(kFerro + " run --resume " + d.string() + " --quiet");
+  ASSERT_EQ(r.code, 0) << r.out;
+  expect_same_frames(d);
+}
+
 TEST(Checkpoint, BlowUpExits3AndKeepsOutputs) {
   // A far too small speed of sound compresses the column past solver.max_compression: the
   // guard names the step, time, particle and quantity; retries halve dt from the last

@@ -351,7 +351,7 @@ class Session {
         status = std::string("failed: ") + e.what();
         code = kExitNumerical;
         break;
-      } catch (const OutOfMemory& e) {
+      } catch (const ResourceExhausted& e) {  // out of memory or disk: the last checkpoint stays
         std::cerr << (tty ? "\n" : "") << "ferro: " << e.what() << "\n";
         status = std::string("failed: ") + e.what();
         code = kExitResource;
@@ -401,7 +401,12 @@ class Session {
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
     if (!opt_.quiet && tty) std::cerr << "\n";
-    write_json(status);
+    try {
+      write_json(status);
+    } catch (const std::exception& e) {  // a full disk: the run's outcome is the exit code
+      std::cerr << "ferro: warning: run.json not updated (" << e.what() << ")\n";
+      if (code == kExitOk) code = kExitError;
+    }
     if (code == kExitOk && !opt_.quiet) {
       const std::string fmt = c_.output.format;
       std::cerr << "ferro: " << sim_->fluid_count() << " fluid particles, " << sim_->steps()
@@ -533,7 +538,7 @@ class Session {
     try {
       write_checkpoint((d / name).string(), last_);
       ++ckpt_index_;
-    } catch (const CheckpointError& e) {
+    } catch (const CheckpointError& e) {  // a full disk (DiskFull) ends the run instead
       std::cerr << "ferro: warning: checkpoint not written: " << e.what() << "\n";
       return false;
     }
@@ -588,7 +593,7 @@ int run_case(const Case& c, const RunOptions& opt) {
   if (const int rc = s.create()) return rc;
   try {  // frame 0, the first checkpoint
     s.start_fresh();
-  } catch (const OutOfMemory& e) {
+  } catch (const ResourceExhausted& e) {
     std::cerr << "ferro: " << e.what() << " while writing the first frame\n";
     return kExitResource;
   } catch (const std::bad_alloc&) {
