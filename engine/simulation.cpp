@@ -17,17 +17,6 @@ namespace ferro {
 
 namespace {
 
-// Sum of W over a cubic lattice of spacing s around one site (the site itself included), or
-// over its layers k >= k_min only.
-double lattice_kernel_sum(const SphKernel& K, double s, int k_min = INT_MIN) {
-  const int m = static_cast<int>(std::ceil(K.H / s)) + 1;
-  double sum = 0;
-  for (int k = std::max(k_min, -m); k <= m; ++k)
-    for (int j = -m; j <= m; ++j)
-      for (int i = -m; i <= m; ++i)
-        sum += K.W(static_cast<float>(s * std::sqrt(double(i * i + j * j + k * k))));
-  return sum;
-}
 // sum_f V W at a wall sample of the first layer under a flat liquid half-space on the lattice
 // (the samples continue the fluid's lattice, so the nearest liquid layer is one spacing away).
 double wall_wetness_reference(const SphKernel& K, double s, double V) {

@@ -49,13 +49,8 @@ double max_start_density_ratio(const Case& c, int* block, int* other) {
       if (!empty) zones.push_back(z);
     }
   if (zones.empty()) return 1;
-  // The lattice sum of W: an undisturbed lattice has exactly the rest density.
-  double full = 0;
-  const int m = int(std::ceil(H / s)) + 1;
-  for (int k = -m; k <= m; ++k)
-    for (int j = -m; j <= m; ++j)
-      for (int i = -m; i <= m; ++i)
-        full += K.W(float(s * std::sqrt(double(i * i + j * j + k * k))));
+  // An undisturbed lattice has exactly the rest density.
+  const double full = lattice_kernel_sum(K, s);
   double worst = 1;
   const double margin = 0.5 * s * (1 - 1e-6);
   for (const Box& z : zones) {

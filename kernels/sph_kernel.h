@@ -2,6 +2,8 @@
 //  - cubic: Monaghan's M4 cubic spline, written with support H (sigma = 8/(pi H^3)).
 //  - wendland: Wendland C2 (Dehnen & Aly 2012 normalisation, sigma = 21/(2 pi H^3)).
 #pragma once
+#include <cmath>
+
 #include "kernels/hd.h"
 #include "kernels/vec.h"
 
@@ -58,5 +60,18 @@ struct SphKernel {
   // grad_i W(x_i - x_j) given d = x_i - x_j and |d| = r.
   FERRO_HD Vec3 gradW(Vec3 d, float r) const { return dWdr_over_r(r) * d; }
 };
+
+// Host only: the sum of W over a simple cubic lattice of spacing s around one site (the site
+// included), or over its layers k >= k_min only. An undisturbed lattice has mass * this as its
+// density (engine/simulation.cpp sets the mass from it; io/case_start_density.cpp compares).
+inline double lattice_kernel_sum(const SphKernel& K, double s, int k_min = -(1 << 30)) {
+  const int m = static_cast<int>(K.H / s) + 2;
+  double sum = 0;
+  for (int k = (k_min > -m ? k_min : -m); k <= m; ++k)
+    for (int j = -m; j <= m; ++j)
+      for (int i = -m; i <= m; ++i)
+        sum += K.W(static_cast<float>(s * std::sqrt(double(i * i + j * j + k * k))));
+  return sum;
+}
 
 }  // namespace ferro
