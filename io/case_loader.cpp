@@ -7,6 +7,7 @@
 #include <cctype>
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <string>
 #include <tuple>
@@ -469,13 +470,20 @@ Case Loader::build(const toml::table& root) {
     FERRO_CHECK(
         total <= kMaxParticles, spacing_n, "fluid.spacing",
         "the case would create " + count + ", more than the limit of " + fmt_count(kMaxParticles));
+    // The machine's memory, or FERRO_MEMORY_LIMIT (bytes) where a user caps it (a shared
+    // machine, a batch slot); the tests set it to check the refusal on any machine.
     const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-    if (pages > 0 && page > 0) {
-      const double mem = static_cast<double>(pages) * static_cast<double>(page);
-      char buf[160];
-      std::snprintf(
-          buf, sizeof buf, ", needing about %.1f GiB (%.0f B each) but the machine has %.1f GiB",
-          total * kBytesPerParticle / 1073741824.0, kBytesPerParticle, mem / 1073741824.0);
+    double mem = pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0;
+    const char* cap = std::getenv("FERRO_MEMORY_LIMIT");
+    const double limit = cap ? std::strtod(cap, nullptr) : 0;
+    const bool capped = limit > 0 && (mem <= 0 || limit < mem);
+    if (capped) mem = limit;
+    if (mem > 0) {
+      char buf[200];
+      std::snprintf(buf, sizeof buf,
+                    ", needing about %.1f GiB (%.0f B each) but the machine has %.1f GiB%s",
+                    total * kBytesPerParticle / 1073741824.0, kBytesPerParticle, mem / 1073741824.0,
+                    capped ? " (FERRO_MEMORY_LIMIT)" : "");
       FERRO_CHECK(total * kBytesPerParticle <= mem, spacing_n, "fluid.spacing",
                   "the case would create " + count + buf);
     }

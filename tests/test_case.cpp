@@ -1255,17 +1255,20 @@ TEST(Case, ParticleCountNearLimitDependsOnMemory) {
 }
 
 TEST(Case, MemoryLimitRejects) {
-  const double mem = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * sysconf(_SC_PAGE_SIZE);
-  const double fits = mem / 400;  // particles that fit in memory
-  if (fits >= 50e6) GTEST_SKIP() << "machine memory admits the full 50 million particles";
-  // A cube of fluid with just over `fits` particles (and under 50 million).
-  const double n = std::ceil(std::cbrt(fits * 1.05));
-  const std::string text =
-      "name = \"mem\"\n[domain]\nmin = [0,0,0]\nmax = [1,1,1]\n[fluid]\nspacing = " +
-      std::to_string(1.0 / n) + "\n[[fluid.block]]\nmin = [0,0,0]\nmax = [1,1,1]\n";
-  const CaseError e = expect_error([&] { load_case_text(text, "mem.toml"); });
+  // FERRO_MEMORY_LIMIT caps the memory the check assumes, so this runs on any machine: 1 GiB
+  // holds about 2.7 million particles at 400 B; a 150^3 block (3.4 million) is refused, a
+  // 100^3 one (1 million) loads.
+  const auto text = [](int n) {
+    return "name = \"mem\"\n[domain]\nmin = [0,0,0]\nmax = [1,1,1]\n[fluid]\nspacing = " +
+           std::to_string(1.0 / n) + "\n[[fluid.block]]\nmin = [0,0,0]\nmax = [1,1,1]\n";
+  };
+  setenv("FERRO_MEMORY_LIMIT", "1073741824", 1);
+  const CaseError e = expect_error([&] { load_case_text(text(150), "mem.toml"); });
+  EXPECT_NO_THROW(load_case_text(text(100), "mem.toml"));
+  unsetenv("FERRO_MEMORY_LIMIT");
   EXPECT_EQ(e.key, "fluid.spacing");
-  EXPECT_NE(e.message.find("but the machine has"), std::string::npos) << e.what();
+  EXPECT_NE(e.message.find("but the machine has 1.0 GiB (FERRO_MEMORY_LIMIT)"), std::string::npos)
+      << e.what();
 }
 
 }  // namespace
