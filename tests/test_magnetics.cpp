@@ -115,8 +115,10 @@ TEST(SmoothedDipole, PairForceIsTheGradientOfTheInteraction) {
 TEST(Magnetization, SphereInUniformFieldConvergesToAnalytic) {
   // Reference: M = 3 chi/(chi+3) H0 inside a linear sphere (Jackson, Classical
   // Electrodynamics, 3rd ed., Sec. 5.11). The error must shrink with resolution.
+  // The total moment against V_sphere M (the lattice sphere's volume differs from the sphere's
+  // by O(s/R)): measured 24.7%, 7.7%, 2.6% at R/s = 3, 5, 8, so it must fall at least as 1/R.
   const float chi = 1.0f;
-  double last = 1e9;
+  double last = 1e9, last_total = 1e9, last_R = 0;
   for (float Rs : {3.0f, 5.0f, 8.0f}) {
     const SphereRun r = magnetized_sphere(chi, Rs, MagSolver::CG);
     std::printf(
@@ -125,9 +127,15 @@ TEST(Magnetization, SphereInUniformFieldConvergesToAnalytic) {
         Rs, r.err_inner, r.err_total, r.res.iterations, r.res.residual);
     EXPECT_TRUE(r.res.converged);
     EXPECT_LT(r.err_inner, last);
+    if (last_R > 0) {
+      EXPECT_LT(r.err_total, last_total * last_R / Rs) << "R/s = " << Rs;
+    }
     last = r.err_inner;
+    last_total = r.err_total;
+    last_R = Rs;
   }
   EXPECT_LT(last, 0.02);
+  EXPECT_LT(last_total, 0.03);
 }
 
 TEST(Magnetization, SolversConvergeForSusceptibility0p1To10) {
