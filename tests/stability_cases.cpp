@@ -223,7 +223,10 @@ epsilon = 4e-8
   const Case c = load_case_text(text, "packed.toml");
   Simulation sim(c, Backend::Cpu);
   Bounds b;
-  b.ke_max = 1.0;
+  // A uniform field has no gradient to pull the layer with, so the liquid stays nearly at rest:
+  // 1% of the energy of a fall across the container, 3.4e-5 J (measured 9.7e-6 J; the bound
+  // used to be 1 J, which nothing could reach).
+  b.ke_max = 0.01 * potential_energy_scale(sim, c);
   b.compression_max = 0.3;
   run_checked(sim, c, 0.2, b, 10);
   const SeedHost h = seeds_to_host(*sim.seeds());
