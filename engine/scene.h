@@ -15,8 +15,8 @@ struct FluidSample {
   std::vector<Vec3> x, v;
 };
 
-// Cubic lattice at spacing s, the rule of estimate_particles(). A point closer than s/2 to an
-// earlier one (overlapping blocks) is dropped, so the estimate is an upper bound.
+// The blocks' particles by io's for_each_fluid_point (the rule of estimate_particles(); a point
+// within s/2 of a wall or an earlier one is dropped, so the estimate is an upper bound).
 FluidSample sample_fluid(const Case& c);
 
 // Walls of the domain box: `layers` layers of particles outside each face, spaced ~s along

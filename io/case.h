@@ -2,6 +2,7 @@
 // Every key is documented in cases/README.md; load_case() rejects anything else.
 #pragma once
 #include <array>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -204,6 +205,15 @@ ParticleEstimate estimate_particles(const Case& c);
 // Lattice points of a fluid block along one axis (box side or sphere diameter `length`), the
 // rule engine/scene.cpp samples with: floor(L/s) for a box, round(2r/s) for a sphere.
 double block_lattice_points(double length, double spacing, bool box);
+
+// The fluid particles' start positions, the one sampling rule (engine/scene.cpp's sample_fluid
+// and the start-density check below both read it): each block's lattice of
+// block_lattice_points() at lo + (i + 1/2) s, a sphere's points with |p - c| <= r, and no point
+// within s/2 of a wall or of an earlier point (an earlier block's, where blocks overlap). `emit`
+// gets each point (rounded to float, as the particles store it) and its block, in block order.
+// With `lo`, `hi` only the lattice points within [lo, hi] are visited (and compared).
+void for_each_fluid_point(const Case& c, const double* lo, const double* hi,
+                          const std::function<void(const float* x, int block)>& emit);
 
 // The fluid-only start density, over the rest density, at the sampled particles where blocks
 // meet (within a kernel support of each other), on the sampling rule of engine/scene.cpp; 1

@@ -1,10 +1,12 @@
-// The start density where fluid blocks meet (io/case.h, max_start_density_ratio): the loader
-// refuses a compressed start. Kept apart from io/case_geometry.cpp, whose Eigen Vec3 would clash
-// with the kernels' float Vec3 that the SPH kernel brings.
+// The fluid's start positions (io/case.h, for_each_fluid_point: the one sampling rule) and the
+// start density where blocks meet (max_start_density_ratio: the loader refuses a compressed
+// start). Kept apart from io/case_geometry.cpp, whose Eigen Vec3 would clash with the kernels'
+// float Vec3 that the SPH kernel brings.
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <unordered_map>
 #include <vector>
 
@@ -12,6 +14,73 @@
 #include "kernels/sph_kernel.h"
 
 namespace ferro {
+
+namespace {
+// Cells of side s keyed by their integer coordinates (21 bits each).
+int64_t cell_key(int64_t i, int64_t j, int64_t k) {
+  return (i & 0x1FFFFF) | ((j & 0x1FFFFF) << 21) | ((k & 0x1FFFFF) << 42);
+}
+int64_t cell_of(double v, double s) { return static_cast<int64_t>(std::floor(v / s)); }
+}  // namespace
+
+void for_each_fluid_point(const Case& c, const double* lo_region, const double* hi_region,
+                          const std::function<void(const float* x, int block)>& emit) {
+  const double s = c.fluid.spacing;
+  // No point closer than half a spacing to a wall (the walls' first layer then sits a whole
+  // spacing away, as inside the lattice); the small tolerance keeps the points of a block that
+  // starts at a wall.
+  const double margin = 0.5 * s * (1 - 1e-6), r = 0.5 * s;  // r: closer than this is dropped
+  std::vector<std::array<float, 3>> kept;
+  std::unordered_map<int64_t, std::vector<int>> cells;
+  const auto near_kept = [&](double x, double y, double z) {
+    const int64_t ci = cell_of(x, s), cj = cell_of(y, s), ck = cell_of(z, s);
+    for (int64_t k = ck - 1; k <= ck + 1; ++k)
+      for (int64_t j = cj - 1; j <= cj + 1; ++j)
+        for (int64_t i = ci - 1; i <= ci + 1; ++i) {
+          auto it = cells.find(cell_key(i, j, k));
+          if (it == cells.end()) continue;
+          for (int n : it->second) {
+            const double dx = kept[n][0] - x, dy = kept[n][1] - y, dz = kept[n][2] - z;
+            if (dx * dx + dy * dy + dz * dz < r * r) return true;
+          }
+        }
+    return false;
+  };
+  for (size_t bi = 0; bi < c.fluid.blocks.size(); ++bi) {
+    const FluidBlock& b = c.fluid.blocks[bi];
+    const bool box = b.shape == FluidBlock::Shape::Box;
+    double lo[3];
+    long long i0[3], i1[3];
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = box ? b.min[a] : b.center[a] - b.radius;
+      const long long n =
+          (long long)block_lattice_points(box ? b.max[a] - b.min[a] : 2 * b.radius, s, box);
+      i0[a] = 0;
+      i1[a] = n - 1;
+      if (lo_region) {  // only the lattice indices within [lo_region, hi_region]
+        i0[a] = std::max(0LL, (long long)std::floor((lo_region[a] - lo[a]) / s - 0.5));
+        i1[a] = std::min(n - 1, (long long)std::ceil((hi_region[a] - lo[a]) / s - 0.5));
+      }
+    }
+    for (long long k = i0[2]; k <= i1[2]; ++k)
+      for (long long j = i0[1]; j <= i1[1]; ++j)
+        for (long long i = i0[0]; i <= i1[0]; ++i) {
+          const double p[3] = {lo[0] + (i + 0.5) * s, lo[1] + (j + 0.5) * s, lo[2] + (k + 0.5) * s};
+          if (!box) {
+            const double dx = p[0] - b.center[0], dy = p[1] - b.center[1], dz = p[2] - b.center[2];
+            if (dx * dx + dy * dy + dz * dz > b.radius * b.radius) continue;
+          }
+          bool wall = false;
+          for (int a = 0; a < 3; ++a)
+            wall |= p[a] < c.domain.min[a] + margin || p[a] > c.domain.max[a] - margin;
+          if (wall || near_kept(p[0], p[1], p[2])) continue;
+          cells[cell_key(cell_of(p[0], s), cell_of(p[1], s), cell_of(p[2], s))].push_back(
+              int(kept.size()));
+          kept.push_back({float(p[0]), float(p[1]), float(p[2])});
+          emit(kept.back().data(), int(bi));
+        }
+  }
+}
 
 double max_start_density_ratio(const Case& c, int* block, int* other) {
   *block = *other = -1;
@@ -52,67 +121,19 @@ double max_start_density_ratio(const Case& c, int* block, int* other) {
   // An undisturbed lattice has exactly the rest density.
   const double full = lattice_kernel_sum(K, s);
   double worst = 1;
-  const double margin = 0.5 * s * (1 - 1e-6);
   for (const Box& z : zones) {
-    // Points of every block within H of the zone, in block order, dropped as engine/scene.cpp
-    // drops them (near a wall, or within s/2 of an earlier block's point).
+    // The sampled points of every block within H of the zone.
     std::vector<std::array<double, 3>> pts;
     std::vector<int> owner;
     std::unordered_map<int64_t, std::vector<int>> cells;
-    auto key = [&](double x, double y, double zz) {
-      const int64_t i = int64_t(std::floor(x / s)), j = int64_t(std::floor(y / s)),
-                    k = int64_t(std::floor(zz / s));
-      return (i & 0x1FFFFF) | ((j & 0x1FFFFF) << 21) | ((k & 0x1FFFFF) << 42);
-    };
-    auto near = [&](const std::array<double, 3>& p, double r, int* who) {
-      const int64_t ci = int64_t(std::floor(p[0] / s)), cj = int64_t(std::floor(p[1] / s)),
-                    ck = int64_t(std::floor(p[2] / s));
-      for (int64_t k = ck - 1; k <= ck + 1; ++k)
-        for (int64_t j = cj - 1; j <= cj + 1; ++j)
-          for (int64_t i = ci - 1; i <= ci + 1; ++i) {
-            auto it = cells.find((i & 0x1FFFFF) | ((j & 0x1FFFFF) << 21) | ((k & 0x1FFFFF) << 42));
-            if (it == cells.end()) continue;
-            for (int n : it->second) {
-              const double dx = pts[n][0] - p[0], dy = pts[n][1] - p[1], dz = pts[n][2] - p[2];
-              if (dx * dx + dy * dy + dz * dz < r * r) {
-                if (who) *who = owner[n];
-                return true;
-              }
-            }
-          }
-      return false;
-    };
-    for (size_t bi = 0; bi < nb; ++bi) {
-      const FluidBlock& b = c.fluid.blocks[bi];
-      const bool box = b.shape == FluidBlock::Shape::Box;
-      double lo[3];
-      long long n[3], i0[3], i1[3];
-      for (int a = 0; a < 3; ++a) {
-        lo[a] = box ? b.min[a] : b.center[a] - b.radius;
-        n[a] = (long long)block_lattice_points(box ? b.max[a] - b.min[a] : 2 * b.radius, s, box);
-        // Only the lattice indices within H of the zone.
-        i0[a] = std::max(0LL, (long long)std::floor((z.lo[a] - H - lo[a]) / s - 0.5));
-        i1[a] = std::min(n[a] - 1, (long long)std::ceil((z.hi[a] + H - lo[a]) / s - 0.5));
-      }
-      for (long long k = i0[2]; k <= i1[2]; ++k)
-        for (long long j = i0[1]; j <= i1[1]; ++j)
-          for (long long i = i0[0]; i <= i1[0]; ++i) {
-            const std::array<double, 3> p{lo[0] + (i + 0.5) * s, lo[1] + (j + 0.5) * s,
-                                          lo[2] + (k + 0.5) * s};
-            if (!box) {
-              const double dx = p[0] - b.center[0], dy = p[1] - b.center[1],
-                           dz = p[2] - b.center[2];
-              if (dx * dx + dy * dy + dz * dz > b.radius * b.radius) continue;
-            }
-            bool skip = false;
-            for (int a = 0; a < 3; ++a)
-              skip |= p[a] < c.domain.min[a] + margin || p[a] > c.domain.max[a] - margin;
-            if (skip || near(p, 0.5 * s, nullptr)) continue;
-            cells[key(p[0], p[1], p[2])].push_back(int(pts.size()));
-            pts.push_back(p);
-            owner.push_back(int(bi));
-          }
-    }
+    const double lo[3] = {z.lo[0] - H, z.lo[1] - H, z.lo[2] - H},
+                 hi[3] = {z.hi[0] + H, z.hi[1] + H, z.hi[2] + H};
+    for_each_fluid_point(c, lo, hi, [&](const float* x, int block) {
+      cells[cell_key(cell_of(x[0], s), cell_of(x[1], s), cell_of(x[2], s))].push_back(
+          int(pts.size()));
+      pts.push_back({x[0], x[1], x[2]});
+      owner.push_back(block);
+    });
     // Fluid-only density of the points inside the zone.
     const int reach = int(std::ceil(H / s));
     for (size_t a = 0; a < pts.size(); ++a) {
@@ -120,14 +141,13 @@ double max_start_density_ratio(const Case& c, int* block, int* other) {
       bool inside = true;
       for (int d = 0; d < 3; ++d) inside &= p[d] >= z.lo[d] && p[d] <= z.hi[d];
       if (!inside) continue;
-      const int64_t ci = int64_t(std::floor(p[0] / s)), cj = int64_t(std::floor(p[1] / s)),
-                    ck = int64_t(std::floor(p[2] / s));
+      const int64_t ci = cell_of(p[0], s), cj = cell_of(p[1], s), ck = cell_of(p[2], s);
       double sum = 0;
       int meets = -1;
       for (int64_t k = ck - reach; k <= ck + reach; ++k)
         for (int64_t j = cj - reach; j <= cj + reach; ++j)
           for (int64_t i = ci - reach; i <= ci + reach; ++i) {
-            auto it = cells.find((i & 0x1FFFFF) | ((j & 0x1FFFFF) << 21) | ((k & 0x1FFFFF) << 42));
+            auto it = cells.find(cell_key(i, j, k));
             if (it == cells.end()) continue;
             for (int q : it->second) {
               const double dx = pts[q][0] - p[0], dy = pts[q][1] - p[1], dz = pts[q][2] - p[2];
