@@ -415,33 +415,55 @@ void DipoleField_BarnesHut::force(const Exec& ex, const Vec3* x, const Vec3* m, 
 
 // Summed in double: a float accumulator over millions of sources loses ~N eps of the terms'
 // magnitude, which at 1M and more is above the tree's error (measured: 1e-2 at 1M).
+// The references share no code with the sweeps (kernels/dipole_interaction.h's pair functions,
+// float, rsqrt): each pair is the textbook point-dipole field / force (Jackson 5.56), evaluated
+// in double from the float inputs, so a slip in the shared pair code cannot hide in the
+// benchmarks' and tests' reference.
 void dipole_field_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,
                             const int32_t* targets, int nt, Vec3* H) {
-  parallel_for(ex, "dipole_field_direct_at", nt, [=] FERRO_HD(int k) {
-    const Vec3 p = x[targets[k]];
-    double ax = 0, ay = 0, az = 0;
+  parallel_for(ex, "dipole_field_reference_at", nt, [=] FERRO_HD(int k) {
+    const int i = targets[k];
+    const double px = x[i].x, py = x[i].y, pz = x[i].z;
+    double hx = 0, hy = 0, hz = 0;
     for (int j = 0; j < n; ++j) {
-      FieldAcc acc;
-      field_pair<true>(p.x, p.y, p.z, dipole_source(x, m, j), acc);
-      ax += 3.0 * double(acc.bx) - acc.ax;
-      ay += 3.0 * double(acc.by) - acc.ay;
-      az += 3.0 * double(acc.bz) - acc.az;
+      const double dx = px - x[j].x, dy = py - x[j].y, dz = pz - x[j].z;
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      if (j == i || r2 == 0.0) continue;  // the self pair and coincident particles add nothing
+      const double r = sqrt(r2), ir3 = 1.0 / (r2 * r), ir5 = ir3 / r2;
+      const double mx = m[j].x, my = m[j].y, mz = m[j].z;
+      const double md = mx * dx + my * dy + mz * dz;
+      // H = (3 (m.d) d / r^5 - m / r^3) / (4 pi)
+      hx += 3.0 * md * dx * ir5 - mx * ir3;
+      hy += 3.0 * md * dy * ir5 - my * ir3;
+      hz += 3.0 * md * dz * ir5 - mz * ir3;
     }
-    H[k] = Vec3{float(ax / kFourPi), float(ay / kFourPi), float(az / kFourPi)};
+    const double c = 1.0 / (4.0 * 3.14159265358979323846);
+    H[k] = Vec3{float(c * hx), float(c * hy), float(c * hz)};
   });
 }
 
 void dipole_force_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,
                             const int32_t* targets, int nt, Vec3* F) {
-  parallel_for(ex, "dipole_force_direct_at", nt, [=] FERRO_HD(int k) {
-    const Vec3 p = x[targets[k]], q = m[targets[k]];
+  parallel_for(ex, "dipole_force_reference_at", nt, [=] FERRO_HD(int k) {
+    const int i = targets[k];
+    const double px = x[i].x, py = x[i].y, pz = x[i].z;
+    const double ax = m[i].x, ay = m[i].y, az = m[i].z;  // the target's moment
     double fx = 0, fy = 0, fz = 0;
     for (int j = 0; j < n; ++j) {
-      ForceAcc acc;
-      force_pair<true>(p.x, p.y, p.z, q.x, q.y, q.z, dipole_source(x, m, j), acc);
-      fx += acc.fx, fy += acc.fy, fz += acc.fz;
+      const double dx = px - x[j].x, dy = py - x[j].y, dz = pz - x[j].z;
+      const double r2 = dx * dx + dy * dy + dz * dz;
+      if (j == i || r2 == 0.0) continue;
+      const double r = sqrt(r2), ir5 = 1.0 / (r2 * r2 * r);
+      const double bx = m[j].x, by = m[j].y, bz = m[j].z;
+      const double ad = ax * dx + ay * dy + az * dz, bd = bx * dx + by * dy + bz * dz;
+      const double ab = ax * bx + ay * by + az * bz;
+      // F = 3 mu0 / (4 pi r^5) [(a.b) d + (b.d) a + (a.d) b - 5 (a.d)(b.d) d / r^2]
+      const double cd = ab - 5.0 * ad * bd / r2;
+      fx += ir5 * (cd * dx + bd * ax + ad * bx);
+      fy += ir5 * (cd * dy + bd * ay + ad * by);
+      fz += ir5 * (cd * dz + bd * az + ad * bz);
     }
-    const double c = 3.0 * kMu0 / kFourPi;
+    const double c = 3.0 * 1.25663706212e-6 / (4.0 * 3.14159265358979323846);
     F[k] = Vec3{float(c * fx), float(c * fy), float(c * fz)};
   });
 }

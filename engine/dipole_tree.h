@@ -65,10 +65,10 @@ class DipoleField_BarnesHut final : public DipoleFieldMethod {
 };
 
 // Reference for tests and benchmarks: H[k] = the all-pairs point-dipole field (A/m) at particle
-// targets[k], summed in double over all n particles (self excluded), one target per thread.
+// targets[k], each pair in double over all n particles (self excluded), one target per thread.
+// Its own loop and formula: no code shared with the sweeps it checks.
 void dipole_field_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,
                             const int32_t* targets, int nt, Vec3* H);
-// The same for the force (N) on the target particles' dipoles.
 void dipole_force_direct_at(const Exec& ex, const Vec3* x, const Vec3* m, int n,
                             const int32_t* targets, int nt, Vec3* F);
 

@@ -1,10 +1,14 @@
 // Barnes-Hut dipole tree (engine/dipole_tree.h) against direct summation: the reference is the
-// all-pairs point-dipole sum (DipoleField_AllPairs), exact up to float rounding.
+// all-pairs point-dipole sum in double with its own pair formula (dipole_field_direct_at /
+// dipole_force_direct_at), not the float all-pairs sweep, which shares the tree's pair code.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "engine/accuracy_metrics.h"
@@ -87,6 +91,22 @@ Sums sums(DipoleFieldMethod& method, const Cloud& c) {
   method.prepare(ex, x.data(), n);
   method.field(ex, x.data(), m.data(), n, H.data());
   method.force(ex, x.data(), m.data(), n, F.data());
+  return {H.to_host(), F.to_host()};
+}
+
+// The double-precision reference at every particle.
+Sums reference_sums(const Cloud& c) {
+  const Exec ex{Backend::Cpu};
+  const int n = int(c.x.size());
+  Buffer<Vec3> x, m, H(Backend::Cpu, n), F(Backend::Cpu, n);
+  x.from_host(Backend::Cpu, c.x);
+  m.from_host(Backend::Cpu, c.m);
+  std::vector<int32_t> all(n);
+  for (int i = 0; i < n; ++i) all[i] = i;
+  Buffer<int32_t> t;
+  t.from_host(Backend::Cpu, all);
+  dipole_field_direct_at(ex, x.data(), m.data(), n, t.data(), n, H.data());
+  dipole_force_direct_at(ex, x.data(), m.data(), n, t.data(), n, F.data());
   return {H.to_host(), F.to_host()};
 }
 
@@ -201,8 +221,7 @@ TEST(DipoleTree, ErrorAgainstAllPairsFallsWithTheta) {
                         {"uniform layer, lattice", uniform_layer(2.5e-3f, 0.0f), 0.3f, 5e-3},
                         {"uniform layer, jittered", uniform_layer(2.5e-3f, 0.1f), 0.3f, 2e-3}};
   for (const Case& k : cases) {
-    DipoleField_AllPairs ap;
-    const Sums ref = sums(ap, k.c);
+    const Sums ref = reference_sums(k.c);
     double last_h = 0, last_f = 0;
     for (float theta : {0.1f, 0.15f, 0.2f, 0.3f, 0.5f, 0.7f}) {
       DipoleField_BarnesHut bh(theta);
@@ -219,8 +238,27 @@ TEST(DipoleTree, ErrorAgainstAllPairsFallsWithTheta) {
       if (std::fabs(theta - 0.2f) < 1e-6f) {
         EXPECT_LE(ef.rel_rms, k.force_at_02) << k.name;
       }
-      EXPECT_LT(eh.rel_rms, 0.5) << k.name << " theta " << theta;
+      // Every angle up to 0.7: within 2x the worst measured (field 2.35e-2, force 1.75e-1, at
+      // 0.7 on the layers).
+      EXPECT_LT(eh.rel_rms, 0.05) << k.name << " theta " << theta;
+      EXPECT_LT(ef.rel_rms, 0.35) << k.name << " theta " << theta;
     }
+  }
+}
+
+// The float all-pairs sweep (the `all_pairs` method the solver runs below the crossover) against
+// the double reference: float rounding only (measured and printed; bound 10x above).
+TEST(DipoleTree, FloatAllPairsMatchesTheDoubleReference) {
+  for (const Cloud& c : {random_cloud(6000, 7), fluid_layer(2.5e-3f, 11)}) {
+    DipoleField_AllPairs ap;
+    const Sums ref = reference_sums(c), s = sums(ap, c);
+    const FieldError eh = field_error(s.H, ref.H), ef = field_error(s.F, ref.F);
+    std::printf(
+        "float all-pairs vs double, n = %zu: field rms %.2e max %.2e, force rms %.2e max "
+        "%.2e\n",
+        c.x.size(), eh.rel_rms, eh.rel_max, ef.rel_rms, ef.rel_max);
+    EXPECT_LT(eh.rel_rms, 1e-4);
+    EXPECT_LT(ef.rel_rms, 1e-4);
   }
 }
 
@@ -236,9 +274,8 @@ TEST(DipoleTree, ClusteredAndCoincidentParticles) {
     c.x.push_back({0.3f + 1e-7f * i, 0.3f, 0.3f});
     c.m.push_back({1e-6f, 0, 0});
   }
-  DipoleField_AllPairs ap;
   DipoleField_BarnesHut bh(0.3f);
-  const Sums ref = sums(ap, c), s = sums(bh, c);
+  const Sums ref = reference_sums(c), s = sums(bh, c);
   for (size_t i = 0; i < c.x.size(); ++i) {
     ASSERT_TRUE(std::isfinite(s.H[i].x) && std::isfinite(s.F[i].z)) << i;
   }
@@ -286,10 +323,9 @@ TEST(DipoleTree, ErrorsDoNotDependOnScale) {
   }
   double err[2][2];
   for (int k = 0; k < 2; ++k) {
-    DipoleField_AllPairs ap;
     DipoleField_BarnesHut bh(0.3f);
     const Cloud& q = k == 0 ? c : small;
-    const Sums ref = sums(ap, q), s = sums(bh, q);
+    const Sums ref = reference_sums(q), s = sums(bh, q);
     for (size_t i = 0; i < q.x.size(); ++i)
       ASSERT_TRUE(std::isfinite(norm(s.H[i])) && std::isfinite(norm(s.F[i]))) << k << " " << i;
     err[k][0] = field_error(s.H, ref.H).rel_rms;
@@ -446,9 +482,54 @@ TEST(FieldMethod, AutoPicksTheTreeFromTheCrossoverOfEachBackend) {
   EXPECT_EQ(resolve_field_method("auto", kTreeCrossoverCuda, Backend::Cuda), "tree");
   EXPECT_EQ(resolve_field_method("tree", 10, Backend::Cuda), "tree");
   EXPECT_EQ(resolve_field_method("all_pairs", 1 << 24, Backend::Cpu), "all_pairs");
-  EXPECT_GT(kTreeCrossoverCuda, kTreeCrossoverCpu);  // a GPU's n^2 sum is cheap for longer
   EXPECT_EQ(make_field_method(resolve_field_method("auto", 100000, Backend::Cpu), 0.3f)->name(),
             std::string("DipoleField_BarnesHut"));
+}
+
+// The crossover constants against the benchmark results they come from (docs/data, theta 0.3):
+// a solve costs one build and ~5 field sweeps with the tree, 5 all-pairs sweeps without. Each
+// constant must lie above the largest measured size where all-pairs was cheaper and at or below
+// the smallest where the tree was (CPU: 0cbab79, 2 cores; CUDA: c406a9d, H100).
+namespace {
+double json_number(const std::string& line, const std::string& key) {
+  const size_t k = line.find("\"" + key + "\":");
+  if (k == std::string::npos) return NAN;
+  return std::strtod(line.c_str() + k + key.size() + 3, nullptr);
+}
+void measured_bracket(const std::string& file, double& ap_wins, double& tree_wins) {
+  std::ifstream in(std::string(FERRO_SOURCE_DIR) + "/docs/data/" + file);
+  ASSERT_TRUE(in) << file;
+  ap_wins = 0, tree_wins = INFINITY;
+  int rows = 0;
+  for (std::string line; std::getline(in, line);) {
+    if (line.find("\"bench\":\"tree\"") == std::string::npos) continue;
+    if (std::fabs(json_number(line, "theta") - 0.3) > 1e-6) continue;
+    if (line.find("\"all_pairs_estimated\":false") == std::string::npos) continue;
+    const double n = json_number(line, "particles");
+    const double tree = json_number(line, "build_ms") + 5 * json_number(line, "field_ms");
+    const double ap = 5 * json_number(line, "all_pairs_field_ms");
+    ++rows;
+    if (ap < tree)
+      ap_wins = std::max(ap_wins, n);
+    else
+      tree_wins = std::min(tree_wins, n);
+  }
+  EXPECT_GE(rows, 4) << file;
+}
+}  // namespace
+
+TEST(FieldMethod, CrossoversLieWhereTheMeasuredCostsCross) {
+  double lo, hi;
+  measured_bracket("tree_cpu_0cbab79.jsonl", lo, hi);
+  std::printf("cpu: all-pairs cheaper up to %.0f, the tree from %.0f; constant %d\n", lo, hi,
+              kTreeCrossoverCpu);
+  EXPECT_GT(kTreeCrossoverCpu, lo);
+  EXPECT_LE(kTreeCrossoverCpu, hi);
+  measured_bracket("tree_h100_c406a9d.jsonl", lo, hi);
+  std::printf("cuda: all-pairs cheaper up to %.0f, the tree from %.0f; constant %d\n", lo, hi,
+              kTreeCrossoverCuda);
+  EXPECT_GT(kTreeCrossoverCuda, lo);
+  EXPECT_LE(kTreeCrossoverCuda, hi);
 }
 
 // Stability: CG on the tree's operator at coarse theta and a strong susceptibility. The tree's
