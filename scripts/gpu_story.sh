@@ -1,0 +1,99 @@
+#!/usr/bin/env bash
+# The GPU story in resumable parts, each one device call of a few minutes (device tool: carry
+# [".deps"]); every part writes JSON lines with the commit and the card, to be kept in docs/data/
+# as <part>_<card>_<commit>.jsonl (scripts/gpu_untested.py reads the tests' file as the record of a
+# GPU pass). A part that has its file for this commit in docs/data/ is skipped, so after a refused
+# or cut-off call the next call runs what is left:
+#   GIT_REV=<12-char commit> bash scripts/gpu_story.sh [parts...]
+#   parts (default all, in this order):
+#     gpu_tests  build and the gpu-labelled tests (scripts/device_gpu_tests.sh)
+#     sph        ferro bench: the dam break, SPH step, 100k and 1M, supports 2 and 3.5
+#     magnetics  ferro bench --magnetics: all-pairs sweeps and the CG solve, 20k and 100k
+#     tree       ferro bench --tree: 18k-4M at theta 0.2, 0.25, 0.3, 0.5
+#     surface    ferro bench --surface: both surface modes at 100k and 1M
+#     layer      the fine layer sweep of issue 15 (scripts/device_layer_sweep.sh; SWEEP_K narrows)
+#   ./scripts/gpu_story.sh --todo   (here) lists the parts with no results file for HEAD
+# Each part's limit: PART_S seconds (default 420), so one slow part cannot take the call.
+set -uo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+all="gpu_tests sph magnetics tree surface layer"
+rev=${GIT_REV:-$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)}
+if [[ ${1:-} == --todo ]]; then
+  for p in $all; do
+    compgen -G "docs/data/${p}_*_${rev}.jsonl" > /dev/null || echo "$p"
+  done
+  exit 0
+fi
+out=${OUT:-device-out}
+mkdir -p "$out"
+card=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1)
+tag=$(echo "${card:-nogpu}" | tr 'A-Z' 'a-z' | sed -E 's/nvidia //; s/[^a-z0-9]+/_/g; s/^_|_$//g' | cut -d_ -f1)
+echo "gpu_story.sh: commit $rev on ${card:-no GPU} (file tag $tag)"
+limit=${PART_S:-420}
+build() {
+  [[ -x build-dev/ferro ]] && return 0
+  GIT_REV=$rev bash scripts/device_build.sh --build-only > "$out/build.log" 2>&1 || {
+    tail -40 "$out/build.log"
+    return 1
+  }
+}
+# Keeps the bench's JSON lines, adding the card and the commit.
+jsonl() {
+  python3 -c "
+import json, sys
+for line in sys.stdin:
+    line = line.strip()
+    if line.startswith('{'):
+        r = json.loads(line); r.setdefault('card', sys.argv[1]); r.setdefault('commit', sys.argv[2])
+        print(json.dumps(r))" "$card" "$rev"
+}
+rc=0
+for p in ${*:-$all}; do
+  if compgen -G "docs/data/${p}_*_${rev}.jsonl" > /dev/null; then
+    echo "== $p: done (docs/data has it for $rev)"
+    continue
+  fi
+  echo "== $p"
+  t0=$(date +%s)
+  f="$out/${p}_${tag}_${rev}.jsonl"
+  case $p in
+    gpu_tests)
+      OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_gpu_tests.sh
+      r=$?
+      [[ -f $out/gpu_tests.jsonl ]] && mv "$out/gpu_tests.jsonl" "$f"
+      ;;
+    sph)
+      build && timeout "$limit" build-dev/ferro bench --backend cuda --particles 100000 1000000 \
+        --support 2 3.5 --steps 50 | tee "$out/sph.log" | jsonl > "$f"
+      r=${PIPESTATUS[0]}
+      ;;
+    magnetics)
+      build && timeout "$limit" build-dev/ferro bench --magnetics --backend cuda \
+        --particles 20000 100000 --steps 10 | tee "$out/magnetics.log" | jsonl > "$f"
+      r=${PIPESTATUS[0]}
+      ;;
+    tree)
+      build && timeout "$limit" build-dev/ferro bench --tree --backend cuda \
+        --particles 18490 47096 98568 250000 1000000 4000000 --theta 0.2 0.25 0.3 0.5 \
+        --steps 5 | tee "$out/tree.log" | jsonl > "$f"
+      r=${PIPESTATUS[0]}
+      ;;
+    surface)
+      build && timeout "$limit" build-dev/ferro bench --surface --backend cuda \
+        --particles 100000 1000000 --steps 5 | tee "$out/surface.log" | jsonl > "$f"
+      r=${PIPESTATUS[0]}
+      ;;
+    layer)
+      build && OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_layer_sweep.sh
+      r=$?
+      [[ -f $out/layer_sweep.jsonl ]] && mv "$out/layer_sweep.jsonl" "$f"
+      ;;
+    *)
+      echo "gpu_story.sh: unknown part '$p' (parts: $all)" >&2
+      exit 2
+      ;;
+  esac
+  echo "== $p: exit $r in $(($(date +%s) - t0)) s, $(wc -l < "$f" 2>/dev/null || echo 0) result lines"
+  ((r == 0)) || rc=$r
+done
+exit $rc
