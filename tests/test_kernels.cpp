@@ -1,8 +1,10 @@
-// SPH kernel properties (Monaghan 1992; Dehnen & Aly 2012): unit integral, antisymmetric
-// gradient, compact support, and a gradient that matches the derivative of W.
+// SPH kernel properties (Monaghan 1992; Dehnen & Aly 2012): unit integral, compact support,
+// W and its gradient against the papers' closed forms, and the gradient's unit first moment.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 
 #include "kernels/sph_kernel.h"
@@ -49,27 +51,74 @@ TEST_P(KernelTest, CompactSupportAndPositive) {
   }
 }
 
-TEST_P(KernelTest, GradientAntisymmetricAndMatchesDerivative) {
+namespace {
+// The textbook forms in double, written from the papers with the smoothing length h, not from
+// kernels/sph_kernel.h's support-radius polynomials:
+// Monaghan 1992 (Ann. Rev. Astron. Astrophys. 30, Eq. 2.6 with the 3-D sigma = 1/pi), h = H/2:
+//   W = 1/(pi h^3) (1 - 3/2 u^2 + 3/4 u^3) for u < 1, 1/(4 pi h^3) (2 - u)^3 for 1 <= u < 2;
+// Wendland 1995 C2 in 3-D as Dehnen & Aly 2012 (Table 1) normalise it, support H:
+//   W = 21/(2 pi H^3) (1 - q)^4 (1 + 4 q).
+// Returns W (1/m^3) and dW/dr (1/m^4).
+void textbook(KernelType t, double H, double r, double& W, double& dW) {
+  W = dW = 0;
+  if (t == KernelType::Cubic) {
+    const double h = 0.5 * H, u = r / h, c = 1.0 / (M_PI * h * h * h);
+    if (u < 1) {
+      W = c * (1 - 1.5 * u * u + 0.75 * u * u * u);
+      dW = c * (-3 * u + 2.25 * u * u) / h;
+    } else if (u < 2) {
+      W = 0.25 * c * (2 - u) * (2 - u) * (2 - u);
+      dW = -0.75 * c * (2 - u) * (2 - u) / h;
+    }
+    return;
+  }
+  const double q = r / H, c = 21.0 / (2 * M_PI * H * H * H);
+  if (q < 1) {
+    W = c * std::pow(1 - q, 4) * (1 + 4 * q);
+    dW = c * (-20 * q * std::pow(1 - q, 3)) / H;
+  }
+}
+}  // namespace
+
+TEST_P(KernelTest, MatchesTheTextbookFormAndItsDerivative) {
+  // W, dW/dr and the gradient vector against the papers' forms (above) at random offsets.
   const float H = 0.05f;
   const SphKernel K = SphKernel::make(GetParam(), H);
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(-H, H);
+  double worst_w = 0, worst_g = 0;
   for (int t = 0; t < 500; ++t) {
     const Vec3 d{u(rng), u(rng), u(rng)};
     const float r = norm(d);
-    const Vec3 g1 = K.gradW(d, r), g2 = K.gradW(-d, r);
-    EXPECT_FLOAT_EQ(g1.x, -g2.x);
-    EXPECT_FLOAT_EQ(g1.y, -g2.y);
-    EXPECT_FLOAT_EQ(g1.z, -g2.z);
-    if (r > 0.02f * H && r < 0.98f * H) {
-      // Central difference of W along d, in double around the float evaluations.
-      const double e = 1e-3 * H;
-      const double dW = (double(K.W(r + float(e))) - double(K.W(r - float(e)))) / (2 * e);
-      const double g = double(K.dWdr_over_r(r)) * r;
-      EXPECT_NEAR(g, dW, 2e-3 * std::abs(K.dWdr_over_r(0.5f * H)) * H + 1e-2 * std::abs(dW));
-      EXPECT_LE(dot(g1, d), 0.0f);  // points toward the neighbour: W decreases outward
+    double W, dW;
+    textbook(GetParam(), H, r, W, dW);
+    const double Wmax = K.sigma, gmax = K.sigma / H;  // scales of W and dW/dr
+    worst_w = std::max(worst_w, std::abs(K.W(r) - W) / Wmax);
+    const Vec3 g = K.gradW(d, r);  // = dW/dr d / r
+    if (r > 0) {
+      const double e[3] = {g.x - dW * d.x / r, g.y - dW * d.y / r, g.z - dW * d.z / r};
+      worst_g = std::max(worst_g, std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) / gmax);
     }
   }
+  std::printf("against the textbook form: W %.2e, grad W %.2e (of the kernel's scale)\n", worst_w,
+              worst_g);
+  EXPECT_LT(worst_w, 1e-5);
+  EXPECT_LT(worst_g, 1e-5);
+}
+
+TEST_P(KernelTest, GradientHasTheUnitFirstMoment) {
+  // The identity every SPH gradient estimate rests on: -int x_a dW/dx_b dV = delta_ab, i.e.
+  // (4 pi / 3) int_0^H r^3 (-dW/dr) dr = 1 (Monaghan 1992, Sec. 2). A gradient off by a
+  // constant factor or of the wrong sign fails it.
+  const float H = 0.037f;
+  const SphKernel K = SphKernel::make(GetParam(), H);
+  const int n = 20000;
+  double s = 0;
+  for (int i = 0; i < n; ++i) {
+    const double r = (i + 0.5) * H / n;
+    s += (4 * M_PI / 3) * r * r * r * (-double(K.dWdr_over_r(float(r))) * r) * (H / n);
+  }
+  EXPECT_NEAR(s, 1.0, 1e-4);
 }
 
 INSTANTIATE_TEST_SUITE_P(AllKernels, KernelTest,
