@@ -2,7 +2,9 @@
 // Rosensweig scales that size the spike pattern.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "kernels/seed_lj.h"
 
@@ -44,14 +46,49 @@ TEST(SeedLJ, TwoSeedsSettleAtTheEquilibriumSpacing) {
 }
 
 TEST(Rosensweig, ScalesOfATypicalFerrofluid) {
-  // rho = 1200 kg/m^3, sigma = 0.03 N/m, g = 9.81: lambda_c = 2 pi sqrt(sigma/(rho g)) = 10.0 mm,
-  // the ~1 cm spike spacing seen in experiments (Cowley & Rosensweig 1967 report 1.1 cm for
-  // their fluid); chi = 1.5: mu0 Mc^2 = 2.8 sqrt(rho g sigma) -> Mc = 6.47 kA/m.
-  const Rosensweig r = rosensweig(1.5, 1200, 9.81, 0.03);
-  EXPECT_NEAR(r.wavelength, 2 * M_PI * std::sqrt(0.03 / (1200 * 9.81)), 1e-12);
+  // rho = 1200 kg/m^3, sigma = 0.03 N/m, g = 9.81: lambda_c = 10.0 mm, the ~1 cm spike spacing
+  // seen in experiments (Cowley & Rosensweig 1967 report 1.1 cm for their fluid); chi = 1.5.
+  const double chi = 1.5, rho = 1200, g = 9.81, sigma = 0.03, mu0 = 4e-7 * M_PI;
+  const Rosensweig r = rosensweig(chi, rho, g, sigma);
   EXPECT_NEAR(r.wavelength, 0.01003, 1e-4);
   EXPECT_NEAR(r.critical_magnetization, 6470, 20);
-  EXPECT_NEAR(r.spacing, 2 * r.wavelength / std::sqrt(3.0), 1e-12);
+  // Independent of the closed forms: the flat deep layer's dispersion relation (Rosensweig,
+  // Ferrohydrodynamics, Eq. 7.29, linear law, r0 = 1 + chi),
+  //   rho w^2 = rho g k + sigma k^3 - mu0 r0/(1 + r0) M^2 k^2,
+  // scanned over k: stable for every k just below M_c, unstable just above, and the first
+  // wavenumber to go unstable is 2 pi / lambda_c.
+  const double r0 = 1 + chi;
+  auto w2 = [&](double M, double k) {
+    return g * k + sigma / rho * k * k * k - mu0 * r0 / (1 + r0) * M * M * k * k / rho;
+  };
+  double min_below = INFINITY, min_above = INFINITY, k_first = 0;
+  for (int i = 1; i <= 20000; ++i) {
+    const double k = i * 0.1;  // 0.1 to 2000 1/m
+    min_below = std::min(min_below, w2(0.999 * r.critical_magnetization, k));
+    const double a = w2(1.001 * r.critical_magnetization, k) / k;
+    if (a < min_above) min_above = a, k_first = k;
+  }
+  EXPECT_GT(min_below, 0);
+  EXPECT_LT(min_above, 0);
+  EXPECT_NEAR(k_first, 2 * M_PI / r.wavelength, 0.01 * 2 * M_PI / r.wavelength);
+  // The hexagonal spacing from the pattern itself: three waves of |k| = k_c at 120 degrees,
+  // sum cos(k_i . x); the nearest maximum to the one at the origin.
+  const double kc = 2 * M_PI / r.wavelength, L = 1.5 * r.wavelength;
+  double nearest = INFINITY;
+  for (int a = 0; a <= 600; ++a)
+    for (int b = 0; b <= 600; ++b) {
+      const double x = -L + a * 2 * L / 600, y = -L + b * 2 * L / 600;
+      double f = 0;
+      for (int i = 0; i < 3; ++i)
+        f += std::cos(kc * (x * std::cos(2 * M_PI * i / 3) + y * std::sin(2 * M_PI * i / 3)));
+      const double d = std::hypot(x, y);
+      if (f > 2.999 && d > 0.5 * r.wavelength) nearest = std::min(nearest, d);
+    }
+  std::printf(
+      "dispersion: first unstable k %.1f 1/m (2 pi / lambda_c %.1f); pattern spacing "
+      "%.3f mm (r.spacing %.3f mm)\n",
+      k_first, kc, 1e3 * nearest, 1e3 * r.spacing);
+  EXPECT_NEAR(nearest, r.spacing, 0.01 * r.spacing);
 }
 
 // Against published values, Gollwitzer, Matthies, Richter, Rehberg & Tobiska 2007 (J. Fluid
