@@ -38,6 +38,11 @@ struct DropletSetup {
   double sigma = 0.0728;  // N/m (water)
   std::string solver = "wcsph";
   double max_density_error = 0;  // 0: the case default
+  // Pa, fluid.ambient_pressure (< 0: absent). With sigma = 0 the drop's only surface energy is
+  // the one the ambient-pressure stage carries (docs/physics.md); the expected period is then
+  // Rayleigh's for expected_sigma.
+  double ambient_pressure = -1;
+  double expected_sigma = 0;  // N/m, 0: sigma
 };
 
 struct Oscillation {
@@ -115,6 +120,7 @@ inline Oscillation droplet_oscillation(const DropletSetup& d) {
   c.gravity = {0, 0, 0};
   c.fluid.density = rho;
   c.fluid.surface_tension = d.sigma;
+  c.fluid.ambient_pressure = d.ambient_pressure;
   c.sph.kernel = d.kernel;
   c.sph.support = d.support;
   c.sph.solver = d.solver;
@@ -127,8 +133,9 @@ inline Oscillation droplet_oscillation(const DropletSetup& d) {
   Oscillation o;
   o.particles = n;
   o.nu = P.visc.nu_fluid;
-  const double w0sq = 8 * d.sigma / (rho * Reff * Reff * Reff);  // n (n-1) (n+2), n = 2
-  o.beta_lamb = 5 * o.nu / (Reff * Reff);                        // (n-1) (2n+1)
+  const double sigma = d.expected_sigma > 0 ? d.expected_sigma : d.sigma;
+  const double w0sq = 8 * sigma / (rho * Reff * Reff * Reff);  // n (n-1) (n+2), n = 2
+  o.beta_lamb = 5 * o.nu / (Reff * Reff);                      // (n-1) (2n+1)
   o.rayleigh_s = 2 * M_PI / std::sqrt(w0sq);
   o.expected_s = 2 * M_PI / std::sqrt(w0sq - o.beta_lamb * o.beta_lamb);
   // Positions and velocities are read and written in the buffers' own (sorted) order.
@@ -180,16 +187,18 @@ inline Oscillation droplet_oscillation(const DropletSetup& d) {
 }
 
 inline std::string oscillation_json(const DropletSetup& d, const Oscillation& o) {
-  char buf[512];
+  char buf[768];
   std::snprintf(buf, sizeof buf,
                 "{\"test\": \"droplet_n2\", \"kernel\": \"%s\", \"support\": %.1f, "
                 "\"radius_spacings\": %.0f, \"sigma\": %.4f, \"solver\": \"%s\", "
-                "\"max_density_error\": %g, \"particles\": %d, \"period_s\": %.5f, "
+                "\"max_density_error\": %g, \"ambient_pressure\": %g, \"expected_sigma\": %.5f, "
+                "\"particles\": %d, \"period_s\": %.5f, "
                 "\"rayleigh_lamb_s\": %.5f, \"error\": %.4f, \"damping_1_s\": %.2f, "
                 "\"lamb_damping_1_s\": %.2f, \"fit_r2\": %.3f}",
                 d.kernel.c_str(), d.support, d.radius_spacings, d.sigma, d.solver.c_str(),
-                d.max_density_error, o.particles, o.period_s, o.expected_s,
-                o.period_s / o.expected_s - 1, o.beta_fit, o.beta_lamb, o.fit_r2);
+                d.max_density_error, d.ambient_pressure,
+                d.expected_sigma > 0 ? d.expected_sigma : d.sigma, o.particles, o.period_s,
+                o.expected_s, o.period_s / o.expected_s - 1, o.beta_fit, o.beta_lamb, o.fit_r2);
   return buf;
 }
 

@@ -1,6 +1,7 @@
 // ferro_droplet_sweep: one n = 2 droplet oscillation (tests/droplet_oscillation.h) as a JSON line,
 // for the sweep behind docs/data/droplet_oscillation_*.jsonl (scripts/droplet_sweep.sh).
-//   ferro_droplet_sweep KERNEL SUPPORT [RADIUS_SPACINGS SIGMA SOLVER MAX_DENSITY_ERROR]
+//   ferro_droplet_sweep KERNEL SUPPORT [RADIUS_SPACINGS SIGMA SOLVER MAX_DENSITY_ERROR AMBIENT_PA
+//   EXPECTED_SIGMA]
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -10,7 +11,8 @@
 int main(int argc, char** argv) {
   if (argc < 3) {
     std::fprintf(stderr,
-                 "usage: %s KERNEL SUPPORT [RADIUS_SPACINGS SIGMA SOLVER MAX_DENSITY_ERROR]\n",
+                 "usage: %s KERNEL SUPPORT [RADIUS_SPACINGS SIGMA SOLVER MAX_DENSITY_ERROR "
+                 "AMBIENT_PA EXPECTED_SIGMA]\n",
                  argv[0]);
     return 2;
   }
@@ -21,6 +23,8 @@ int main(int argc, char** argv) {
   if (argc > 4) d.sigma = std::atof(argv[4]);
   if (argc > 5) d.solver = argv[5];
   if (argc > 6) d.max_density_error = std::atof(argv[6]);
+  if (argc > 7) d.ambient_pressure = std::atof(argv[7]);
+  if (argc > 8) d.expected_sigma = std::atof(argv[8]);
   try {
     const ferro_test::Oscillation o = ferro_test::droplet_oscillation(d);
     std::printf("json: %s\n", ferro_test::oscillation_json(d, o).c_str());

@@ -70,6 +70,66 @@ double potential_energy_scale(const Simulation& sim, const Case& c) {
   // on kinetic energy without magnets).
   return sim.fluid_count() * double(sim.params().mass) * 9.81 * (c.domain.max[2] - c.domain.min[2]);
 }
+// The ambient-pressure stage's own energy (J): its pair terms are central forces of the pair
+// potential -(2 p_a m_i m_j / rho0^2) G(W), G(W) = W - eps W^5 / (5 W(dp)^4) (the integral of
+// kernels/ambient_pressure.h's (1 - eps f^4) dW), and the wet walls' the same with Psi_b wet_b
+// (wetness held at its current value). Brute force over all pairs within the support.
+double ambient_energy(Simulation& sim) {
+  const SimParams& P = sim.params();
+  if (!(P.ambient.p > 0)) return 0;
+  const SphKernel& K = P.kernel;
+  const double Wdp = 1.0 / P.ambient.inv_Wdp, eps = P.ambient.eps;
+  const auto G = [&](double w) { return w - eps * std::pow(w, 5) / (5 * std::pow(Wdp, 4)); };
+  const auto x = sim.fluid().x.to_host();
+  const auto xb = sim.boundary().x.to_host();
+  const auto psi = sim.boundary().psi.to_host();
+  const auto wet = sim.boundary().wet.to_host();
+  if (wet.size() != xb.size()) ADD_FAILURE() << "the walls' wetness is set by the first step";
+  const double H2 = double(K.H) * K.H, m = P.mass;
+  double ff = 0, fb = 0;
+  for (size_t i = 0; i < x.size(); ++i) {
+    for (size_t j = i + 1; j < x.size(); ++j) {
+      const double r2 = norm2(x[i] - x[j]);
+      if (r2 < H2) ff += G(K.W(float(std::sqrt(r2))));
+    }
+    for (size_t b = 0; b < std::min(xb.size(), wet.size()); ++b) {
+      const double r2 = norm2(x[i] - xb[b]);
+      if (r2 < H2) fb += double(psi[b]) * wet[b] * G(K.W(float(std::sqrt(r2))));
+    }
+  }
+  const double c = 2.0 * P.ambient.p * double(P.ambient.inv_rho0) * P.ambient.inv_rho0;
+  return -c * (m * m * ff + m * fb);
+}
+
+// Gravity, magnetic and ambient-pressure potential energy (J) of the fluid in static magnets:
+// m g z summed; -1/2 mu0 sum m_i . H_ext(x_i), the energy of a linearly magnetizable medium in
+// a fixed external field (Jackson Eq. 4.93, the magnetic analogue; it includes the fluid's own
+// demagnetization); and ambient_energy(). Kinetic energy can only come from a fall in this sum:
+// viscosity, the EOS and the solver dissipate.
+double potential_energy(Simulation& sim) {
+  const auto x = sim.fluid().x.to_host();
+  double U = ambient_energy(sim);
+  for (const Vec3& p : x) U += double(sim.params().mass) * 9.81 * p.z;
+  if (const MagneticsState* g = sim.magnetics()) {
+    const auto m = g->m.to_host();
+    for (size_t i = 0; i < x.size(); ++i) U -= 0.5 * kMu0 * dot(m[i], external_field(g->now, x[i]));
+  }
+  return U;
+}
+
+// The energy budget of a run with static magnets: at every check, KE(t) <= U(0) - U(t) plus
+// 10% of the largest potential-energy drop seen (the moments are held between solves, so U is
+// evaluated with moments up to update_every steps old), and the largest KE seen.
+struct EnergyBudget {
+  double U0 = 0, worst_excess = 0, largest_drop = 0, ke_max = 0;
+  void start(Simulation& sim) { U0 = potential_energy(sim) + sim.kinetic_energy(); }
+  void check(Simulation& sim) {
+    const double ke = sim.kinetic_energy(), drop = U0 - potential_energy(sim);
+    largest_drop = std::max(largest_drop, drop);
+    worst_excess = std::max(worst_excess, ke - drop);
+    ke_max = std::max(ke_max, ke);
+  }
+};
 }  // namespace
 
 TEST(Stability, BlockTouchingEveryWall) {
@@ -144,28 +204,39 @@ Case magnet_pool(double s, double chi, const std::string& solver) {
 }
 }  // namespace
 
-TEST(Stability, FluidRestingOnAMagnetBody) {
-  Case c = magnet_pool(0.002, 1.0, "cg");
+namespace {
+// Runs a static-magnet case under the energy budget, with run_checked's other bounds.
+void run_with_energy_budget(const char* what, Case c, double t_end) {
   Simulation sim(c, Backend::Cpu);
+  sim.step(t_end);  // the first step sets the walls' wetness the ambient energy reads
+  EnergyBudget e;
+  e.start(sim);
   Bounds b;
-  b.ke_max = 1.0;  // J: far above anything physical here; catches a runaway
+  b.ke_max = INFINITY;  // the budget below bounds it
   b.compression_max = 0.1;
-  const double ke = run_checked(sim, c, 0.05, b);
+  double t = 0;
+  while (t < t_end - 1e-12) {
+    t = std::min(t_end, t + 0.005);
+    run_checked(sim, c, t, b, 1 << 30);
+    e.check(sim);
+  }
   std::printf(
-      "pool on a magnet: %d particles, %lld steps, max KE %.3e J, %lld solves, %lld "
-      "unconverged\n",
-      sim.fluid_count(), sim.steps(), ke, sim.magnetics()->solves, sim.magnetics()->unconverged);
+      "%s: KE at most %.3e J against a potential-energy drop of at most %.3e J; worst "
+      "KE - drop %.3e J; %lld solves, %lld unconverged\n",
+      what, e.ke_max, e.largest_drop, e.worst_excess, sim.magnetics()->solves,
+      sim.magnetics()->unconverged);
+  EXPECT_GT(e.largest_drop, 0) << "the magnet must draw the fluid";
+  EXPECT_LE(e.worst_excess, 0.1 * e.largest_drop);
   EXPECT_EQ(sim.magnetics()->unconverged, 0);
+}
+}  // namespace
+
+TEST(Stability, FluidRestingOnAMagnetBody) {
+  run_with_energy_budget("pool on a magnet, chi 1", magnet_pool(0.002, 1.0, "cg"), 0.05);
 }
 
 TEST(Stability, Susceptibility10) {
-  Case c = magnet_pool(0.002, 10.0, "cg");
-  Simulation sim(c, Backend::Cpu);
-  Bounds b;
-  b.ke_max = 1.0;
-  b.compression_max = 0.1;
-  run_checked(sim, c, 0.03, b);
-  EXPECT_EQ(sim.magnetics()->unconverged, 0);
+  run_with_energy_budget("pool on a magnet, chi 10", magnet_pool(0.002, 10.0, "cg"), 0.03);
 }
 
 TEST(Stability, MagnetMovingFastThroughItsKeyframes) {
