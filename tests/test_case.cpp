@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "io/case.h"
+#include "io/case_internal.h"
 
 namespace {
 
@@ -299,6 +300,64 @@ TEST(Case, NanAndInfRejected) {
     EXPECT_EQ(e.column, 18);
     EXPECT_NE(e.message.find("must be finite"), std::string::npos) << e.what();
   }
+}
+
+// Every key of the loader's schema (io/case_schema.cpp, walked, not listed here) has a row in
+// its own section's table in cases/README.md, and every row of those tables is a schema key:
+// a key added to one and not the other fails.
+namespace {
+void schema_keys(const ferro::case_detail::Spec& s, const std::string& path,
+                 std::set<std::pair<std::string, std::string>>& out) {
+  for (const ferro::case_detail::Spec& c : s.children) {
+    // A value is a row; so is an array of tables inside one ([[magnet.key]] is `key` of
+    // [[magnet]]), while [[fluid.block]] and [[magnet]] have sections of their own.
+    if (c.kind == ferro::case_detail::Kind::Value ||
+        (c.kind == ferro::case_detail::Kind::TableArray &&
+         s.kind == ferro::case_detail::Kind::TableArray))
+      out.insert({path, std::string(c.name)});
+    if (c.kind != ferro::case_detail::Kind::Value)
+      schema_keys(c, path.empty() ? std::string(c.name) : path + "." + std::string(c.name), out);
+  }
+}
+}  // namespace
+
+TEST(Case, ReadmeTablesAreTheSchema) {
+  std::ifstream in(kSource + "/cases/README.md");
+  ASSERT_TRUE(in.good());
+  std::set<std::pair<std::string, std::string>> documented, schema;
+  schema_keys(ferro::case_detail::schema(), "", schema);
+  bool in_reference = false, key_table = false;
+  std::string section;  // "" top level, "fluid.block", ...; "-" outside a key table's section
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind("## Key reference", 0) == 0) in_reference = true;
+    if (!in_reference) continue;
+    if (line.rfind("### ", 0) == 0) {
+      const size_t a = line.find("`["), b = line.find("]`");
+      section = line.rfind("### Top level", 0) == 0 ? ""
+                : (a != std::string::npos && b != std::string::npos)
+                    ? line.substr(a + 1, b - a)  // "[x]" or "[[x.y]]"
+                    : "-";
+      while (!section.empty() && section.front() == '[') section.erase(0, 1);
+      while (!section.empty() && section.back() == ']') section.pop_back();
+      continue;
+    }
+    if (line.rfind("#### ", 0) == 0) section = "-";  // prose subsections (Bar magnet axes)
+    // Only the rows of key tables (headed "| Key |"): "| `leaf` | type | ...".
+    if (line.rfind("| ", 0) == 0 && line.rfind("| `", 0) != 0)  // a table's header row
+      key_table = line.rfind("| Key ", 0) == 0;
+    if (section == "-" || !key_table || line.rfind("| `", 0) != 0) continue;
+    const size_t e = line.find('`', 3);
+    const std::string leaf = line.substr(3, e - 3);
+    documented.insert({section, leaf});
+  }
+  for (const auto& k : schema)
+    EXPECT_TRUE(documented.count(k))
+        << "cases/README.md has no row for " << k.first << "." << k.second;
+  for (const auto& k : documented)
+    EXPECT_TRUE(schema.count(k)) << "cases/README.md documents " << k.first << "." << k.second
+                                 << ", which the loader does not accept";
+  std::printf("%zu schema keys, %zu documented\n", schema.size(), documented.size());
+  EXPECT_GT(schema.size(), 60u);
 }
 
 // cases/README.md documents every key the loader accepts, and the loader accepts each of them.
