@@ -83,13 +83,23 @@ TEST(Checkpoint, CorruptNewestIsSkipped) {
   Result r =
       sh(kFerro + " run " + kCase + kSets + " --out " + d.string() + " --stop-after-steps 450");
   ASSERT_TRUE(fs::exists(d / "checkpoints" / "ckpt_000002.h5")) << r.out;
-  // Truncate the newest checkpoint to half; flip a byte in the middle of the one before.
+  // Truncate the newest checkpoint to half; flip a bit in the middle of the one before: the
+  // resume skips both and starts from the oldest.
   const fs::path newest = d / "checkpoints" / "ckpt_000002.h5";
   fs::resize_file(newest, fs::file_size(newest) / 2);
+  // The middle of the file lies in the particle arrays, which the checksum covers.
+  const fs::path older = d / "checkpoints" / "ckpt_000001.h5";
+  std::string bytes = slurp(older);
+  bytes[bytes.size() / 2] = char(bytes[bytes.size() / 2] ^ 0x10);
+  std::ofstream(older, std::ios::binary | std::ios::trunc) << bytes;
   r = sh(kFerro + " run --resume " + d.string() + " --quiet");
   ASSERT_EQ(r.code, 0) << r.out;
-  EXPECT_NE(r.out.find("skipping checkpoint"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("resuming from " + (d / "checkpoints" / "ckpt_000001.h5").string()),
+  const size_t first = r.out.find("skipping checkpoint");
+  ASSERT_NE(first, std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("skipping checkpoint", first + 1), std::string::npos)
+      << "both damaged checkpoints must be skipped\n"
+      << r.out;
+  EXPECT_NE(r.out.find("resuming from " + (d / "checkpoints" / "ckpt_000000.h5").string()),
             std::string::npos)
       << r.out;
   expect_same_frames(d);
