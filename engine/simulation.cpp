@@ -48,6 +48,11 @@ float surface_tension_gamma(float sigma, float rho0, float H) {
                         kSurfaceTensionCalibration));
 }
 
+double ambient_surface_tension_estimate(double p_a, double spacing, double support_spacings) {
+  const double t = std::clamp(support_spacings - 2.0, 0.0, 1.0);
+  return ((1 - t) * 0.53 + t * 0.19) * p_a * spacing;
+}
+
 float cohesion_internal_pressure(float gamma, float rho0, float H) {
   // Virial pressure of the attractive pair force in the bulk: (2 pi / 3) n^2 int r^3 f(r) dr.
   return float(2.0 * 3.14159265358979 / 3.0 * double(rho0) * rho0 * gamma * cohesion_moment(H, 3));
@@ -163,6 +168,7 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
   P.ambient.p = float(c.fluid.ambient_pressure >= 0 ? c.fluid.ambient_pressure
                                                     : (mutual ? kAmbientMargin * traction : 0.0));
   if (P.ambient.p > 0) v2 = std::max(v2, (pm + P.ambient.p) / c.fluid.density);
+  P.ambient_sigma = float(ambient_surface_tension_estimate(P.ambient.p, s, c.sph.support));
   const double v_ref = std::max(std::sqrt(v2), 1e-2);
   P.c = float(c.sph.speed_of_sound > 0 ? c.sph.speed_of_sound
                                        : v_ref / std::sqrt(c.sph.max_density_error));

@@ -40,6 +40,7 @@ struct SimParams {
   float sigma = 0;  // N/m
   // Ambient pressure on the free surface (kernels/ambient_pressure.h); stage built when p > 0.
   AmbientPressureParams ambient;
+  float ambient_sigma = 0;  // N/m: the surface tension the ambient stage adds (an estimate)
   Vec3 gravity{0, 0, -9.81f};
   float cfl = 0.4f;
   float dt_max = 1e-3f;
@@ -74,6 +75,12 @@ double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x,
                                double* traction = nullptr);
 // gamma (m^4 kg^-1 s^-2) of Akinci's model for a physical sigma (N/m); see surface_tension.h.
 float surface_tension_gamma(float sigma, float rho0, float H);
+// The surface tension (N/m) that the ambient-pressure stage adds by itself: its pair terms are
+// an attraction whose energy falls with the SPH surface, so the free surface is tense with
+// sigma_a = k p_a s. k measured by the n = 2 oscillation of drops with no surface tension
+// (scripts/ambient_surface_energy.sh, docs/physics.md): 0.53 for the cubic kernel at support 2,
+// 0.19 at support 3, linear between and held beyond (Wendland 3: 0.13 or less).
+double ambient_surface_tension_estimate(double p_a, double spacing, double support_spacings);
 // Bulk internal pressure (Pa) the cohesion term creates (virial of the pair force).
 float cohesion_internal_pressure(float gamma, float rho0, float H);
 

@@ -4,14 +4,15 @@
 # tension and only fluid.ambient_pressure, and with both. The period gives the effective sigma,
 # sigma_eff = expected_sigma (T_Rayleigh / T)^2. Two runs at a time, one thread each.
 #   bash scripts/ambient_surface_energy.sh [BUILD_DIR]   (default build-cpu; ~15 min on 2 cores)
-# Writes ambient_surface_energy_cpu_<commit>.jsonl into docs/data/.
+# Writes ambient_surface_energy_cpu_COMMIT.jsonl into docs/data/.
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.." || exit 1
 build=${1:-build-cpu}
 rev=$(git rev-parse --short=12 HEAD)
 [[ -z $(git status --porcelain -- engine kernels io tests) ]] || rev="$rev-dirty"
 card="CPU ($(nproc) cores, 2 runs of OMP_NUM_THREADS=1)"
-out=docs/data/ambient_surface_energy_cpu_$rev.jsonl
+data=docs/data
+out=$data/ambient_surface_energy_cpu_$rev.jsonl
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 run() {  # args -> one JSON line in $tmp/<n>

@@ -108,6 +108,7 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
   p.set("nu_fluid_m2_s", P.visc.nu_fluid);
   p.set("surface_tension_gamma", P.st.gamma);
   p.set("ambient_pressure_Pa", P.ambient.p);  // 0: no AmbientPressure stage
+  p.set("ambient_surface_tension_N_m", P.ambient_sigma);  // its spurious tension, an estimate
   j.set("parameters", p);
   Json stages = Json::array();
   for (const StageTiming& t : sim.timings()) {
@@ -265,6 +266,19 @@ class Session {
     } catch (const std::runtime_error& e) {  // a setting this backend cannot run
       std::cerr << "ferro: " << e.what() << "\n";
       return kExitBadInput;
+    }
+    // The ambient stage's own surface tension (docs/physics.md): say when it rivals the fluid's.
+    const SimParams& P = sim_->params();
+    if (P.ambient_sigma > 0.5 * c_.fluid.surface_tension) {
+      char msg[400];
+      std::snprintf(msg, sizeof msg,
+                    "ferro: warning: the ambient pressure (%.0f Pa) adds a surface tension of "
+                    "about %.2g N/m at this spacing, against fluid.surface_tension %.3g N/m: the "
+                    "surface is that much stiffer (a finer spacing or a lower "
+                    "fluid.ambient_pressure reduces it; docs/physics.md, \"Ambient pressure on "
+                    "the free surface\")\n",
+                    double(P.ambient.p), double(P.ambient_sigma), c_.fluid.surface_tension);
+      std::cerr << msg;
     }
     const bool auto_every = !c_.output.checkpoint_every.has_value();
     ckpt_every_ = auto_every ? c_.time.end / 10 : *c_.output.checkpoint_every;
