@@ -161,12 +161,14 @@ TEST(SurfaceAniso, InteriorParticlesKeepTheIsotropicKernel) {
   EXPECT_FLOAT_EQ(G.yy, 2.0f);
 }
 
-TEST(SurfaceAniso, JitteredSlabIsSmootherAndKeepsItsVolume) {
+TEST(SurfaceAniso, JitteredSlabIsSmootherAndKeepsItsVolumeCalibrationCheck) {
   // Reference: the true top plane z = nz s and the true volume nx ny nz s^3 of a box of
   // jittered lattice particles (each point moved uniformly by up to a s per axis). The
   // anisotropic surface must be flatter (RMS of the top face's vertex heights about the true
-  // plane) than the isotropic one and keep the volume within 2% (its centre smoothing moves the
-  // outer layers ~0.95 s inward; AnisotropyParams::surface_shift compensates).
+  // plane) than the isotropic one and keep the volume within 2%.
+  // CALIBRATION CHECK, not a validation: the anisotropic volume holds because
+  // AnisotropyParams::surface_shift (0.264 lambda r_a) was fitted on these very slabs (the
+  // centre smoothing moves the outer layers ~0.95 s inward). The sphere below was not fitted on.
   const float s = 1e-3f;
   const int nx = 40, ny = 40, nz = 16;
   const double V0 = double(nx) * ny * nz * s * s * s;
