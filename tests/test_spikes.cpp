@@ -178,13 +178,14 @@ TEST(Spikes, SeedsStayOnTheSurfaceAndLeaveWithTheField) {
   EXPECT_EQ(sim.seeds()->history.back().seeds, 0);
 }
 
-// The same layer under DFSPH ([sph] solver = "dfsph"): seeds take the fluid's acceleration with
-// DFSPH's pressure added back (engine/stages/sph_dfsph.cpp), and stay on the surface as under
-// WCSPH. Measured: farthest seed 0.98 spacings (WCSPH 0.92); without the pressure added back 0.44,
-// so this bound holds either way: it checks the combination runs and keeps seeds on the surface.
+// A deeper layer (6 spacings) under DFSPH ([sph] solver = "dfsph"): seeds take the fluid's
+// acceleration with DFSPH's pressure added back (engine/stages/sph_dfsph.cpp), and float at the
+// surface as under WCSPH. Without the pressure added back a seed feels no buoyancy and sinks
+// through the layer to the floor (on the old 2-spacing layer it could not sink far enough to
+// tell; measured here and printed).
 TEST(Spikes, DfsphSeedsStayOnTheSurface) {
   const Case c = load_case_text(
-      layer_case(0.04, 0.04, 0.004, uniform(4e4),
+      layer_case(0.04, 0.04, 0.012, uniform(4e4),
                  "[spikes]\nupdate_interval = 0.02\nramp_time = 0.02\n[sph]\nsolver = \"dfsph\"\n",
                  0.002),
       "dfsph.toml");
@@ -193,9 +194,15 @@ TEST(Spikes, DfsphSeedsStayOnTheSurface) {
   const SeedHost h = seeds_to_host(*sim.seeds());
   ASSERT_GT(alive(h), 3);
   const double worst = farthest_seed_from_surface(sim, h);
-  std::printf("dfsph: %d seeds, farthest from the surface %.2f spacings (%lld steps)\n", alive(h),
-              worst / sim.params().spacing, sim.steps());
+  double lowest = 1e9;
+  for (int i = 0; i < h.n(); ++i)
+    if (h.w[i] > 0) lowest = std::min<double>(lowest, h.x[i].z);
+  std::printf(
+      "dfsph: %d seeds, farthest from the surface %.2f spacings, lowest at z = %.2f "
+      "spacings of a 6-spacing layer (%lld steps)\n",
+      alive(h), worst / sim.params().spacing, lowest / sim.params().spacing, sim.steps());
   EXPECT_LT(worst, 1.5 * sim.params().spacing);
+  EXPECT_GT(lowest, 4.0 * sim.params().spacing);
 }
 
 TEST(Spikes, FixedMethodKeepsItsCountAndPlaces) {
