@@ -29,7 +29,8 @@ inline Case hydrostatic_case(const char* solver) {
 constexpr double kHydrostaticSettle = 1.5;  // s
 
 // After settling, p = rho0 g depth (Becker & Teschner 2007 validate the same way). Reference:
-// analytic hydrostatics, depth from the free surface at the top particle layer + s/2.
+// analytic hydrostatics, depth from the free surface that the liquid's mass and interior
+// density give.
 // Pressure is probed on the tank's axis by SPH interpolation (a 3x3 probe grid per height,
 // away from the walls, whose Akinci layer carries extra pressure: see
 // kernels/pressure_force.h), between 4 spacings above the floor and 2H below the surface.
@@ -45,7 +46,21 @@ inline void check_hydrostatic(const Simulation& sim, const std::vector<float>* p
   const double m = sim.params().mass;
   double ztop = -1;
   for (const Vec3& q : x) ztop = std::max<double>(ztop, q.z);
-  const double zs = ztop + 0.5 * s, g = 9.81, rho0 = 1000;
+  // The free surface from the liquid's mass: N m over the tank's area and the mean density of
+  // the particles whose kernel is full (more than H below the top; the deficient surface layer
+  // would bias it). The top particle + s/2 was 0.66 mm high under DFSPH: the outer layer
+  // relaxes outward by a fraction of a spacing, which read as a 2.7%-low top probe.
+  const double g = 9.81, rho0 = 1000, area = 0.1 * 0.1;  // hydrostatic_case's tank
+  double rho_in = 0;
+  int n_in = 0;
+  for (size_t j = 0; j < x.size(); ++j)
+    if (x[j].z < ztop - K.H) rho_in += rho[j], ++n_in;
+  rho_in /= n_in;
+  const double zs = x.size() * m / (area * rho_in);
+  std::printf(
+      "hydrostatic: surface %.5f m from the mass (interior density %.2f kg/m^3), top "
+      "particle + s/2 %.5f m\n",
+      zs, rho_in, ztop + 0.5 * s);
   auto probe = [&](double z) {
     double sp = 0, sw = 0;
     for (double px : {0.04, 0.05, 0.06})

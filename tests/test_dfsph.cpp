@@ -65,8 +65,8 @@ double average_compression_rate(const Simulation& sim) {
 // 1.7% steep; average dt dfsph 1.0e-3 s (time.dt_max), wcsph 2.0e-4 s.
 TEST(Dfsph, HydrostaticTankAtThreeTimesTheStep) {
   Case hc = hydrostatic_case("dfsph");
-  // SPlisHSPlasH's default density tolerance, 0.01%: at ferro's default 0.1% the top probe is
-  // 3.2% low (measured), just outside the bound.
+  // SPlisHSPlasH's default density tolerance, 0.01% (at ferro's default 0.1% the top probe was
+  // 3.2% low against the old top-particle surface reference).
   hc.sph.density_tolerance = 1e-4;
   Simulation df(hc, Backend::Cpu);
   const double t_avg = 0.1;
