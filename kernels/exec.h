@@ -109,6 +109,10 @@ size_t bytes_in_use(Backend b);
 // The most bytes allocated at once since the last reset_peak_bytes (or the start).
 size_t peak_bytes(Backend b);
 void reset_peak_bytes(Backend b);
+// Bytes a new allocation could still get in a space: CUDA, the device's free memory
+// (cudaMemGetInfo); CPU, the host's available memory (/proc/meminfo MemAvailable, else the
+// physical memory). FERRO_MEMORY_LIMIT (bytes), where set, caps either. total: the space's size.
+size_t available(Backend b, size_t* total = nullptr);
 }  // namespace mem
 
 }  // namespace ferro

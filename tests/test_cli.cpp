@@ -85,6 +85,22 @@ TEST(Cli, OutOfMemoryIsAResourceFailureNotBadInput) {
   EXPECT_NE(r.out.find("out of host memory"), std::string::npos) << r.out;
 }
 
+// The backend's memory guard (engine/cli/run.cpp): a case the loader's coarse host check lets
+// through (400 B a particle) but whose buffers cannot fit the backend's available memory (here a
+// 144k-particle magnet layer with the tree, ~1.3 kB a fluid particle, under a 200 MB cap) stops
+// before allocating anything: exit 4, the need and what is available, no output folder.
+TEST(Cli, BackendMemoryGuardStopsBeforeAllocating) {
+  const fs::path out = scratch("memguard");
+  const Result r = ferro_test::sh(
+      "FERRO_MEMORY_LIMIT=200000000 " + std::string(FERRO_BINARY) + " run " +
+      std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml --quiet --out " + out.string() +
+      " --set fluid.spacing=0.0005 --set 'magnetics.field_method=\"tree\"' --set time.end=0.0001");
+  EXPECT_EQ(r.code, 4) << r.out;
+  EXPECT_NE(r.out.find("not enough memory on cpu"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("1300 B per fluid particle"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(out)) << "nothing may be written";
+}
+
 // Files that are not case files, output paths that cannot be used, and --resume on what is not
 // a resumable run (issue 16): exit 2, a message that names the file, nothing written.
 TEST(Cli, BadFilesOutputPathsAndResumeTargets) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -98,6 +99,11 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
   const double ps =
       session_wall > 0 ? double(session_steps) * sim.fluid_count() / session_wall : 0.0;
   j.set("particle_steps_per_s", ps);
+  // Memory held by the simulation's buffers in the backend's space (host for the CPU, device
+  // for CUDA), after the last step: what the memory guard's per-particle estimate rests on.
+  j.set("backend_bytes", double(sim.device_bytes()));
+  j.set("backend_bytes_per_particle",
+        double(sim.device_bytes()) / std::max(1, sim.fluid_count() + sim.boundary_count()));
   const SimParams& P = sim.params();
   Json p = Json::object();
   p.set("solver", c.sph.solver);
@@ -248,6 +254,22 @@ std::vector<fs::path> list_checkpoints(const fs::path& dir) {
 }
 
 // One run from its first (or restored) step to its end, with everything that writes output.
+// Bytes the case's buffers will take in the backend's space, from the particle estimate and
+// per-particle footprints measured with run.json's backend_bytes on the CPU (docs/benchmarks.md,
+// "Memory per particle"): a boundary sample 18 B; a fluid particle 101 B for SPH alone, 495 B
+// with magnets (all-pairs), 1,264 B with the tree; rounded up, and x1.25 for scratch (CUB's sort
+// and scan buffers on CUDA, the surface's grids).
+double estimated_backend_bytes(const Case& c, Backend b, double* per_fluid) {
+  const ParticleEstimate e = estimate_particles(c);
+  double f = 120;
+  if (!c.magnets.empty()) {
+    const std::string m = resolve_field_method(c.magnetics.field_method, int(e.fluid), b);
+    f = m == "tree" ? 1300 : 520;
+  }
+  if (per_fluid) *per_fluid = f;
+  return 1.25 * (e.fluid * f + e.boundary * 24);
+}
+
 class Session {
  public:
   Session(const Case& c, const fs::path& dir, const RunOptions& opt, Backend backend)
@@ -255,6 +277,25 @@ class Session {
 
   // Builds the simulation; nullptr + exit code on failure.
   int create() {
+    // The memory guard of the backend that runs it (the loader's check is the host's only): a
+    // case that cannot fit stops here with the resource code, before any allocation.
+    {
+      double per_fluid = 0, need = estimated_backend_bytes(c_, backend_, &per_fluid);
+      size_t total = 0;
+      const size_t avail = mem::available(backend_, &total);
+      if (avail > 0 && need > double(avail)) {
+        char msg[400];
+        std::snprintf(msg, sizeof msg,
+                      "ferro: not enough memory on %s: the case needs about %.2f GiB (%.0f B per "
+                      "fluid particle, 24 B per boundary sample, with scratch), %.2f GiB is "
+                      "available of %.2f GiB%s\n",
+                      device_name(backend_).c_str(), need / 1073741824.0, per_fluid,
+                      double(avail) / 1073741824.0, double(total) / 1073741824.0,
+                      std::getenv("FERRO_MEMORY_LIMIT") ? " (FERRO_MEMORY_LIMIT)" : "");
+        std::cerr << msg;
+        return kExitResource;
+      }
+    }
     try {
       sim_ = std::make_unique<Simulation>(c_, backend_);
     } catch (const OutOfMemory& e) {
