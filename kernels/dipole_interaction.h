@@ -5,7 +5,7 @@
 // magnetostatics. We read A4 as the field of a *smoothed* magnetization instead: particle j's
 // magnetization is spread with the Wendland C2 kernel W (support H, the SPH support), so
 // M_s(x) = sum_j m_j W(x - x_j), and H_i is the exact magnetostatic field of M_s at x_i
-// (the same idea as Huang, Michels & Wojtan 2019, "On the accurate large-scale simulation of
+// (the same idea as Huang, Hädrich & Michels 2019, "On the accurate large-scale simulation of
 // ferrofluids"). With Q(r) the fraction of W inside radius r (Gauss's law) the field of one
 // smoothed dipole at offset d (|d| = r) is
 //     H = a(r) m + b(r) (d.m) d,   a = -Q/(4 pi r^3),   b = (3 Q/(4 pi r^3) - W(r)) / r^2,
