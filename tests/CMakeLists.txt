@@ -50,5 +50,9 @@ if(Python3_Interpreter_FOUND)
     ${CMAKE_SOURCE_DIR}/scripts/check_paths.py)
   add_test(NAME DocPaths.FindsADeadPath COMMAND Python3::Interpreter
     ${CMAKE_SOURCE_DIR}/scripts/check_paths.py --self-test)
-  set_tests_properties(DocPaths.NoDeadPath DocPaths.FindsADeadPath PROPERTIES LABELS unit)
+  # The docs' measured tables are the ones their results files in docs/data/ give.
+  add_test(NAME DocTables.MatchTheirData COMMAND Python3::Interpreter
+    ${CMAKE_SOURCE_DIR}/scripts/doc_tables.py --check)
+  set_tests_properties(DocPaths.NoDeadPath DocPaths.FindsADeadPath DocTables.MatchTheirData
+    PROPERTIES LABELS unit)
 endif()

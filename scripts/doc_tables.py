@@ -1,0 +1,120 @@
+#!/usr/bin/env python3
+"""Tables in the docs that quote measured numbers, generated from their results files in docs/data/.
+
+Each table below is registered with its document, the header row that starts it, the results
+file and a row generator. `--check` (CTest DocTables.MatchTheirData) fails when a table in the
+document differs from what its data give; `--write` rewrites the tables in place.
+
+  python3 scripts/doc_tables.py --check
+  python3 scripts/doc_tables.py --write
+"""
+import json
+import os
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def rows(path):
+    with open(os.path.join(ROOT, path)) as f:
+        return [json.loads(line) for line in f if line.strip()]
+
+
+def pct(x, digits=1):
+    return f"{100 * x:+.{digits}f}%"
+
+
+def short(x):  # 34, 7.6, 0.8
+    return f"{x:.0f}" if x >= 10 else f"{x:.1f}"
+
+
+def droplet(data):
+    out = []
+    for r in rows(data):
+        kernel = {"cubic": "cubic", "wendland": "Wendland"}[r["kernel"]]
+        err = r["max_density_error"] or 0.01
+        solver = "DFSPH" if r["solver"] == "dfsph" else f"WCSPH, {100 * err:g}%"
+        out.append(f"| {kernel} {r['support']:g} | {r['radius_spacings']:g} | {r['sigma']:.4f} | "
+                   f"{solver} | {pct(r['error'])} | {short(r['damping_1_s'])}, "
+                   f"{short(r['lamb_damping_1_s'])} |")
+    return out
+
+
+def ambient(data):
+    out = []
+    for r in rows(data):
+        kernel = {"cubic": "cubic", "wendland": "Wendland"}[r["kernel"]]
+        s = 0.0005  # tests/droplet_oscillation.h's spacing
+        ratio = r["sigma_eff"] / (r["ambient_pressure"] * s)
+        edge = " (at the fit's edge: at most)" if r["period_s"] > 1.9 * r["rayleigh_lamb_s"] else ""
+        ratio_s = f"{ratio:.2g}" if r["sigma"] == 0 else \
+            f"{r['sigma']:g} + {r['sigma_eff'] - r['sigma']:.3f}"
+        out.append(f"| {kernel} {r['support']:g} | {r['radius_spacings']:g} | "
+                   f"{r['ambient_pressure']:g} | {r['sigma']:g} | "
+                   f"{r['sigma_eff']:{'.2g' if r['sigma_eff'] < 0.01 else '.3g'}}{edge} | "
+                   f"{ratio_s} | {r['fit_r2']:.2f} |")
+    return out
+
+
+def layer(data):
+    out = []
+    for r in rows(data):
+        out.append(
+            f"| {r['solver']} | {r['ambient']} | {r['M_over_Mc']:g} | {r['ambient_pressure_Pa']:.0f} "
+            f"| {r['exit']} | {r['t_s']:.2f} | {r['rho_med_min']:.3f}-{r['rho_med_max']:.3f} | "
+            f"{r['vol_min']:.3f}-{r['vol_max']:.3f} | {r['detached_max']} | "
+            f"{r['top_rms_mm']:.2f} | {r['top_max_mm']:.1f} | {r['vmax_interior']:.3f} |")
+    return out
+
+
+# (document, header row prefix, results file, generator)
+TABLES = [
+    ("docs/physics.md", "  | kernel, support | R (spacings) | sigma (N/m) | solver, density error |",
+     "docs/data/droplet_oscillation_cpu_f70062428e69.jsonl", droplet),
+    ("docs/physics.md", "| kernel, support | R (spacings) | p_a (Pa) | sigma (N/m) | sigma_eff",
+     "docs/data/ambient_surface_energy_cpu_7719b2e780ef.jsonl", ambient),
+    ("docs/physics.md", "| solver | ambient | M / Mc | p_a (Pa) | exit |",
+     "docs/data/layer_sweep_cpu_1dc6ba266ef5.jsonl", layer),
+]
+
+
+def table_span(lines, header):
+    """Index of the header row and one past the table's last row."""
+    starts = [i for i, l in enumerate(lines) if l.startswith(header)]
+    if len(starts) != 1:
+        raise SystemExit(f"doc_tables.py: header {header!r} found {len(starts)} times")
+    i = starts[0] + 2  # header, separator
+    indent = lines[starts[0]][:len(lines[starts[0]]) - len(lines[starts[0]].lstrip())]
+    j = i
+    while j < len(lines) and lines[j].startswith(indent + "|"):
+        j += 1
+    return i, j, indent
+
+
+def main():
+    mode = sys.argv[1] if len(sys.argv) > 1 else "--check"
+    bad = 0
+    for doc, header, data, gen in TABLES:
+        path = os.path.join(ROOT, doc)
+        lines = open(path).read().split("\n")
+        i, j, indent = table_span(lines, header)
+        want = [indent + r for r in gen(data)]
+        have = lines[i:j]
+        if have != want:
+            if mode == "--write":
+                lines[i:j] = want
+                open(path, "w").write("\n".join(lines))
+                print(f"doc_tables.py: rewrote the table of {data} in {doc}")
+            else:
+                bad += 1
+                print(f"doc_tables.py: {doc}: the table after {header.strip()!r} differs from {data}:")
+                for h, w in zip(have + [""] * len(want), want + [""] * len(have)):
+                    if h != w:
+                        print(f"  doc:  {h}\n  data: {w}")
+        else:
+            print(f"doc_tables.py: {doc}: {len(want)} rows match {data}")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
