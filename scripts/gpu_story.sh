@@ -47,6 +47,14 @@ for line in sys.stdin:
         r = json.loads(line); r.setdefault('card', sys.argv[1]); r.setdefault('commit', sys.argv[2])
         print(json.dumps(r))" "$card" "$rev"
 }
+# One `ferro bench` part: its JSON lines into $f, its log beside them; sets r.
+bench_part() {
+  local name=$1
+  shift
+  build && timeout "$limit" build-dev/ferro bench --backend cuda "$@" | tee "$out/$name.log" \
+    | jsonl > "$f"
+  r=${PIPESTATUS[0]}
+}
 rc=0
 for p in ${*:-$all}; do
   if compgen -G "docs/data/${p}_*_${rev}.jsonl" > /dev/null; then
@@ -62,27 +70,13 @@ for p in ${*:-$all}; do
       r=$?
       [[ -f $out/gpu_tests.jsonl ]] && mv "$out/gpu_tests.jsonl" "$f"
       ;;
-    sph)
-      build && timeout "$limit" build-dev/ferro bench --backend cuda --particles 100000 1000000 \
-        --support 2 3.5 --steps 50 | tee "$out/sph.log" | jsonl > "$f"
-      r=${PIPESTATUS[0]}
-      ;;
-    magnetics)
-      build && timeout "$limit" build-dev/ferro bench --magnetics --backend cuda \
-        --particles 20000 100000 --steps 10 | tee "$out/magnetics.log" | jsonl > "$f"
-      r=${PIPESTATUS[0]}
-      ;;
+    sph) bench_part sph --particles 100000 1000000 --support 2 3.5 --steps 50 ;;
+    magnetics) bench_part magnetics --magnetics --particles 20000 100000 --steps 10 ;;
     tree)
-      build && timeout "$limit" build-dev/ferro bench --tree --backend cuda \
-        --particles 18490 47096 98568 250000 1000000 4000000 --theta 0.2 0.25 0.3 0.5 \
-        --steps 5 | tee "$out/tree.log" | jsonl > "$f"
-      r=${PIPESTATUS[0]}
+      bench_part tree --tree --particles 18490 47096 98568 250000 1000000 4000000 \
+        --theta 0.2 0.25 0.3 0.5 --steps 5
       ;;
-    surface)
-      build && timeout "$limit" build-dev/ferro bench --surface --backend cuda \
-        --particles 100000 1000000 --steps 5 | tee "$out/surface.log" | jsonl > "$f"
-      r=${PIPESTATUS[0]}
-      ;;
+    surface) bench_part surface --surface --particles 100000 1000000 --steps 5 ;;
     layer)
       build && OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_layer_sweep.sh
       r=$?
