@@ -67,6 +67,30 @@ def layer(data):
     return out
 
 
+def sig3(x):  # three significant figures, thousands separated: 0.139, 4.50, 45.0, 815, 7,085
+    if x >= 1000:
+        return f"{x:,.0f}"
+    return f"{x:#.3g}".rstrip(".")
+
+
+def e1(x):  # 1.9e-3
+    return f"{x:.1e}".replace("e-0", "e-").replace("e+0", "e")
+
+
+def tree_cpu(data):
+    out = []
+    for r in rows(data):
+        if r.get("bench") != "tree" or abs(r["theta"] - 0.3) > 1e-9:
+            continue
+        star = "*" if r["all_pairs_estimated"] else ""
+        speed = r["all_pairs_field_ms"] / (r["build_ms"] + r["field_ms"])
+        out.append(f"| {r['particles']:,} | {sig3(r['build_ms'])} | {sig3(r['field_ms'])} | "
+                   f"{sig3(r['force_ms'])} | {sig3(r['all_pairs_field_ms'])}{star} | {speed:.1f} | "
+                   f"{e1(r['field_rel_rms'])} | {e1(r['total_field_rel_rms'])} | "
+                   f"{e1(r['force_rel_rms'])} |")
+    return out
+
+
 # (document, header row prefix, results file, generator)
 TABLES = [
     ("docs/physics.md", "  | kernel, support | R (spacings) | sigma (N/m) | solver, density error |",
@@ -75,6 +99,8 @@ TABLES = [
      "docs/data/ambient_surface_energy_cpu_7719b2e780ef.jsonl", ambient),
     ("docs/physics.md", "| solver | ambient | M / Mc | p_a (Pa) | exit |",
      "docs/data/layer_sweep_cpu_1dc6ba266ef5.jsonl", layer),
+    ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",
+     "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
 ]
 
 
