@@ -1,8 +1,6 @@
 // The case-file loader: load_case / load_case_text (parse, apply --set overrides, build) and
 // Loader::build, which validates each section into a Case. Every key accepted here is documented
 // in cases/README.md.
-#include <unistd.h>
-
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
@@ -16,6 +14,7 @@
 
 #include "io/case.h"
 #include "io/case_internal.h"
+#include "kernels/host_memory.h"
 
 namespace ferro {
 
@@ -470,14 +469,10 @@ Case Loader::build(const toml::table& root) {
     FERRO_CHECK(
         total <= kMaxParticles, spacing_n, "fluid.spacing",
         "the case would create " + count + ", more than the limit of " + fmt_count(kMaxParticles));
-    // The machine's memory, or FERRO_MEMORY_LIMIT (bytes) where a user caps it (a shared
-    // machine, a batch slot); the tests set it to check the refusal on any machine.
-    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-    double mem = pages > 0 && page > 0 ? static_cast<double>(pages) * static_cast<double>(page) : 0;
-    const char* cap = std::getenv("FERRO_MEMORY_LIMIT");
-    const double limit = cap ? std::strtod(cap, nullptr) : 0;
-    const bool capped = limit > 0 && (mem <= 0 || limit < mem);
-    if (capped) mem = limit;
+    // The machine's memory, or FERRO_MEMORY_LIMIT where a user caps it (kernels/host_memory.h).
+    const HostMemory hm = host_memory();
+    const double mem = double(hm.total);
+    const bool capped = hm.capped;
     if (mem > 0) {
       char buf[200];
       std::snprintf(buf, sizeof buf,

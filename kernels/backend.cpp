@@ -1,7 +1,6 @@
 // Memory, device query and deterministic primitives for both backends.
 // Compiled by nvcc when FERRO_HAVE_CUDA is defined (CUB supplies the GPU scan and reductions).
 #include <omp.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <atomic>
@@ -17,6 +16,7 @@
 
 #include "kernels/all_pairs.h"
 #include "kernels/exec.h"
+#include "kernels/host_memory.h"
 
 #if defined(FERRO_HAVE_CUDA)
 #include <cuda_runtime.h>
@@ -309,24 +309,15 @@ size_t available(Backend b, size_t* total) {
 #else
     detail::cuda_not_compiled("mem::available");
 #endif
-  } else {
-    const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
-    total_b = pages > 0 && page > 0 ? size_t(pages) * size_t(page) : 0;
-    free_b = total_b;
-    if (std::FILE* f = std::fopen("/proc/meminfo", "r")) {
-      char line[256];
-      unsigned long long kb = 0;
-      while (std::fgets(line, sizeof line, f))
-        if (std::sscanf(line, "MemAvailable: %llu kB", &kb) == 1) free_b = size_t(kb) * 1024;
-      std::fclose(f);
-    }
-  }
-  if (const char* cap = std::getenv("FERRO_MEMORY_LIMIT")) {
-    const double limit = std::strtod(cap, nullptr);
-    if (limit > 0) {
-      total_b = std::min(total_b ? total_b : size_t(limit), size_t(limit));
+    const double limit = memory_limit_bytes();  // caps the device too
+    if (limit > 0 && limit < double(total_b)) {
+      total_b = size_t(limit);
       free_b = std::min(free_b, total_b);
     }
+  } else {
+    const HostMemory h = host_memory();
+    total_b = h.total;
+    free_b = h.available;
   }
   if (total) *total = total_b;
   return free_b;

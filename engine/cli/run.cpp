@@ -8,7 +8,6 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -22,6 +21,7 @@
 #include "io/checkpoint.h"
 #include "io/run_json.h"
 #include "io/vtk_writer.h"
+#include "kernels/host_memory.h"
 
 namespace fs = std::filesystem;
 
@@ -113,7 +113,7 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
   p.set("speed_of_sound_m_s", P.c);
   p.set("nu_fluid_m2_s", P.visc.nu_fluid);
   p.set("surface_tension_gamma", P.st.gamma);
-  p.set("ambient_pressure_Pa", P.ambient.p);  // 0: no AmbientPressure stage
+  p.set("ambient_pressure_Pa", P.ambient.p);              // 0: no AmbientPressure stage
   p.set("ambient_surface_tension_N_m", P.ambient_sigma);  // its spurious tension, an estimate
   j.set("parameters", p);
   Json stages = Json::array();
@@ -253,7 +253,6 @@ std::vector<fs::path> list_checkpoints(const fs::path& dir) {
   return v;
 }
 
-// One run from its first (or restored) step to its end, with everything that writes output.
 // Bytes the case's buffers will take in the backend's space, from the particle estimate and
 // per-particle footprints measured with run.json's backend_bytes on the CPU (docs/benchmarks.md,
 // "Memory per particle"): a boundary sample 18 B; a fluid particle 101 B for SPH alone, 495 B
@@ -270,6 +269,7 @@ double estimated_backend_bytes(const Case& c, Backend b, double* per_fluid) {
   return 1.25 * (e.fluid * f + e.boundary * 24);
 }
 
+// One run from its first (or restored) step to its end, with everything that writes output.
 class Session {
  public:
   Session(const Case& c, const fs::path& dir, const RunOptions& opt, Backend backend)
@@ -291,7 +291,7 @@ class Session {
                       "available of %.2f GiB%s\n",
                       device_name(backend_).c_str(), need / 1073741824.0, per_fluid,
                       double(avail) / 1073741824.0, double(total) / 1073741824.0,
-                      std::getenv("FERRO_MEMORY_LIMIT") ? " (FERRO_MEMORY_LIMIT)" : "");
+                      memory_limit_bytes() > 0 ? " (FERRO_MEMORY_LIMIT)" : "");
         std::cerr << msg;
         return kExitResource;
       }
