@@ -24,6 +24,9 @@ def pct(x, digits=1):
     return f"{100 * x:+.{digits}f}%"
 
 
+KERNEL = {"cubic": "cubic", "wendland": "Wendland"}  # as the tables name them
+
+
 def short(x):  # 34, 7.6, 0.8
     return f"{x:.0f}" if x >= 10 else f"{x:.1f}"
 
@@ -31,7 +34,7 @@ def short(x):  # 34, 7.6, 0.8
 def droplet(data):
     out = []
     for r in rows(data):
-        kernel = {"cubic": "cubic", "wendland": "Wendland"}[r["kernel"]]
+        kernel = KERNEL[r["kernel"]]
         err = r["max_density_error"] or 0.01
         solver = "DFSPH" if r["solver"] == "dfsph" else f"WCSPH, {100 * err:g}%"
         out.append(f"| {kernel} {r['support']:g} | {r['radius_spacings']:g} | {r['sigma']:.4f} | "
@@ -43,7 +46,7 @@ def droplet(data):
 def ambient(data):
     out = []
     for r in rows(data):
-        kernel = {"cubic": "cubic", "wendland": "Wendland"}[r["kernel"]]
+        kernel = KERNEL[r["kernel"]]
         s = 0.0005  # tests/droplet_oscillation.h's spacing
         ratio = r["sigma_eff"] / (r["ambient_pressure"] * s)
         edge = " (at the fit's edge: at most)" if r["period_s"] > 1.9 * r["rayleigh_lamb_s"] else ""

@@ -13,17 +13,23 @@ using namespace ferro;
 
 class KernelTest : public ::testing::TestWithParam<KernelType> {};
 
+namespace {
+// int_0^H f(r) dr by the midpoint rule in double (20,000 intervals).
+template <class F>
+double radial_integral(double H, F f) {
+  const int n = 20000;
+  double s = 0;
+  for (int i = 0; i < n; ++i) s += f((i + 0.5) * H / n) * (H / n);
+  return s;
+}
+}  // namespace
+
 TEST_P(KernelTest, IntegratesToOne) {
   const float H = 0.037f;
   const SphKernel K = SphKernel::make(GetParam(), H);
-  // Radial integral 4 pi int_0^H r^2 W(r) dr, midpoint rule in double.
-  const int n = 20000;
-  double s = 0;
-  for (int i = 0; i < n; ++i) {
-    const double r = (i + 0.5) * H / n;
-    s += 4 * M_PI * r * r * K.W(float(r)) * (H / n);
-  }
-  EXPECT_NEAR(s, 1.0, 1e-4);
+  // 4 pi int_0^H r^2 W(r) dr.
+  EXPECT_NEAR(radial_integral(H, [&](double r) { return 4 * M_PI * r * r * K.W(float(r)); }), 1.0,
+              1e-4);
 }
 
 TEST_P(KernelTest, LatticeSumApproximatesOne) {
@@ -112,12 +118,9 @@ TEST_P(KernelTest, GradientHasTheUnitFirstMoment) {
   // constant factor or of the wrong sign fails it.
   const float H = 0.037f;
   const SphKernel K = SphKernel::make(GetParam(), H);
-  const int n = 20000;
-  double s = 0;
-  for (int i = 0; i < n; ++i) {
-    const double r = (i + 0.5) * H / n;
-    s += (4 * M_PI / 3) * r * r * r * (-double(K.dWdr_over_r(float(r))) * r) * (H / n);
-  }
+  const double s = radial_integral(H, [&](double r) {
+    return (4 * M_PI / 3) * r * r * r * (-double(K.dWdr_over_r(float(r))) * r);
+  });
   EXPECT_NEAR(s, 1.0, 1e-4);
 }
 
