@@ -128,11 +128,29 @@ def measure(run, s, lo, hi, rho0):
     for (i, j), z in zip(np.floor(xi[:, :2] / s).astype(int), xi[:, 2]):
         cols[(i, j)] = max(cols.get((i, j), -1e9), z)
     top = np.array(list(cols.values()))
+    if len(top) == 0:  # the liquid left the interior (it climbed the walls or the spikes)
+        top = np.array([np.nan])
     out.update({"t_end": t, "top_mean_mm": 1e3 * top.mean(), "top_rms_mm": 1e3 * top.std(),
-                "top_max_mm": 1e3 * top.max(), "vmax_interior": float(
-                    np.linalg.norm(v[inner], axis=1).max()), "vmean": float(
-                        np.linalg.norm(v, axis=1).mean())})
+                "top_max_mm": 1e3 * np.nanmax(x[:, 2]) if np.isnan(top).all() else
+                1e3 * top.max(), "interior_columns": int(len(cols)),
+                "vmax_interior": float(np.linalg.norm(v[inner], axis=1).max()) if inner.any()
+                else 0.0, "vmean": float(np.linalg.norm(v, axis=1).mean()),
+                "nn_spacing_median": nn_spacing(x) / s})
     return out
+
+
+def nn_spacing(x):
+    """Median nearest-neighbour distance (m): a geometric check of the volume that does not read
+    the particles' densities (with the continuity density those are state)."""
+    q = np.arange(len(x)) if len(x) <= 4000 else \
+        np.random.default_rng(0).choice(len(x), 4000, replace=False)  # a sample of large runs
+    best = np.full(len(q), np.inf)
+    for a in range(0, len(q), 128):
+        k = q[a:a + 128]
+        d2 = np.sum((x[k, None, :] - x[None, :, :]) ** 2, axis=2)
+        d2[np.arange(len(k)), k] = np.inf
+        best[a:a + 128] = d2.min(axis=1)
+    return float(np.median(np.sqrt(best)))
 
 
 def main():
@@ -187,6 +205,7 @@ def main():
                         row.update({"steps": j.get("steps"), "t_s": j.get("simulated_time_s"),
                                     "ambient_pressure_Pa": j["parameters"].get(
                                         "ambient_pressure_Pa"),
+                                    "density": j["parameters"].get("density", "summation"),
                                     "c_m_s": j["parameters"].get("speed_of_sound_m_s")})
                         row.update(measure(run, s, lo, hi, rho0))
                     except Exception as e:  # a run that wrote no frame
