@@ -36,7 +36,6 @@ CheckpointData Simulation::checkpoint() const {
   d.f32["x"] = flat(fluid_.x.to_host());
   d.f32["v"] = flat(fluid_.v.to_host());
   d.i32["id"] = fluid_.id.to_host();
-  if (params_.continuity) d.f32["rho"] = fluid_.rho.to_host();  // state, not a summation
   std::vector<double> secs, calls;
   for (const StageTiming& s : timing_) secs.push_back(s.seconds), calls.push_back(double(s.calls));
   d.f64["stage_seconds"] = secs;
@@ -118,7 +117,6 @@ void Simulation::restore(const CheckpointData& d) {
   if (id == d.i32.end() || id->second.size() != size_t(fluid_.n))
     throw CheckpointError("checkpoint array 'id' is missing or has the wrong size");
   fluid_.id.from_host(b, id->second);
-  if (params_.continuity) fluid_.rho.from_host(b, need(d, "rho", size_t(fluid_.n)));
   t_ = d.scalar("t");
   dt_ = d.scalar("dt");
   steps_ = static_cast<long long>(d.scalar("steps"));

@@ -168,28 +168,18 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
   P.ambient.p = float(c.fluid.ambient_pressure >= 0 ? c.fluid.ambient_pressure
                                                     : (mutual ? kAmbientMargin * traction : 0.0));
   if (P.ambient.p > 0) v2 = std::max(v2, (pm + P.ambient.p) / c.fluid.density);
-  // The continuity density carries the pull as tension down to -p_a, with no skin
-  // (kernels/density_continuity.h); summed densities need the AmbientPressure stage and its
-  // spurious surface tension sigma_a (DFSPH, or sph.density = "summation").
-  P.continuity = c.sph.density == "continuity";
-  P.ambient_sigma =
-      P.continuity ? 0.0f : float(ambient_surface_tension_estimate(P.ambient.p, s, c.sph.support));
+  P.ambient_sigma = float(ambient_surface_tension_estimate(P.ambient.p, s, c.sph.support));
   const double v_ref = std::max(std::sqrt(v2), 1e-2);
   P.c = float(c.sph.speed_of_sound > 0 ? c.sph.speed_of_sound
                                        : v_ref / std::sqrt(c.sph.max_density_error));
   P.tait.rho0 = P.rho0;
   P.tait.B = P.rho0 * P.c * P.c / 7.0f;
-  P.tait.p_floor = P.continuity ? -P.ambient.p : 0.0f;
-  P.cont.delta_hc = 0.1f * 0.5f * P.kernel.H * P.c;
-  P.cont.rho0_over_c2 = P.rho0 / (P.c * P.c);
-  P.cont.gravity = P.gravity;
 
   const float h = 0.5f * P.kernel.H;  // smoothing length
   P.nu_physical = float(c.fluid.viscosity / c.fluid.density);
   P.visc.nu_fluid = P.nu_physical + float(c.sph.artificial_viscosity) * h * P.c / 10.0f;
   P.visc.nu_boundary = P.nu_physical;
   P.visc.eps_h2 = 0.01f * h * h;
-  P.cont.eps_r2 = P.visc.eps_h2;
 
   P.ambient.inv_Wdp = 1.0f / P.kernel.W(P.spacing);
   P.ambient.inv_rho0 = 1.0f / P.rho0;
@@ -381,10 +371,6 @@ void Simulation::init_particles(const Case& c, const FluidSample& fs) {
   fluid_.scratch2.reset(b, n);
   fluid_.tmp3.reset(b, n);
   fluid_.tmpi.reset(b, n);
-  if (params_.continuity) {
-    fluid_.drho.reset(b, n);
-    fluid_.drho.zero();
-  }
   if (params_.surface_tension) {
     fluid_.normal.reset(b, n);
     fluid_.normal.zero();

@@ -12,7 +12,6 @@
 #include "io/checkpoint.h"
 #include "io/point_data.h"
 #include "kernels/ambient_pressure.h"
-#include "kernels/density_continuity.h"
 #include "kernels/dfsph.h"
 #include "kernels/eos_tait.h"
 #include "kernels/exec.h"
@@ -42,12 +41,6 @@ struct SimParams {
   // Ambient pressure on the free surface (kernels/ambient_pressure.h); stage built when p > 0.
   AmbientPressureParams ambient;
   float ambient_sigma = 0;  // N/m: the surface tension the ambient stage adds (an estimate)
-  // sph.density = "continuity" (kernels/density_continuity.h): rho is state, evolved by the
-  // continuity equation; the liquid then carries tension down to -ambient.p, and the
-  // AmbientPressure stage is not built.
-  bool continuity = false;
-  ContinuityParams cont;
-  float tensile_eps = 0.2f;  // Monaghan 2000's epsilon for negative pressures
   Vec3 gravity{0, 0, -9.81f};
   float cfl = 0.4f;
   float dt_max = 1e-3f;

@@ -24,7 +24,6 @@ struct FluidState {
   int n = 0;
   Buffer<Vec3> x, v, a;              // m, m/s, m/s^2
   Buffer<float> rho, p;              // kg/m^3, Pa
-  Buffer<float> drho;                // kg/m^3/s, sph.density = "continuity" only: D rho / Dt
   Buffer<int32_t> id;                // particle identity (creation order), follows the particle
   Buffer<Vec3> normal;               // Akinci 2013 smoothed normals (only with surface tension)
   Buffer<float> scratch1, scratch2;  // per-particle reduction inputs

@@ -123,9 +123,6 @@ struct Case {
     double divergence_tolerance = 1e-3;
     int max_iterations = 100;      // per solve
     bool divergence_solve = true;  // false: the density solve only
-    // "summation" | "continuity" (WCSPH only, kernels/density_continuity.h: the liquid carries
-    // tension down to -fluid.ambient_pressure instead of the AmbientPressure stage)
-    std::string density = "summation";
   } sph;
 
   std::vector<MagnetSpec> magnets;  // [[magnet]]; none builds no magnetic stage

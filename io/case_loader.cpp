@@ -325,11 +325,6 @@ Case Loader::build(const toml::table& root) {
                 "must be in [2, 100000] (got " + std::to_string(iters) + ")");
     c.sph.max_iterations = static_cast<int>(iters);
     opt_bool(t, "divergence_solve", "sph", c.sph.divergence_solve);
-    n = opt_string(t, "density", "sph", c.sph.density);
-    one_of(n, "sph.density", c.sph.density, {"summation", "continuity"});
-    FERRO_CHECK(!(c.sph.density == "continuity" && c.sph.solver == "dfsph"), n, "sph.density",
-                "\"continuity\" needs sph.solver = \"wcsph\" (DFSPH solves for the summed "
-                "density; it carries tension through fluid.ambient_pressure instead)");
   }
 
   // [[magnet]] (after [domain] and [fluid]: every block must start outside every magnet body)

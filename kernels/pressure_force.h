@@ -18,19 +18,6 @@ FERRO_HD inline Vec3 pressure_acc_fluid(float mj, float pi_rho2_i, float pj_rho2
   return (-mj * (pi_rho2_i + pj_rho2_j)) * gradW;
 }
 
-// Monaghan's artificial stress (Monaghan 2000, J. Comput. Phys. 159, 290) for negative
-// pressures (the continuity density only, where the liquid carries tension): R = -eps p/rho^2
-// for p < 0, and the pair term -m_j (R_i + R_j) f^4 grad W, f = W(r) / W(dp), a repulsion that
-// grows as a pair closes below the spacing dp and keeps tense particles from pairing up.
-FERRO_HD inline float tensile_stress(float p_rho2, float eps) {
-  return p_rho2 < 0.0f ? -eps * p_rho2 : 0.0f;
-}
-FERRO_HD inline Vec3 tensile_stress_acc(float mj, float Ri, float Rj, float w_over_wdp,
-                                        Vec3 gradW) {
-  const float f2 = w_over_wdp * w_over_wdp;
-  return (-mj * (Ri + Rj) * f2 * f2) * gradW;
-}
-
 FERRO_HD inline Vec3 pressure_acc_boundary(float psi_b, float pi_rho2_i, Vec3 gradW) {
   return (-psi_b * pi_rho2_i) * gradW;
 }

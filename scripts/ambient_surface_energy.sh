@@ -1,8 +1,7 @@
 #!/usr/bin/env bash
 # The surface energy that the ambient-pressure stage carries (docs/physics.md, "Ambient pressure
-# on the free surface"): n = 2 droplet oscillations (tests/droplet_oscillation.h) with the fluid's
-# sigma and with or without fluid.ambient_pressure, for both WCSPH densities (summation: the
-# AmbientPressure stage; continuity: tension down to -p_a). The period gives the effective sigma,
+# on the free surface"): n = 2 droplet oscillations (tests/droplet_oscillation.h) with no surface
+# tension and only fluid.ambient_pressure, and with both. The period gives the effective sigma,
 # sigma_eff = expected_sigma (T_Rayleigh / T)^2. Two runs at a time, one thread each.
 #   bash scripts/ambient_surface_energy.sh [BUILD_DIR]   (default build-cpu; ~15 min on 2 cores)
 # Writes ambient_surface_energy_cpu_COMMIT.jsonl into docs/data/.
@@ -35,18 +34,14 @@ while read -r args; do
   n=$((n + 1))
   ((n % 2 == 0)) && wait
 done <<'RUNS'
-# kernel support radius_spacings sigma solver max_density_error ambient_pa expected_sigma density
-# (spacing 0.5 mm; expected_sigma only centres the fit's search, +-50% in frequency). Each
-# density with and without an ambient pressure: sigma_eff - sigma_eff(p_a absent) is the
-# tension the ambient pressure adds.
-cubic 2 8 0.0728 wcsph 0 -1 0.0728 summation
-cubic 2 8 0.0728 wcsph 0 400 0.189 summation
-cubic 2 8 0.0728 wcsph 0 0 0.0728 continuity
-cubic 2 8 0.0728 wcsph 0 400 0.0728 continuity
-cubic 2 8 0.0728 wcsph 0 1600 0.0728 continuity
-cubic 3 8 0.0728 wcsph 0 -1 0.0728 summation
-cubic 3 8 0.0728 wcsph 0 400 0.0728 continuity
-cubic 3 8 0.0728 wcsph 0 1600 0.0728 continuity
+# kernel support radius_spacings sigma solver max_density_error ambient_pa expected_sigma
+# (spacing 0.5 mm; expected_sigma only centres the fit's search, +-50% in frequency)
+cubic 2 8 0 wcsph 0 100 0.025
+cubic 2 8 0 wcsph 0 400 0.1
+cubic 2 6 0 wcsph 0 100 0.025
+cubic 3 8 0 wcsph 0 100 0.025
+wendland 3 8 0 wcsph 0 100 0.025
+cubic 2 8 0.0728 wcsph 0 100 0.0978
 RUNS
 wait
 cat "$tmp"/* | tee "$out"

@@ -42,8 +42,7 @@ struct DropletSetup {
   // the one the ambient-pressure stage carries (docs/physics.md); the expected period is then
   // Rayleigh's for expected_sigma.
   double ambient_pressure = -1;
-  double expected_sigma = 0;          // N/m, 0: sigma
-  std::string density = "summation";  // sph.density
+  double expected_sigma = 0;  // N/m, 0: sigma
 };
 
 struct Oscillation {
@@ -125,7 +124,6 @@ inline Oscillation droplet_oscillation(const DropletSetup& d) {
   c.sph.kernel = d.kernel;
   c.sph.support = d.support;
   c.sph.solver = d.solver;
-  c.sph.density = d.density;
   if (d.max_density_error > 0) c.sph.max_density_error = d.max_density_error;
   c.fluid.blocks.push_back(sphere_block({L / 2, L / 2, L / 2}, R));
   Simulation sim(c, Backend::Cpu);
@@ -194,14 +192,13 @@ inline std::string oscillation_json(const DropletSetup& d, const Oscillation& o)
                 "{\"test\": \"droplet_n2\", \"kernel\": \"%s\", \"support\": %.1f, "
                 "\"radius_spacings\": %.0f, \"sigma\": %.4f, \"solver\": \"%s\", "
                 "\"max_density_error\": %g, \"ambient_pressure\": %g, \"expected_sigma\": %.5f, "
-                "\"density\": \"%s\", \"particles\": %d, \"period_s\": %.5f, "
+                "\"particles\": %d, \"period_s\": %.5f, "
                 "\"rayleigh_lamb_s\": %.5f, \"error\": %.4f, \"damping_1_s\": %.2f, "
                 "\"lamb_damping_1_s\": %.2f, \"fit_r2\": %.3f}",
                 d.kernel.c_str(), d.support, d.radius_spacings, d.sigma, d.solver.c_str(),
                 d.max_density_error, d.ambient_pressure,
-                d.expected_sigma > 0 ? d.expected_sigma : d.sigma, d.density.c_str(), o.particles,
-                o.period_s, o.expected_s, o.period_s / o.expected_s - 1, o.beta_fit, o.beta_lamb,
-                o.fit_r2);
+                d.expected_sigma > 0 ? d.expected_sigma : d.sigma, o.particles, o.period_s,
+                o.expected_s, o.period_s / o.expected_s - 1, o.beta_fit, o.beta_lamb, o.fit_r2);
   return buf;
 }
 

@@ -1,7 +1,7 @@
 // ferro_droplet_sweep: one n = 2 droplet oscillation (tests/droplet_oscillation.h) as a JSON line,
 // for the sweep behind docs/data/droplet_oscillation_*.jsonl (scripts/droplet_sweep.sh).
 //   ferro_droplet_sweep KERNEL SUPPORT [RADIUS_SPACINGS SIGMA SOLVER MAX_DENSITY_ERROR AMBIENT_PA
-//   EXPECTED_SIGMA DENSITY]
+//   EXPECTED_SIGMA]
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   if (argc < 3) {
     std::fprintf(stderr,
                  "usage: %s KERNEL SUPPORT [RADIUS_SPACINGS SIGMA SOLVER MAX_DENSITY_ERROR "
-                 "AMBIENT_PA EXPECTED_SIGMA DENSITY]\n",
+                 "AMBIENT_PA EXPECTED_SIGMA]\n",
                  argv[0]);
     return 2;
   }
@@ -25,7 +25,6 @@ int main(int argc, char** argv) {
   if (argc > 6) d.max_density_error = std::atof(argv[6]);
   if (argc > 7) d.ambient_pressure = std::atof(argv[7]);
   if (argc > 8) d.expected_sigma = std::atof(argv[8]);
-  if (argc > 9) d.density = argv[9];  // sph.density: summation, continuity
   try {
     const ferro_test::Oscillation o = ferro_test::droplet_oscillation(d);
     std::printf("json: %s\n", ferro_test::oscillation_json(d, o).c_str());

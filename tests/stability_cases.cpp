@@ -76,7 +76,7 @@ double potential_energy_scale(const Simulation& sim, const Case& c) {
 // (wetness held at its current value). Brute force over all pairs within the support.
 double ambient_energy(Simulation& sim) {
   const SimParams& P = sim.params();
-  if (!(P.ambient.p > 0) || P.continuity) return 0;  // the stage is built only then
+  if (!(P.ambient.p > 0)) return 0;
   const SphKernel& K = P.kernel;
   const double Wdp = 1.0 / P.ambient.inv_Wdp, eps = P.ambient.eps;
   const auto G = [&](double w) { return w - eps * std::pow(w, 5) / (5 * std::pow(Wdp, 4)); };

@@ -1,8 +1,6 @@
 // A magnetized layer in a strong uniform normal field must hold together (issue 15): the free
-// surface is pulled out by mu0 Mn^2/2 + mu0 int M dH, and the liquid must carry that: with summed
-// densities through the ambient pressure on the surface (AmbientPressure_Monaghan2000), with
-// WCSPH's continuity density as a tension down to -p_a (Density_Continuity_Molteni2009,
-// kernels/density_continuity.h). CTest label
+// surface is pulled out by mu0 Mn^2/2 + mu0 int M dH and the ambient pressure on it
+// (AmbientPressure_Monaghan2000, kernels/ambient_pressure.h) must carry that. CTest label
 // `stability`. A layer 6 spacings thick (2.5 mm, 600 particles), chi = 1.6 (linear), the
 // fluid of the default case; the applied field H0 is set so that the flat layer's bulk
 // magnetization M = chi H0 / (1 + chi) is 0, 2 and 5 times the Rosensweig critical
@@ -10,9 +8,7 @@
 // for 0.3 s with each solver. Before the ambient pressure the bulk swelled (median density
 // 1210 -> 832 kg/m^3 in 0.03 s at 2.1 Mc; 244 particles detached at 3.6 Mc: docs/physics.md).
 // Outcomes (issue 15): no blow-up, the liquid's volume N m / median(rho) within 2% and its median
-// density within 1% of rho0 (with the continuity density those are state, so the volume is also
-// checked from the positions alone: the median summed density against the start's), no
-// particle apart from the liquid, and without a field a flat layer
+// density within 1% of rho0, no particle apart from the liquid, and without a field a flat layer
 // at rest. The magnetization is solved every 10 steps here (CI time); the sweep in
 // docs/physics.md solves every step.
 #include <gtest/gtest.h>
@@ -34,14 +30,13 @@ double critical_magnetization(double chi, double rho, double g, double sigma) {
   return std::sqrt(2.0 * (2.0 + chi) / (1.0 + chi) * std::sqrt(rho * g * sigma) / kMu0);
 }
 
-Case layer_case(const std::string& solver, double m_over_mc, const std::string& density) {
+Case layer_case(const std::string& solver, double m_over_mc) {
   Case c = water_case({0, 0, 0}, {0.025, 0.025, 0.04}, 0.0025);
   c.fluid.density = 1210;
   c.fluid.viscosity = 0.006;
   c.fluid.surface_tension = 0.029;
   c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.025, 0.025, 0.015}));
   c.sph.solver = solver;
-  c.sph.density = density;
   c.time.end = 0.3;
   const double chi = 1.6;
   if (m_over_mc > 0) {
@@ -81,33 +76,12 @@ double median(std::vector<float> v) {
   return v[v.size() / 2];
 }
 
-// The particles' summed densities from their positions (fluid and wall samples), whatever the
-// solver keeps as its density: a geometric measure of the liquid's volume.
-std::vector<float> summed_densities(Simulation& sim) {
-  const SimParams& P = sim.params();
-  const auto x = sim.positions();
-  const auto xb = sim.boundary().x.to_host();
-  const auto psi = sim.boundary().psi.to_host();
-  const float H2 = P.kernel.H * P.kernel.H;
-  std::vector<float> rho(x.size(), 0.0f);
-  for (size_t i = 0; i < x.size(); ++i) {
-    for (const Vec3& xj : x)
-      if (norm2(x[i] - xj) < H2) rho[i] += P.mass * P.kernel.W(norm(x[i] - xj));
-    for (size_t b = 0; b < xb.size(); ++b)
-      if (norm2(x[i] - xb[b]) < H2) rho[i] += psi[b] * P.kernel.W(norm(x[i] - xb[b]));
-  }
-  return rho;
-}
-
-void check_layer(const std::string& solver, double m_over_mc,
-                 const std::string& density = "summation") {
-  const Case c = layer_case(solver, m_over_mc, density);
+void check_layer(const std::string& solver, double m_over_mc) {
+  const Case c = layer_case(solver, m_over_mc);
   Simulation sim(c, Backend::Cpu);
   if (m_over_mc > 0) {
     const auto names = sim.stage_names();
-    const bool cont = density == "continuity";
-    EXPECT_EQ(std::count(names.begin(), names.end(), "AmbientPressure_Monaghan2000"), !cont);
-    EXPECT_EQ(std::count(names.begin(), names.end(), "Density_Continuity_Molteni2009"), cont);
+    EXPECT_EQ(std::count(names.begin(), names.end(), "AmbientPressure_Monaghan2000"), 1);
     // The ambient pressure exceeds the flat layer's pull, mu0 chi H0^2 / (2 (1 + chi)).
     const double H0 = c.magnets[0].field[2], chi = c.magnetics.susceptibility;
     EXPECT_GT(sim.params().ambient.p, 1.25 * kMu0 * chi * H0 * H0 / (2 * (1 + chi)));
@@ -115,7 +89,6 @@ void check_layer(const std::string& solver, double m_over_mc,
   const double rho0 = c.fluid.density;
   const double v0 = sim.fluid_count() * double(sim.params().mass) / rho0;
   const float s = float(c.fluid.spacing);
-  const double summed0 = median(summed_densities(sim));
   try {
     for (double t = 0.05; t <= 0.3 + 1e-9; t += 0.05) {
       while (sim.time() < t - 1e-12) sim.step(t);
@@ -123,7 +96,6 @@ void check_layer(const std::string& solver, double m_over_mc,
       const double vol = sim.fluid_count() * double(sim.params().mass) / rho_med;
       EXPECT_NEAR(rho_med / rho0, 1.0, 0.01) << "t = " << t;
       EXPECT_NEAR(vol / v0, 1.0, 0.02) << "t = " << t;
-      EXPECT_NEAR(median(summed_densities(sim)) / summed0, 1.0, 0.02) << "t = " << t;
       EXPECT_EQ(detached(sim.positions(), s), 0) << "t = " << t;
     }
   } catch (const NumericalError& e) {

@@ -113,10 +113,8 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
   p.set("speed_of_sound_m_s", P.c);
   p.set("nu_fluid_m2_s", P.visc.nu_fluid);
   p.set("surface_tension_gamma", P.st.gamma);
-  p.set("density",
-        std::string(P.continuity ? "continuity" : "summation"));  // sph.density, resolved
-  p.set("ambient_pressure_Pa", P.ambient.p);              // continuity: the liquid's floor is -p_a
-  p.set("ambient_surface_tension_N_m", P.ambient_sigma);  // the ambient stage's, an estimate
+  p.set("ambient_pressure_Pa", P.ambient.p);              // 0: no AmbientPressure stage
+  p.set("ambient_surface_tension_N_m", P.ambient_sigma);  // its spurious tension, an estimate
   j.set("parameters", p);
   Json stages = Json::array();
   for (const StageTiming& t : sim.timings()) {
@@ -319,7 +317,7 @@ class Session {
                     "about %.2g N/m at this spacing, against fluid.surface_tension %.3g N/m: the "
                     "surface is that much stiffer (a finer spacing or a lower "
                     "fluid.ambient_pressure reduces it; docs/physics.md, \"Ambient pressure on "
-                    "the free surface\"; WCSPH's sph.density = \"continuity\" has none)\n",
+                    "the free surface\")\n",
                     double(P.ambient.p), double(P.ambient_sigma), c_.fluid.surface_tension);
       std::cerr << msg;
     }

@@ -254,9 +254,8 @@ void seed_density_kernels(const Exec& ex, GridView fg, const Vec3* sx, const flo
   parallel_for(ex, "seed_density_apply", nf, [=] FERRO_HD(int j) {
     const uint32_t q = acc[j];
     if (q == 0) return;
-    const float r = rho[j] + float(q) * (1.0f / kSeedRhoFixed);
-    if (!P.continuity) rho[j] = r;  // a continuity density is state: the seeds add pressure only
-    p[j] = tait_pressure(r, P.tait);
+    rho[j] += float(q) * (1.0f / kSeedRhoFixed);
+    p[j] = tait_pressure(rho[j], P.tait);
   });
 }
 

@@ -15,7 +15,6 @@
 #include "engine/stages/stages.h"
 #include "kernels/ambient_pressure.h"
 #include "kernels/density.h"
-#include "kernels/density_continuity.h"
 #include "kernels/integrate.h"
 #include "kernels/pressure_force.h"
 #include "kernels/wall_contact.h"
@@ -37,10 +36,6 @@ void stage_sort(Simulation& sim) {
   f.v.swap(f.tmp3);
   gather(ex, perm, f.id.data(), f.tmpi.data(), n);
   f.id.swap(f.tmpi);
-  if (sim.params().continuity) {  // the density is state
-    gather(ex, perm, f.rho.data(), f.scratch1.data(), n);
-    f.rho.swap(f.scratch1);
-  }
   if (MagneticsState* g = sim.magnetics()) {  // the warm start and field follow their particles
     gather(ex, perm, g->m.data(), f.tmp3.data(), n);
     g->m.swap(f.tmp3);
@@ -84,36 +79,6 @@ void stage_density(Simulation& sim) {
   });
 }
 
-// Density_Continuity_Molteni2009: rho is evolved by the integrator (D rho/Dt from the forces
-// loop); here only its Tait pressure, floored at -p_a. The first call (step 0) sets rho to the
-// summed density where that is above rho0 (overlapping lattices start compressed) and rho0
-// elsewhere (a free surface starts at rest, not as a deficient, tense layer).
-void stage_density_continuity(Simulation& sim) {
-  FluidState& f = sim.fluid();
-  BoundaryState& b = sim.boundary();
-  const SimParams P = sim.params();
-  const GridView fg = f.grid.view(f.x.data());
-  const GridView bg = b.grid.view(b.x.data());
-  const float* psi = b.psi.data();
-  const Vec3* x = f.x.data();
-  float* rho = f.rho.data();
-  float* p = f.p.data();
-  const bool init = sim.steps() == 0;  // a checkpoint past step 0 restores rho
-  parallel_for(sim.exec(), "density_continuity_tait", f.n, [=] FERRO_HD(int i) {
-    if (init) {
-      const SphKernel& K = P.kernel;
-      const float H2 = K.H * K.H;
-      float sum = 0.0f;
-      for_each_neighbor(fg, x[i], H2,
-                        [&](int, Vec3, float r2) { sum += density_term(K, P.mass, sqrtf(r2)); });
-      for_each_neighbor(bg, x[i], H2,
-                        [&](int j, Vec3, float r2) { sum += density_term(K, psi[j], sqrtf(r2)); });
-      rho[i] = sum > P.rho0 ? sum : P.rho0;
-    }
-    p[i] = tait_pressure(rho[i], P.tait);
-  });
-}
-
 void stage_normals(Simulation& sim) {
   FluidState& f = sim.fluid();
   const SimParams P = sim.params();
@@ -145,11 +110,6 @@ void forces_kernel(Simulation& sim, bool pressure) {
   const float* rho = f.rho.data();
   const float* p = f.p.data();
   Vec3* a = f.a.data();
-  // The continuity density's rate and the artificial stress of negative pressures, in the
-  // same loop (WCSPH only: DFSPH keeps summed densities).
-  const bool cont = pressure && P.continuity;
-  float* drho = cont ? f.drho.data() : nullptr;
-  const float inv_Wdp = 1.0f / P.kernel.W(P.spacing);
   parallel_for(
       sim.exec(), pressure ? "wcsph_forces" : "nonpressure_forces", f.n, [=] FERRO_HD(int i) {
         const SphKernel& K = P.kernel;
@@ -157,34 +117,24 @@ void forces_kernel(Simulation& sim, bool pressure) {
         const Vec3 xi = x[i], vi = v[i];
         const float rhoi = rho[i];
         const float pri = p[i] / (rhoi * rhoi);
-        const float Ri = tensile_stress(pri, P.tensile_eps);
-        float dr = 0.0f;
         Vec3 acc = P.gravity + wall_contact_acc(P.contact, xi);
         for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
           if (j == i) return;
           const float r = sqrtf(r2);
           const Vec3 gw = K.gradW(d, r);
           const float rhoj = ldg(rho + j);
-          const float prj = ldg(p + j) / (rhoj * rhoj);
-          const Vec3 vij = vi - ldg(v + j);
-          if (pressure) acc += pressure_acc_fluid(P.mass, pri, prj, gw);
-          if (cont) {
-            const float Rj = tensile_stress(prj, P.tensile_eps);
-            if (Ri + Rj > 0.0f) acc += tensile_stress_acc(P.mass, Ri, Rj, K.W(r) * inv_Wdp, gw);
-            dr += continuity_rate_fluid(P.cont, P.mass, rhoi, rhoj, vij, d, r2, gw);
-          }
-          acc += viscosity_acc(P.visc.nu_fluid, P.mass / rhoj, vij, d, r2, gw, P.visc.eps_h2);
+          if (pressure) acc += pressure_acc_fluid(P.mass, pri, ldg(p + j) / (rhoj * rhoj), gw);
+          acc += viscosity_acc(P.visc.nu_fluid, P.mass / rhoj, vi - ldg(v + j), d, r2, gw,
+                               P.visc.eps_h2);
         });
         for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
           const float r = sqrtf(r2);
           const Vec3 gw = K.gradW(d, r);
           const float psij = ldg(psi + j);
           if (pressure) acc += pressure_acc_boundary(psij, pri, gw);
-          if (cont) dr += continuity_rate_boundary(psij, vi, gw);
           acc += viscosity_acc(P.visc.nu_boundary, psij / P.rho0, vi, d, r2, gw, P.visc.eps_h2);
         });
         a[i] = acc;
-        if (cont) drho[i] = dr;
       });
 }
 
@@ -329,12 +279,6 @@ void stage_integrate(Simulation& sim) {
   const Vec3* a = f.a.data();
   parallel_for(sim.exec(), "symplectic_euler", f.n,
                [=] FERRO_HD(int i) { symplectic_euler(x[i], v[i], a[i], dt); });
-  if (sim.params().continuity) {  // rho^{n+1} = rho^n + dt D rho/Dt (x^n, v^n)
-    float* rho = f.rho.data();
-    const float* drho = f.drho.data();
-    parallel_for(sim.exec(), "continuity_density", f.n,
-                 [=] FERRO_HD(int i) { rho[i] += dt * drho[i]; });
-  }
 }
 
 }  // namespace ferro

@@ -15,7 +15,6 @@ struct Vec3;
 // accelerations; the CFL step on velocity alone, DFSPH's) and WCSPH's own.
 void stage_sort(Simulation& sim);
 void stage_density(Simulation& sim);
-void stage_density_continuity(Simulation& sim);
 void stage_normals(Simulation& sim);
 void stage_forces(Simulation& sim);
 void stage_nonpressure_forces(Simulation& sim);
