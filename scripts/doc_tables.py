@@ -59,6 +59,24 @@ def ambient(data):
     return out
 
 
+def tension_droplets(data):
+    """Droplet periods with and without an ambient pressure, for both WCSPH densities: the
+    tension the ambient pressure adds is sigma_eff minus that of the same density without it."""
+    rs = rows(data)
+    base = {(r["kernel"], r["support"], r["density"]): r["sigma_eff"] for r in rs
+            if r["ambient_pressure"] < 0 and "sigma_eff" in r}
+    out = []
+    for r in rs:
+        kernel = KERNEL[r["kernel"]]
+        pa = "absent" if r["ambient_pressure"] < 0 else f"{r['ambient_pressure']:g}"
+        b = base.get((r["kernel"], r["support"], "summation"))
+        added = "-" if r["ambient_pressure"] <= 0 or b is None else \
+            f"{(r['sigma_eff'] - b) / (r['ambient_pressure'] * 0.0005):+.2f}"
+        out.append(f"| {r['density']} | {kernel} {r['support']:g} | {pa} | {r['sigma_eff']:.3f} | "
+                   f"{pct(r['sigma_eff'] / r['sigma'] - 1, 0)} | {added} | {r['fit_r2']:.2f} |")
+    return out
+
+
 def layer(data):
     out = []
     for r in rows(data):
@@ -67,6 +85,24 @@ def layer(data):
             f"| {r['exit']} | {r['t_s']:.2f} | {r['rho_med_min']:.3f}-{r['rho_med_max']:.3f} | "
             f"{r['vol_min']:.3f}-{r['vol_max']:.3f} | {r['detached_max']} | "
             f"{r['top_rms_mm']:.2f} | {r['top_max_mm']:.1f} | {r['vmax_interior']:.3f} |")
+    return out
+
+
+def layer_density(data):
+    out = []
+    for r in rows(data):
+        if "error" in r and "rho_med_min" not in r:
+            out.append(f"| {r['solver']} | {r.get('density', '?')} | {r['M_over_Mc']:g} | "
+                       f"{r['ambient_pressure_Pa']:.0f} | {r['exit']} | not measured | | | | | | | |")
+            continue
+        rms = "-" if r["top_rms_mm"] != r["top_rms_mm"] else f"{r['top_rms_mm']:.2f}"
+        out.append(
+            f"| {r['solver']} | {r['density']} | {r['M_over_Mc']:g} | "
+            f"{r['ambient_pressure_Pa']:.0f} | {r['exit']} | {r['t_s']:.2f} | "
+            f"{r['rho_med_min']:.3f}-{r['rho_med_max']:.3f} | {r['vol_min']:.3f}-{r['vol_max']:.3f} | "
+            f"{r['nn_spacing_median']:.3f} | {r['detached_max']} | {rms} | {r['top_max_mm']:.1f} | "
+            f"{r['vmax_interior']:.3f} |" if r.get("interior_columns", 1) else
+            f"- (interior empty) |")
     return out
 
 
@@ -102,6 +138,10 @@ TABLES = [
      "docs/data/ambient_surface_energy_cpu_7719b2e780ef.jsonl", ambient),
     ("docs/physics.md", "| solver | ambient | M / Mc | p_a (Pa) | exit |",
      "docs/data/layer_sweep_cpu_1dc6ba266ef5.jsonl", layer),
+    ("docs/physics.md", "| density | kernel, support | p_a (Pa) | sigma_eff (N/m) |",
+     "docs/data/ambient_surface_energy_cpu_a8cc1b655fe3.jsonl", tension_droplets),
+    ("docs/physics.md", "| solver | density | M / Mc | p_a (Pa) | exit |",
+     "docs/data/layer_sweep_cpu_a8cc1b655fe3.jsonl", layer_density),
     ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",
      "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
 ]
