@@ -38,14 +38,32 @@ double cohesion_moment(float H, int k) {
 }
 }  // namespace
 
-float surface_tension_gamma(float sigma, float rho0, float H) {
+double surface_tension_support_factor(KernelType kernel, double support_spacings) {
+  // (T / T_Rayleigh)^2 of the n = 2 oscillation of an 8-spacing drop (sigma 0.0728 N/m, WCSPH
+  // at 1% density error) with the support-2 calibration alone: sigma_eff is proportional to
+  // gamma, so gamma times this brings that drop's period onto Rayleigh's. Measured at 2, 2.5
+  // and 3 spacings (CPU, f70062428e69 and 27ad3ad0eaf6: cubic -2.0%, +1.5%, +12.3%; Wendland
+  // -3.4%, +26.2%, +12.7%); support 2 keeps the Laplace calibration (1). Checked on drops it
+  // was not fitted on (other radii, 4 sigma, supports between the nodes): docs/physics.md.
+  static constexpr double kCubic[3] = {1.0, 1.015 * 1.015, 1.123 * 1.123};
+  static constexpr double kWendland[3] = {1.0, 1.262 * 1.262, 1.127 * 1.127};
+  const double* f = kernel == KernelType::Wendland ? kWendland : kCubic;
+  const double u = std::clamp((support_spacings - 2.0) / 0.5, 0.0, 2.0);
+  const int k = std::min(int(u), 1);
+  return f[k] + (u - k) * (f[k + 1] - f[k]);
+}
+
+float surface_tension_gamma(float sigma, float rho0, float H, KernelType kernel,
+                            double support_spacings) {
   // Kirkwood-Buff/Fowler surface energy of a pair force gamma m^2 C(r) in a fluid of number
   // density n = rho0/m: sigma = (pi/8) n^2 int r^4 (gamma m^2 C(r)) dr = (pi/8) rho0^2 gamma I4.
   // The curvature term and the discrete sampling change it; kSurfaceTensionCalibration folds
-  // that in, fitted on droplets (tests/test_droplet.cpp checks 2 sigma/R).
+  // that in, fitted on droplets (tests/test_droplet.cpp checks 2 sigma/R), at support 2;
+  // surface_tension_support_factor corrects other supports.
   constexpr double kSurfaceTensionCalibration = 3.72;  // droplets at 5-10 s, support 2 s
-  return float(sigma / (3.14159265358979 / 8.0 * double(rho0) * rho0 * cohesion_moment(H, 4) *
-                        kSurfaceTensionCalibration));
+  return float(sigma * surface_tension_support_factor(kernel, support_spacings) /
+               (3.14159265358979 / 8.0 * double(rho0) * rho0 * cohesion_moment(H, 4) *
+                kSurfaceTensionCalibration));
 }
 
 double ambient_surface_tension_estimate(double p_a, double spacing, double support_spacings) {
@@ -145,7 +163,9 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
   P.sigma = float(c.fluid.surface_tension);
   P.surface_tension = P.sigma > 0;
   P.st = SurfaceTensionParams::for_support(P.kernel.H, P.rho0);
-  P.st.gamma = P.surface_tension ? surface_tension_gamma(P.sigma, P.rho0, P.kernel.H) : 0.0f;
+  P.st.gamma = P.surface_tension
+                   ? surface_tension_gamma(P.sigma, P.rho0, P.kernel.H, kt, c.sph.support)
+                   : 0.0f;
   // Cohesion compresses the bulk by its internal (virial) pressure P_int, about 20x the
   // Laplace pressure of a 1 cm drop: c must hold that within the density error as well.
   if (P.surface_tension)

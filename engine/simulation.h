@@ -74,7 +74,12 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x = nullpt
 double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x,
                                double* traction = nullptr);
 // gamma (m^4 kg^-1 s^-2) of Akinci's model for a physical sigma (N/m); see surface_tension.h.
-float surface_tension_gamma(float sigma, float rho0, float H);
+// support_spacings: the kernel's support in spacings (surface_tension_support_factor).
+float surface_tension_gamma(float sigma, float rho0, float H, KernelType kernel = KernelType::Cubic,
+                            double support_spacings = 2.0);
+// The calibration's correction at supports other than 2 spacings (1 at 2): a calibration on the
+// n = 2 period of 8-spacing drops (docs/physics.md, "Surface tension"), linear in between.
+double surface_tension_support_factor(KernelType kernel, double support_spacings);
 // The surface tension (N/m) that the ambient-pressure stage adds by itself: its pair terms are
 // an attraction whose energy falls with the SPH surface, so the free surface is tense with
 // sigma_a = k p_a s. k measured by the n = 2 oscillation of drops with no surface tension

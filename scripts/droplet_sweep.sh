@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The n = 2 droplet-oscillation sweep (tests/droplet_oscillation.h) behind docs/physics.md: the
 # issue's four settings, Wendland 2.5 (cases/droplet.toml), other radii and sigma, a stiffer
-# speed of sound and DFSPH. One JSON line per run with the commit and the machine.
-#   bash scripts/droplet_sweep.sh [BUILD_DIR]     (default build-cpu; about 15 min on 2 cores)
+# speed of sound, DFSPH, and checks of the support calibration. One JSON line per run with the
+# commit and the machine.
+#   bash scripts/droplet_sweep.sh [BUILD_DIR]     (default build-cpu; about 25 min on 2 cores)
 # Writes droplet_oscillation_cpu_<commit>.jsonl into docs/data/.
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.." || exit 1
@@ -33,5 +34,14 @@ cubic 2 8 0.0728 wcsph 0.0025
 cubic 3 8 0.0728 wcsph 0.0025
 cubic 2 8 0.0728 dfsph
 cubic 3 8 0.0728 dfsph
+# checks of the support calibration (engine/simulation.cpp, surface_tension_support_factor) on
+# drops it was not fitted on: other radii, 4 sigma, supports between its nodes
+cubic 2.5
+cubic 2.75
+wendland 2.75
+cubic 3 6
+wendland 3 6
+wendland 2.5 6
+cubic 3 8 0.2912
 RUNS
 echo "wrote $out"
