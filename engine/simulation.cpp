@@ -40,13 +40,15 @@ double cohesion_moment(float H, int k) {
 
 double surface_tension_support_factor(KernelType kernel, double support_spacings) {
   // (T / T_Rayleigh)^2 of the n = 2 oscillation of an 8-spacing drop (sigma 0.0728 N/m, WCSPH
-  // at 1% density error) with the support-2 calibration alone: sigma_eff is proportional to
-  // gamma, so gamma times this brings that drop's period onto Rayleigh's. Measured at 2, 2.5
-  // and 3 spacings (CPU, f70062428e69 and 27ad3ad0eaf6: cubic -2.0%, +1.5%, +12.3%; Wendland
-  // -3.4%, +26.2%, +12.7%); support 2 keeps the Laplace calibration (1). Checked on drops it
-  // was not fitted on (other radii, 4 sigma, supports between the nodes): docs/physics.md.
+  // at 1% density error) with the support-2 calibration alone: where sigma_eff is proportional
+  // to gamma, gamma times this brings that drop's period onto Rayleigh's. Measured at 2, 2.5
+  // and 3 spacings (CPU, commits f70062428e69 and 27ad3ad0eaf6: cubic -2.0%, +1.5%, +12.3%;
+  // Wendland -3.4%, +26.2%, +12.7%); support 2 keeps the Laplace calibration (1). Wendland 2.5
+  // is not proportional (1.593 gave -11.1%, 1.363 +6.1%): its node is the power-law secant
+  // between those two, 1.436. Checked on drops it was not fitted on (other radii, 4 sigma,
+  // supports between the nodes): docs/physics.md.
   static constexpr double kCubic[3] = {1.0, 1.015 * 1.015, 1.123 * 1.123};
-  static constexpr double kWendland[3] = {1.0, 1.262 * 1.262, 1.127 * 1.127};
+  static constexpr double kWendland[3] = {1.0, 1.436, 1.127 * 1.127};
   const double* f = kernel == KernelType::Wendland ? kWendland : kCubic;
   const double u = std::clamp((support_spacings - 2.0) / 0.5, 0.0, 2.0);
   const int k = std::min(int(u), 1);

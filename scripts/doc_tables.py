@@ -96,13 +96,13 @@ def layer_density(data):
                        f"{r['ambient_pressure_Pa']:.0f} | {r['exit']} | not measured | | | | | | | |")
             continue
         rms = "-" if r["top_rms_mm"] != r["top_rms_mm"] else f"{r['top_rms_mm']:.2f}"
+        vmax = f"{r['vmax_interior']:.3f}" if r.get("interior_columns", 1) else "- (interior empty)"
         out.append(
             f"| {r['solver']} | {r['density']} | {r['M_over_Mc']:g} | "
             f"{r['ambient_pressure_Pa']:.0f} | {r['exit']} | {r['t_s']:.2f} | "
             f"{r['rho_med_min']:.3f}-{r['rho_med_max']:.3f} | {r['vol_min']:.3f}-{r['vol_max']:.3f} | "
             f"{r['nn_spacing_median']:.3f} | {r['detached_max']} | {rms} | {r['top_max_mm']:.1f} | "
-            f"{r['vmax_interior']:.3f} |" if r.get("interior_columns", 1) else
-            f"- (interior empty) |")
+            f"{vmax} |")
     return out
 
 
