@@ -10,6 +10,7 @@ document differs from what its data give; `--write` rewrites the tables in place
 """
 import json
 import os
+import re
 import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -31,10 +32,16 @@ def short(x):  # 34, 7.6, 0.8
     return f"{x:.0f}" if x >= 10 else f"{x:.1f}"
 
 
+def support_of(r):  # the command's own argument where the JSON rounded it (2.75 -> 2.8)
+    m = re.search(r"\((\S+) ([0-9.]+)", r.get("command", ""))
+    return float(m.group(2)) if m else r["support"]
+
+
 def droplet(data):
     out = []
     for r in rows(data):
         kernel = KERNEL[r["kernel"]]
+        r = dict(r, support=support_of(r))
         err = r["max_density_error"] or 0.01
         solver = "DFSPH" if r["solver"] == "dfsph" else f"WCSPH, {100 * err:g}%"
         out.append(f"| {kernel} {r['support']:g} | {r['radius_spacings']:g} | {r['sigma']:.4f} | "
@@ -133,7 +140,7 @@ def tree_cpu(data):
 # (document, header row prefix, results file, generator)
 TABLES = [
     ("docs/physics.md", "  | kernel, support | R (spacings) | sigma (N/m) | solver, density error |",
-     "docs/data/droplet_oscillation_cpu_f70062428e69.jsonl", droplet),
+     "docs/data/droplet_oscillation_cpu_4519a80bbe6a.jsonl", droplet),
     ("docs/physics.md", "| kernel, support | R (spacings) | p_a (Pa) | sigma (N/m) | sigma_eff",
      "docs/data/ambient_surface_energy_cpu_7719b2e780ef.jsonl", ambient),
     ("docs/physics.md", "| solver | ambient | M / Mc | p_a (Pa) | exit |",

@@ -189,7 +189,7 @@ inline Oscillation droplet_oscillation(const DropletSetup& d) {
 inline std::string oscillation_json(const DropletSetup& d, const Oscillation& o) {
   char buf[768];
   std::snprintf(buf, sizeof buf,
-                "{\"test\": \"droplet_n2\", \"kernel\": \"%s\", \"support\": %.1f, "
+                "{\"test\": \"droplet_n2\", \"kernel\": \"%s\", \"support\": %g, "
                 "\"radius_spacings\": %.0f, \"sigma\": %.4f, \"solver\": \"%s\", "
                 "\"max_density_error\": %g, \"ambient_pressure\": %g, \"expected_sigma\": %.5f, "
                 "\"particles\": %d, \"period_s\": %.5f, "

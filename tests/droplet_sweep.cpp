@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s\n", e.what());
     std::printf(
-        "json: {\"test\": \"droplet_n2\", \"kernel\": \"%s\", \"support\": %.1f, "
+        "json: {\"test\": \"droplet_n2\", \"kernel\": \"%s\", \"support\": %g, "
         "\"radius_spacings\": %.0f, \"sigma\": %.4f, \"solver\": \"%s\", "
         "\"max_density_error\": %g, \"failed\": \"%s\"}\n",
         d.kernel.c_str(), d.support, d.radius_spacings, d.sigma, d.solver.c_str(),
