@@ -75,8 +75,8 @@ double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x,
                                double* traction = nullptr);
 // gamma (m^4 kg^-1 s^-2) of Akinci's model for a physical sigma (N/m); see surface_tension.h.
 // support_spacings: the kernel's support in spacings (surface_tension_support_factor).
-float surface_tension_gamma(float sigma, float rho0, float H, KernelType kernel = KernelType::Cubic,
-                            double support_spacings = 2.0);
+float surface_tension_gamma(float sigma, float rho0, float H, KernelType kernel,
+                            double support_spacings);
 // The calibration's correction at supports other than 2 spacings (1 at 2): a calibration on the
 // n = 2 period of 8-spacing drops (docs/physics.md, "Surface tension"), linear in between.
 double surface_tension_support_factor(KernelType kernel, double support_spacings);

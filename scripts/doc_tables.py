@@ -98,10 +98,6 @@ def layer(data):
 def layer_density(data):
     out = []
     for r in rows(data):
-        if "error" in r and "rho_med_min" not in r:
-            out.append(f"| {r['solver']} | {r.get('density', '?')} | {r['M_over_Mc']:g} | "
-                       f"{r['ambient_pressure_Pa']:.0f} | {r['exit']} | not measured | | | | | | | |")
-            continue
         rms = "-" if r["top_rms_mm"] != r["top_rms_mm"] else f"{r['top_rms_mm']:.2f}"
         vmax = f"{r['vmax_interior']:.3f}" if r.get("interior_columns", 1) else "- (interior empty)"
         out.append(

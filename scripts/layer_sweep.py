@@ -127,12 +127,12 @@ def measure(run, s, lo, hi, rho0):
     cols = {}
     for (i, j), z in zip(np.floor(xi[:, :2] / s).astype(int), xi[:, 2]):
         cols[(i, j)] = max(cols.get((i, j), -1e9), z)
-    top = np.array(list(cols.values()))
-    if len(top) == 0:  # the liquid left the interior (it climbed the walls or the spikes)
-        top = np.array([np.nan])
+    # The liquid may leave the interior (climbing the walls or the spikes): its top is then
+    # undefined (NaN) and the highest particle anywhere stands for the top's maximum.
+    top = np.array(list(cols.values())) if cols else np.array([np.nan])
     out.update({"t_end": t, "top_mean_mm": 1e3 * top.mean(), "top_rms_mm": 1e3 * top.std(),
-                "top_max_mm": 1e3 * np.nanmax(x[:, 2]) if np.isnan(top).all() else
-                1e3 * top.max(), "interior_columns": int(len(cols)),
+                "top_max_mm": 1e3 * (top.max() if cols else x[:, 2].max()),
+                "interior_columns": len(cols),
                 "vmax_interior": float(np.linalg.norm(v[inner], axis=1).max()) if inner.any()
                 else 0.0, "vmean": float(np.linalg.norm(v, axis=1).mean()),
                 "nn_spacing_median": nn_spacing(x) / s})
