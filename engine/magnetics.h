@@ -139,6 +139,9 @@ struct MagneticsState {
   Buffer<Vec3> m;      // moments, A m^2, in particle (sorted) order; follows the particles
   Buffer<Vec3> H;      // total field at the particles, A/m
   Buffer<Vec3> force;  // magnetic force, N
+  // magnetics.force = "traction": T = p_m + mu0 Mn^2/2 (Pa) at the free surface above each
+  // particle (kernels/magnetic_traction.h); sized on first use
+  Buffer<float> traction;
   // The fluid's mutual part of the force (N) from the last solve: with update_every > 1 the
   // moments are held between solves, and so is the force they exert on each other (the
   // magnets' part is recomputed every step). Follows the particles.

@@ -22,6 +22,29 @@ namespace {
 double wall_wetness_reference(const SphKernel& K, double s, double V) {
   return V * lattice_kernel_sum(K, s, 1);
 }
+
+// The ambient term's push per area on the flat free surface of a simple cubic lattice, over
+// its pressure p (kernels/ambient_pressure.h: 2 p / rho0^2 sum m (1 - eps f^4) grad W summed
+// down a column, times V / s^2): 1.02 without the artificial stress, 0.92 with eps = 0.2 (cubic,
+// support 2). The traction stage divides its pressure by it, so that the push is the pressure.
+double ambient_push_per_area(const SphKernel& K, const AmbientPressureParams& a, double s,
+                             double V) {
+  const int R = int(std::ceil(K.H / s));
+  double push = 0;
+  for (int zi = 0; zi <= R; ++zi)  // the column's particles at depth zi s; neighbours z <= 0
+    for (int i = -R; i <= R; ++i)
+      for (int j = -R; j <= R; ++j)
+        for (int k = -R; k <= R; ++k) {
+          const int zj = -zi + k;
+          if (zj > 0 || (i == 0 && j == 0 && k == 0)) continue;
+          const Vec3 d{float(-i * s), float(-j * s), float(-k * s)};  // x_i - x_j
+          const float r = norm(d);
+          if (r >= K.H) continue;
+          const double w = K.W(r), f = w * a.inv_Wdp;
+          push += 2.0 * V * V / (s * s) * (1.0 - a.eps * f * f * f * f) * K.gradW(d, r).z;
+        }
+  return -push;  // inward, i.e. down the column
+}
 }  // namespace
 
 namespace {
@@ -186,7 +209,9 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
   // field (a mutual solve) the surface is pulled out by up to `traction`; 1.25 times that
   // carries it with a margin. The liquid then sits at up to p_a + pm (the magnetic pressure
   // near a magnet): c holds that within the density error.
-  const bool mutual = !c.magnets.empty() && c.magnetics.solver != "none";
+  // The traction route (kernels/magnetic_traction.h) never needs a tension: no ambient stage.
+  const bool mutual =
+      !c.magnets.empty() && c.magnetics.solver != "none" && c.magnetics.force != "traction";
   P.ambient.p = float(c.fluid.ambient_pressure >= 0 ? c.fluid.ambient_pressure
                                                     : (mutual ? kAmbientMargin * traction : 0.0));
   if (P.ambient.p > 0) v2 = std::max(v2, (pm + P.ambient.p) / c.fluid.density);
@@ -241,6 +266,12 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
     P.mag.theta = float(c.magnetics.theta);
     P.mag.volume = P.mass / P.rho0;  // the particle's share of the fluid volume, m^3
     P.mag.kernel = DipoleKernel::make(P.kernel.H);
+    P.traction = c.magnetics.force == "traction";
+    P.traction_params.law = P.mag.law;
+    P.traction_params.inv_volume = 1.0f / P.mag.volume;
+    P.traction_params.normal_term = P.mag.solver != MagSolver::None;
+    P.traction_params.inv_push =
+        float(1.0 / ambient_push_per_area(P.kernel, P.ambient, s, P.mass / P.rho0));
     MagnetSystem sys(c.magnets);
     P.magnets_move = sys.moves();
     // Contact is built when a body, at any of its keyed positions, reaches the container.

@@ -16,6 +16,7 @@
 #include "kernels/eos_tait.h"
 #include "kernels/exec.h"
 #include "kernels/fieldline.h"
+#include "kernels/magnetic_traction.h"
 #include "kernels/seed_forces.h"
 #include "kernels/sph_kernel.h"
 #include "kernels/surface_tension.h"
@@ -51,6 +52,10 @@ struct SimParams {
   // Magnetics: only when the case has [[magnet]]s.
   bool magnetics = false;
   MagneticsParams mag;
+  // [magnetics] force = "traction": the magnetic stress as a surface pressure
+  // (kernels/magnetic_traction.h) instead of the Kelvin body force.
+  bool traction = false;
+  MagneticTractionParams traction_params;
   bool magnets_move = false;  // keyframes: the MagnetMotion stage is built
   bool body_contact = false;  // a magnet body reaches into the container
   // Spikes: only when the case has [spikes] (engine/stages/seeds.h, engine/stages/spikes.h).

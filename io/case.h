@@ -137,6 +137,9 @@ struct Case {
     int update_every = 1;                    // steps between solves (warm-started)
     std::string field_method = "all_pairs";  // "all_pairs" | "tree" (Barnes-Hut) | "auto"
     double theta = 0.3;                      // tree: opening angle (smaller = more accurate)
+    // "kelvin": the Kelvin body force (pairs, Eq. A5) with the ambient pressure; "traction": the
+    // magnetic stress as a free-surface pressure (kernels/magnetic_traction.h)
+    std::string force = "kelvin";
   } magnetics;
 
   // Free-surface reconstruction for output (DIR/surface.pvd); present = on.

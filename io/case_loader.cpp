@@ -387,6 +387,8 @@ Case Loader::build(const toml::table& root) {
     n = opt_number(t, "theta", p, g.theta);
     FERRO_CHECK(g.theta > 0 && g.theta <= 1, n, p + ".theta",
                 "must be in (0, 1] (got " + fmt(g.theta) + ")");
+    n = opt_string(t, "force", p, g.force);
+    one_of(n, p + ".force", g.force, {"kelvin", "traction"});
   }
 
   // [fieldlines]: present = enabled; there must be a magnet whose field the lines trace.

@@ -98,12 +98,14 @@ TEST(Registry, EveryRowIsReachableAndDescribed) {
   std::set<std::string> seen, unique;
   for (const char* solver : {"wcsph", "dfsph"})
     for (const char* mag : {"none", "jacobi", "cg", "gauss-seidel"})
-      for (const char* method : {"dynamic", "fixed"}) {
-        Case c = everything(solver);
-        c.magnetics.solver = mag;
-        c.spikes.method = method;
-        for (const std::string& n : names(c)) seen.insert(n);
-      }
+      for (const char* method : {"dynamic", "fixed"})
+        for (const char* force : {"kelvin", "traction"}) {
+          Case c = everything(solver);
+          c.magnetics.solver = mag;
+          c.magnetics.force = force;
+          c.spikes.method = method;
+          for (const std::string& n : names(c)) seen.insert(n);
+        }
   for (const StageEntry& e : stage_registry()) {
     EXPECT_TRUE(unique.insert(e.name).second) << "duplicate " << e.name;
     EXPECT_TRUE(seen.count(e.name)) << e.name << " is built by no case";

@@ -6,7 +6,9 @@
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
 #include "engine/stages/stages.h"
+#include "kernels/ambient_pressure.h"
 #include "kernels/body_contact.h"
+#include "kernels/magnetic_traction.h"
 
 namespace ferro {
 
@@ -90,6 +92,100 @@ void stage_magnetic_force(Simulation& sim) {
   Vec3* a = f.a.data();
   parallel_for(sim.exec(), "magnetic_acceleration", n,
                [=] FERRO_HD(int i) { a[i] += inv_mass * F[i]; });
+}
+
+// MagneticTraction_Rosensweig1985 (kernels/magnetic_traction.h): the magnetic stress as the
+// free surface's pressure A = T_max - T_s, in place of the Kelvin body force. Passes: the colour
+// c and its gradient g (wet walls count as liquid, as in the ambient term), and T_s, T at the
+// free surface above a surface particle (its field moved there by the magnets' field's change,
+// which near a magnet changes T several-fold within a spacing; the fluid's own field is kept);
+// the largest T_s on the free surface; the push. g.force keeps the magnetic force (N) for output.
+void stage_magnetic_traction(Simulation& sim) {
+  MagneticsState& g = *sim.magnetics();
+  FluidState& f = sim.fluid();
+  BoundaryState& b = sim.boundary();
+  const int n = f.n;
+  if (n == 0) return;
+  const SimParams P = sim.params();
+  const MagneticTractionParams T = P.traction_params;
+  const MagnetSet mags = g.now;
+  const GridView fg = f.grid.view(f.x.data());
+  const GridView bg = b.grid.view(b.x.data());
+  ambient_wall_wetness(sim);
+  if (g.traction.size() != size_t(n)) g.traction.reset(sim.backend(), n);
+  const float* psi = b.psi.data();
+  const float* wet = b.wet.data();
+  const Vec3* x = f.x.data();
+  const Vec3* H = g.H.data();
+  float* band = f.scratch1.data();
+  Vec3* grad = f.tmp3.data();
+  float* ts = g.traction.data();
+  const float V = P.mass * P.ambient.inv_rho0;
+  parallel_for(sim.exec(), "traction_at_surface", n, [=] FERRO_HD(int i) {
+    const SphKernel& K = P.kernel;
+    const float H2 = K.H * K.H;
+    const Vec3 xi = x[i];
+    Vec3 gc{0, 0, 0};
+    float c = 0.0f;
+    for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
+      const float r = sqrtf(r2);
+      c += V * K.W(r);
+      if (j != i) gc += V * K.gradW(d, r);
+    });
+    for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
+      const float r = sqrtf(r2), vb = ldg(psi + j) * ldg(wet + j) * P.ambient.inv_rho0;
+      c += vb * K.W(r);
+      gc += vb * K.gradW(d, r);
+    });
+    const bool surface = norm(gc) * K.H >= T.surface_gradient;
+    Vec3 h = H[i];
+    if (surface) {
+      const float gn = norm(gc), delta = surface_distance(c, gc, 0.5f, P.spacing);
+      const Vec3 xs = xi - (delta / gn) * gc;
+      h += external_field(mags, xs) - external_field(mags, xi);
+    }
+    ts[i] = magnetic_traction(T, h, gc);
+    grad[i] = surface ? gc : Vec3{0, 0, 0};
+  });
+  // A free-surface particle has nothing a spacing outward of it (Marrone et al. 2010's scan, in
+  // one point): that drops particles whose colour is cut by a dry or compressed wall, which may
+  // sit in strong field (a magnet under the floor) and would set T_max.
+  parallel_for(sim.exec(), "traction_free_surface", n, [=] FERRO_HD(int i) {
+    const Vec3 gi = grad[i];
+    const float gn = norm(gi);
+    bool free_surface = gn > 0.0f;
+    if (free_surface) {
+      const Vec3 spot = x[i] - (P.spacing / gn) * gi;
+      const float r2max = 0.81f * P.spacing * P.spacing;
+      for_each_neighbor(fg, spot, r2max, [&](int j, Vec3, float) { free_surface &= j == i; });
+      for_each_neighbor(bg, spot, r2max, [&](int, Vec3, float) { free_surface = false; });
+    }
+    band[i] = free_surface ? ts[i] : 0.0f;
+  });
+  const float tmax = reduce_max(sim.exec(), band, n);
+  Vec3* F = g.force.data();
+  Vec3* a = f.a.data();
+  parallel_for(sim.exec(), "traction_push", n, [=] FERRO_HD(int i) {
+    const SphKernel& K = P.kernel;
+    const float H2 = K.H * K.H;
+    const Vec3 xi = x[i];
+    AmbientPressureParams ap = P.ambient;
+    ap.p = T.inv_push * fmaxf(tmax - ts[i], 0.0f);
+    Vec3 acc{0, 0, 0};
+    if (ap.p > 0.0f) {
+      for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
+        if (j == i) return;
+        const float r = sqrtf(r2);
+        acc += ambient_acc_fluid(ap, P.mass, K.W(r), K.gradW(d, r));
+      });
+      for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
+        const float r = sqrtf(r2);
+        acc += ambient_acc_boundary(ap, ldg(psi + j), ldg(wet + j), K.W(r), K.gradW(d, r));
+      });
+    }
+    F[i] = P.mass * acc;
+    a[i] += acc;
+  });
 }
 
 void stage_body_contact(Simulation& sim) {

@@ -87,9 +87,13 @@ const std::vector<StageEntry>& stage_registry() {
        "the surroundings' pressure on the free surface, artificial stress against pairing "
        "(Monaghan 2000)",
        [](C, P p) { return p.ambient.p > 0; }, stage_ambient_pressure, false},
-      {"MagneticForce_Kelvin", "[[magnet]]",
+      {"MagneticForce_Kelvin", "[[magnet]], magnetics.force = \"kelvin\"",
        "Kelvin force mu0 (m.grad) H (Ishikawa et al. 2013, Eq. A5, sign toward the magnet)",
-       [](C, P p) { return p.magnetics; }, stage_magnetic_force, false},
+       [](C, P p) { return p.magnetics && !p.traction; }, stage_magnetic_force, false},
+      {"MagneticTraction_Rosensweig1985", "[[magnet]], magnetics.force = \"traction\"",
+       "the magnetic stress as the free surface's pressure, p_m + mu0 Mn^2/2 (Rosensweig 1985, "
+       "Sec. 5.3)",
+       [](C, P p) { return p.magnetics && p.traction; }, stage_magnetic_traction, false},
       {"MagnetBodies_Contact", "[[magnet]] with a body (size, radius) reaching the container",
        "the wall-contact penalty along the body's normal (kernels/body_contact.h)",
        [](C, P p) { return p.magnetics && p.body_contact; }, stage_body_contact, false},

@@ -162,15 +162,11 @@ void stage_surface_tension(Simulation& sim) {
   });
 }
 
-void stage_ambient_pressure(Simulation& sim) {
+void ambient_wall_wetness(Simulation& sim) {
   FluidState& f = sim.fluid();
   BoundaryState& b = sim.boundary();
   const SimParams P = sim.params();
   const GridView fg = f.grid.view(f.x.data());
-  const GridView bg = b.grid.view(b.x.data());
-  const float* psi = b.psi.data();
-  const Vec3* x = f.x.data();
-  Vec3* a = f.a.data();
   if (b.wet.size() != size_t(b.n)) b.wet.reset(sim.exec().backend, b.n);
   float* wet = b.wet.data();
   const Vec3* bx = b.x.data();
@@ -180,6 +176,19 @@ void stage_ambient_pressure(Simulation& sim) {
     for_each_neighbor(fg, bx[k], K.H * K.H, [&](int, Vec3, float r2) { sum += K.W(sqrtf(r2)); });
     wet[k] = ambient_wetness(sum * P.mass / P.rho0, P.ambient);
   });
+}
+
+void stage_ambient_pressure(Simulation& sim) {
+  FluidState& f = sim.fluid();
+  BoundaryState& b = sim.boundary();
+  const SimParams P = sim.params();
+  const GridView fg = f.grid.view(f.x.data());
+  const GridView bg = b.grid.view(b.x.data());
+  const float* psi = b.psi.data();
+  const Vec3* x = f.x.data();
+  Vec3* a = f.a.data();
+  ambient_wall_wetness(sim);
+  const float* wet = b.wet.data();
   parallel_for(sim.exec(), "ambient_pressure", f.n, [=] FERRO_HD(int i) {
     const SphKernel& K = P.kernel;
     const float H2 = K.H * K.H;

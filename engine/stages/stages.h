@@ -20,6 +20,8 @@ void stage_forces(Simulation& sim);
 void stage_nonpressure_forces(Simulation& sim);
 void stage_surface_tension(Simulation& sim);
 void stage_ambient_pressure(Simulation& sim);
+// How much liquid covers each wall sample (BoundaryState::wet; the ambient and traction terms).
+void ambient_wall_wetness(Simulation& sim);
 void stage_timestep(Simulation& sim);
 void stage_timestep_velocity(Simulation& sim);
 void stage_integrate(Simulation& sim);
@@ -42,6 +44,7 @@ void dfsph_acceleration_with_pressure(Simulation& sim, Vec3* out);
 void stage_magnet_motion(Simulation& sim);
 void stage_magnetization(Simulation& sim);
 void stage_magnetic_force(Simulation& sim);
+void stage_magnetic_traction(Simulation& sim);
 void stage_body_contact(Simulation& sim);
 
 // seeds.cpp: built only for cases with [spikes].
