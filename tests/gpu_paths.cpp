@@ -126,6 +126,14 @@ TEST(GpuPaths, NoneSolverAgreesWithCpu) {
                         load_case_text(layer_text(), "none.toml", {"magnetics.solver=\"none\""}));
 }
 
+// magnetics.force = "traction" (kernels/magnetic_traction.h): the colour, the surface's T, its
+// largest value (a reduction) and the push, on the bar-magnet layer (Langevin, mutual solve).
+TEST(GpuPaths, SurfaceTractionAgreesWithCpu) {
+  SKIP_WITHOUT_DEVICE();
+  expect_step_agreement("traction", load_case_text(layer_text(), "traction.toml",
+                                                   {"magnetics.force=\"traction\""}));
+}
+
 TEST(GpuPaths, WendlandSupport3AgreesWithCpu) {
   SKIP_WITHOUT_DEVICE();
   expect_step_agreement("wendland 3", load_case_text(layer_text(), "wendland3.toml",
