@@ -109,6 +109,28 @@ def layer_density(data):
     return out
 
 
+def layer_force(data):
+    out = []
+    for r in rows(data):
+        force = "traction" if any("traction" in kv for kv in r.get("sets", [])) else "kelvin"
+        out.append(
+            f"| {r['solver']} | {force} | {r['M_over_Mc']:g} | {r['exit']} | {r['t_s']:.2f} | "
+            f"{r['rho_med_min']:.3f}-{r['rho_med_max']:.3f} | {r['vol_min']:.3f}-{r['vol_max']:.3f} | "
+            f"{r['detached_max']} | {r['top_rms_mm']:.2f} | {r['top_max_mm']:.1f} | "
+            f"{r['vmax_interior']:.3f} |")
+    return out
+
+
+def heap(data):
+    out = []
+    for r in rows(data):
+        out.append(
+            f"| {r['force']} | {r['solver']} | {1e3 * r['spacing_m']:g} | {r['analytic_rise_mm']:.2f} | "
+            f"{r['centre_rise_mm']:.2f} | {pct(r['centre_rise_mm'] / r['analytic_rise_mm'] - 1)} | "
+            f"{r['rms_error_mm']:.2f} |")
+    return out
+
+
 def sig3(x):  # three significant figures, thousands separated: 0.139, 4.50, 45.0, 815, 7,085
     if x >= 1000:
         return f"{x:,.0f}"

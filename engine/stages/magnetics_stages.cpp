@@ -160,7 +160,26 @@ void stage_magnetic_traction(Simulation& sim) {
       for_each_neighbor(fg, spot, r2max, [&](int j, Vec3, float) { free_surface &= j == i; });
       for_each_neighbor(bg, spot, r2max, [&](int, Vec3, float) { free_surface = false; });
     }
-    band[i] = free_surface ? ts[i] : 0.0f;
+    band[i] = free_surface ? ts[i] : -1.0f;
+  });
+  // T on the surface at the kernel's scale: the W-weighted mean over the free-surface neighbours
+  // (a spike tip one particle wide would otherwise set T_max alone, by its own noisy normal).
+  float* smooth = f.scratch2.data();
+  parallel_for(sim.exec(), "traction_smooth", n, [=] FERRO_HD(int i) {
+    const SphKernel& K = P.kernel;
+    float sw = 0.0f, st = 0.0f;
+    if (norm2(grad[i]) > 0.0f)
+      for_each_neighbor(fg, x[i], K.H * K.H, [&](int j, Vec3, float r2) {
+        const float bj = ldg(band + j);
+        if (bj < 0.0f) return;
+        const float w = K.W(sqrtf(r2));
+        sw += w, st += w * bj;
+      });
+    smooth[i] = sw > 0.0f ? st / sw : ts[i];
+  });
+  parallel_for(sim.exec(), "traction_smooth_copy", n, [=] FERRO_HD(int i) {
+    ts[i] = smooth[i];
+    band[i] = band[i] >= 0.0f ? smooth[i] : 0.0f;
   });
   const float tmax = reduce_max(sim.exec(), band, n);
   Vec3* F = g.force.data();
