@@ -12,10 +12,12 @@
 // the liquid is never under tension, and a flat layer in a uniform field is pressed by nothing
 // at all (T is the same everywhere on it). Where a crest draws more field, T rises and A falls,
 // and the liquid flows into the crest: the normal-field instability in its classical form.
-// The push is the ambient-pressure term (kernels/ambient_pressure.h) with the particle's own A;
-// it acts where the colour gradient is nonzero (the free surface), and is 0 in the bulk. Its
-// pair sum has an energy at the free surface, like the ambient term's (docs/physics.md), but in
-// proportion to A, not to a pressure larger than every pull.
+// The push is the ambient-pressure term (kernels/ambient_pressure.h) with the particle's own A
+// over that term's lattice push per area; it acts where the colour gradient is nonzero (the
+// free surface), and is 0 in the bulk. Its pair sum has an energy at the free surface, like the
+// ambient term's (docs/physics.md), but in proportion to A, not to a pressure larger than every
+// pull. T is taken at the surface above a particle, on free-surface particles only, and
+// averaged over them at the kernel's scale (engine/stages/magnetics_stages.cpp says why).
 // Fluid-magnetic pressure: linear chi H^2 / 2; Langevin M = Ms L(3 chi H / Ms):
 //   p_m = mu0 Ms^2 / (3 chi) ln(sinh(xi) / xi), xi = 3 chi H / Ms.
 #pragma once

@@ -569,6 +569,8 @@ const Bad kBadCases[] = {
     {"quality_unknown_preset.toml", 5, 10, "quality.preset", "must be one of \"preview\""},
     {"magnetics_unknown_solver.toml", 16, 10, "magnetics.solver",
      "must be one of \"none\", \"jacobi\", \"cg\", \"gauss-seidel\" (got \"sor\")"},
+    {"magnetics_unknown_force.toml", 16, 9, "magnetics.force",
+     "must be one of \"kelvin\", \"traction\" (got \"maxwell\")"},
     {"fieldlines_without_magnet.toml", 11, 1, "fieldlines", "needs at least one [[magnet]]"},
     {"spikes_without_surface_tension.toml", 15, 1, "spikes", "needs fluid.surface_tension > 0"},
     {"spikes_bad_method.toml", 17, 10, "spikes.method",
