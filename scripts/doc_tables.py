@@ -168,7 +168,7 @@ TABLES = [
     ("docs/physics.md", "| solver | density | M / Mc | p_a (Pa) | exit |",
      "docs/data/layer_sweep_cpu_a8cc1b655fe3.jsonl", layer_density),
     ("docs/physics.md", "| force | solver | spacing (mm) | analytic centre rise (mm) |",
-     "docs/data/ferrohydrostatics_cpu_c5af1d87f0a4.jsonl", heap),
+     "docs/data/ferrohydrostatics_cpu_2c3a9f0e7496.jsonl", heap),
     ("docs/physics.md", "| solver | force | M / Mc | exit |",
      "docs/data/layer_sweep_traction_cpu_c5af1d87f0a4.jsonl", layer_force),
     ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",

@@ -139,7 +139,7 @@ void check(const std::string& force, const std::string& solver) {
     const Heap h = measure(force, solver);
     ASSERT_GT(h.predicted_rise, 1.5 * kSpacing);  // a heap the resolution can see
     // Measured (CPU, docs/data/ferrohydrostatics_cpu_*.jsonl, the file docs/physics.md names):
-    // at 0.3 s kelvin -2.7% (RMS 0.26 mm), traction WCSPH -10.6% (0.51 mm), DFSPH -7.7%
+    // at 0.3 s kelvin -2.8% (RMS 0.26 mm), traction WCSPH -10.6% (0.51 mm), DFSPH -7.7%
     // (0.43 mm) of a 6.5 mm heap at 1.5 mm spacing (at 0.5 s: +5.8%, -7.7%, -12.0%: the heap
     // still moves by a few percent). The traction's T is averaged at the kernel's scale over the
     // surface, which lowers a peak 4 spacings wide (without that average it was 6 points higher).
