@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 
 #include "engine/numerical_error.h"
@@ -124,7 +125,68 @@ void check_layer(const std::string& solver, double m_over_mc) {
   }
 }
 
+// RMS (m) of the interior surface: the highest particle of each column of one spacing at least
+// two spacings from the walls (scripts/layer_sweep.py's "interior top RMS").
+double interior_top_rms(const std::vector<Vec3>& x, float s, float L) {
+  const int nb = int(std::lround(L / s));
+  std::vector<float> top(size_t(nb) * nb, -1.0f);
+  for (const Vec3& p : x) {
+    const int i = std::clamp(int(p.x / s), 0, nb - 1), j = std::clamp(int(p.y / s), 0, nb - 1);
+    top[size_t(i) * nb + j] = std::max(top[size_t(i) * nb + j], p.z);
+  }
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  for (int i = 2; i < nb - 2; ++i)
+    for (int j = 2; j < nb - 2; ++j) {
+      const float z = top[size_t(i) * nb + j];
+      if (z < 0) continue;
+      sum += z, sum2 += double(z) * z, ++n;
+    }
+  return n ? std::sqrt(std::max(0.0, sum2 / n - (sum / n) * (sum / n))) : 0.0;
+}
+
+// magnetics.force = "traction" (MagneticTraction_Rosensweig1985, docs/physics.md): the surface
+// has no stiffness of its own beyond the fluid's sigma, so the flat layer must stay flat below Mc
+// and the normal-field instability must raise it above Mc (Rosensweig 1985, Sec. 7.1: a flat
+// layer is unstable for M > Mc). DFSPH (the cheaper in CI); the liquid's volume and median
+// density as in check_layer. Returns the interior surface's RMS at 0.3 s.
+double traction_layer_rms(double m_over_mc) {
+  Case c = layer_case("dfsph", m_over_mc);
+  c.magnetics.force = "traction";
+  Simulation sim(c, Backend::Cpu);
+  const auto names = sim.stage_names();
+  EXPECT_EQ(std::count(names.begin(), names.end(), "MagneticTraction_Rosensweig1985"), 1);
+  EXPECT_EQ(std::count(names.begin(), names.end(), "AmbientPressure_Monaghan2000"), 0);
+  const double rho0 = c.fluid.density;
+  const double v0 = sim.fluid_count() * double(sim.params().mass) / rho0;
+  try {
+    for (double t = 0.1; t <= 0.3 + 1e-9; t += 0.1) {
+      while (sim.time() < t - 1e-12) sim.step(t);
+      const double rho_med = median(sim.densities());
+      EXPECT_NEAR(rho_med / rho0, 1.0, 0.01) << "t = " << t;
+      EXPECT_NEAR(sim.fluid_count() * double(sim.params().mass) / rho_med / v0, 1.0, 0.02)
+          << "t = " << t;
+    }
+  } catch (const NumericalError& e) {
+    ADD_FAILURE() << "blow-up: " << e.what();
+    return -1;
+  }
+  const double rms = interior_top_rms(sim.positions(), float(c.fluid.spacing), 0.025f);
+  std::printf("traction, dfsph, %.1f Mc: interior surface RMS %.2f mm at t = %.2f s\n", m_over_mc,
+              1e3 * rms, sim.time());
+  return rms;
+}
+
 }  // namespace
+
+// Measured (CPU): 0.24 mm at 0.8 Mc (0.38 at 0.5, 0.45 at 1.0) and 1.17 mm at 1.5 Mc (1.98 at 2);
+// the fields issue 17 names for its CI check of the onset.
+TEST(Stability, TractionLayerBelowCriticalStaysFlat) {
+  EXPECT_LT(traction_layer_rms(0.8), 0.2 * 0.0025);
+}
+TEST(Stability, TractionLayerAboveCriticalRisesIntoAPattern) {
+  EXPECT_GT(traction_layer_rms(1.5), 0.3 * 0.0025);
+}
 
 TEST(Stability, LayerWithoutFieldStaysFlatWcsph) { check_layer("wcsph", 0); }
 TEST(Stability, LayerWithoutFieldStaysFlatDfsph) { check_layer("dfsph", 0); }
