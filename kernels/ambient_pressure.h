@@ -21,6 +21,7 @@
 // 290; Gray, Monaghan & Swift 2001) removes that: the factor 1 - eps f^n, f = W(r) / W(dp) at
 // the particle spacing dp, n = 4, eps = 0.2, turns the pull into a push below r ~ 0.6 dp.
 #pragma once
+#include "kernels/grid.h"
 #include "kernels/sph_kernel.h"
 
 namespace ferro {
@@ -58,6 +59,26 @@ FERRO_HD inline Vec3 ambient_acc_boundary(const AmbientPressureParams& a, float 
                                           float w, Vec3 gw) {
   const float s = 2.0f * a.p * psi_b * wet * a.inv_rho0 * a.inv_rho0;
   return (s * ambient_stress_factor(w, a)) * gw;
+}
+
+// The whole term on fluid particle i at xi: its fluid neighbours (fg, mass each) and the wall
+// samples (bg, Psi_b, wetness) within the support. Shared by the ambient stage and the traction
+// stage (kernels/magnetic_traction.h), which sets a.p per particle.
+FERRO_HD inline Vec3 ambient_acc(const AmbientPressureParams& a, const SphKernel& K, float mass,
+                                 const GridView& fg, const GridView& bg, const float* psi,
+                                 const float* wet, int i, Vec3 xi) {
+  const float H2 = K.H * K.H;
+  Vec3 acc{0, 0, 0};
+  for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
+    if (j == i) return;
+    const float r = sqrtf(r2);
+    acc += ambient_acc_fluid(a, mass, K.W(r), K.gradW(d, r));
+  });
+  for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
+    const float r = sqrtf(r2);
+    acc += ambient_acc_boundary(a, ldg(psi + j), ldg(wet + j), K.W(r), K.gradW(d, r));
+  });
+  return acc;
 }
 
 }  // namespace ferro

@@ -185,23 +185,10 @@ void stage_magnetic_traction(Simulation& sim) {
   Vec3* F = g.force.data();
   Vec3* a = f.a.data();
   parallel_for(sim.exec(), "traction_push", n, [=] FERRO_HD(int i) {
-    const SphKernel& K = P.kernel;
-    const float H2 = K.H * K.H;
-    const Vec3 xi = x[i];
     AmbientPressureParams ap = P.ambient;
     ap.p = T.inv_push * fmaxf(tmax - ts[i], 0.0f);
-    Vec3 acc{0, 0, 0};
-    if (ap.p > 0.0f) {
-      for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
-        if (j == i) return;
-        const float r = sqrtf(r2);
-        acc += ambient_acc_fluid(ap, P.mass, K.W(r), K.gradW(d, r));
-      });
-      for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
-        const float r = sqrtf(r2);
-        acc += ambient_acc_boundary(ap, ldg(psi + j), ldg(wet + j), K.W(r), K.gradW(d, r));
-      });
-    }
+    const Vec3 acc =
+        ap.p > 0.0f ? ambient_acc(ap, P.kernel, P.mass, fg, bg, psi, wet, i, x[i]) : Vec3{0, 0, 0};
     F[i] = P.mass * acc;
     a[i] += acc;
   });

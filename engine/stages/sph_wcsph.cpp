@@ -190,20 +190,7 @@ void stage_ambient_pressure(Simulation& sim) {
   ambient_wall_wetness(sim);
   const float* wet = b.wet.data();
   parallel_for(sim.exec(), "ambient_pressure", f.n, [=] FERRO_HD(int i) {
-    const SphKernel& K = P.kernel;
-    const float H2 = K.H * K.H;
-    const Vec3 xi = x[i];
-    Vec3 acc{0, 0, 0};
-    for_each_neighbor(fg, xi, H2, [&](int j, Vec3 d, float r2) {
-      if (j == i) return;
-      const float r = sqrtf(r2);
-      acc += ambient_acc_fluid(P.ambient, P.mass, K.W(r), K.gradW(d, r));
-    });
-    for_each_neighbor(bg, xi, H2, [&](int j, Vec3 d, float r2) {
-      const float r = sqrtf(r2);
-      acc += ambient_acc_boundary(P.ambient, ldg(psi + j), ldg(wet + j), K.W(r), K.gradW(d, r));
-    });
-    a[i] += acc;
+    a[i] += ambient_acc(P.ambient, P.kernel, P.mass, fg, bg, psi, wet, i, x[i]);
   });
 }
 
