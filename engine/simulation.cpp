@@ -113,15 +113,9 @@ double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x, 
     for (double t : track_sample_times(m)) times.push_back(t);
   const size_t stride = std::max<size_t>(1, fluid_x.size() / 20000);
   const double chi = c.magnetics.susceptibility, mu0 = 4e-7 * 3.14159265358979;
-  // mu0 int_0^H M dh: linear chi H^2 / 2; Langevin Ms^2/(3 chi) ln(sinh(xi)/xi), xi = 3 chi H/Ms.
-  const auto pressure = [&](double h) {
-    if (c.magnetics.law != "langevin") return mu0 * chi * h * h / 2;
-    const double Ms = c.magnetics.saturation, xi = 3 * chi * h / Ms;
-    const double lnsh = xi < 1e-4 ? xi * xi / 6
-                        : xi > 20 ? xi - std::log(2 * xi)
-                                  : std::log(std::sinh(xi) / xi);
-    return mu0 * Ms * Ms / (3 * chi) * lnsh;
-  };
+  // mu0 int_0^H M dh (kernels/magnetic_traction.h, in double).
+  const double Ms_law = c.magnetics.law == "langevin" ? c.magnetics.saturation : 0.0;
+  const auto pressure = [&](double h) { return fluid_magnetic_pressure<double>(chi, Ms_law, h); };
   // M(h): chi h, or Ms L(3 chi h / Ms).
   const auto magnetization = [&](double h) {
     if (c.magnetics.law != "langevin") return chi * h;
@@ -268,10 +262,10 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
     P.mag.kernel = DipoleKernel::make(P.kernel.H);
     P.traction = c.magnetics.force == "traction";
     P.traction_params.law = P.mag.law;
-    P.traction_params.inv_volume = 1.0f / P.mag.volume;
     P.traction_params.normal_term = P.mag.solver != MagSolver::None;
-    P.traction_params.inv_push =
-        float(1.0 / ambient_push_per_area(P.kernel, P.ambient, s, P.mass / P.rho0));
+    if (P.traction)
+      P.traction_params.inv_push =
+          float(1.0 / ambient_push_per_area(P.kernel, P.ambient, s, P.mass / P.rho0));
     MagnetSystem sys(c.magnets);
     P.magnets_move = sys.moves();
     // Contact is built when a body, at any of its keyed positions, reaches the container.

@@ -32,32 +32,48 @@ namespace ferro {
 
 struct MagneticTractionParams {
   MagnetizationLaw law;
-  float inv_volume = 0;  // 1 / m^3: a particle's magnetized volume (m / rho0), M = m / V
   // mu0 Mn^2 / 2 comes from the fluid's own field (the jump of H across the surface): with
   // magnetics.solver = "none" (M = chi H_ext, H continuous) it is left out, as the Kelvin force
   // of that solver leaves it out.
   bool normal_term = true;
-  // The free surface, for T_max: where |grad c| H exceeds this (a flat surface's first layer
-  // reads about 1, the bulk a few hundredths; kernels/magnetic_traction.h's tests).
+  // The free surface, for T_max: where |grad c| H is at least this (a choice: particles one or
+  // two layers from a free surface; Marrone's scan then keeps those at the surface itself).
   float surface_gradient = 0.5f;
   // 1 / the ambient term's push per area over its pressure on a flat lattice surface (0.92 for
   // the cubic kernel at support 2: engine/simulation.cpp, ambient_push_per_area)
   float inv_push = 1.0f;
 };
 
-// p_m(h) = mu0 int_0^h M dh (Pa) at field magnitude h (A/m).
-FERRO_HD inline float fluid_magnetic_pressure(const MagnetizationLaw& law, float h) {
-  const float mu0 = 1.25663706e-6f;
-  if (law.Ms <= 0.0f) return 0.5f * mu0 * law.chi * h * h;
-  const float xi = 3.0f * law.chi * h / law.Ms;
-  float lnsh;  // ln(sinh(xi) / xi)
-  if (xi < 1e-2f)
-    lnsh = xi * xi / 6.0f;
-  else if (xi > 20.0f)
-    lnsh = xi - logf(2.0f * xi);
+// Per-precision pieces of fluid_magnetic_pressure: the kernels use float, the host's bound on
+// the magnetic pressure (engine/simulation.cpp, magnetic_pressure_bound) double.
+FERRO_HD inline float mu0_of(float) { return 1.25663706e-6f; }
+FERRO_HD inline double mu0_of(double) { return 4e-7 * 3.14159265358979; }
+FERRO_HD inline float log_of(float x) { return logf(x); }
+FERRO_HD inline double log_of(double x) { return log(x); }
+FERRO_HD inline float sinh_of(float x) { return sinhf(x); }
+FERRO_HD inline double sinh_of(double x) { return sinh(x); }
+FERRO_HD inline float series_below(float) { return 1e-2f; }  // xi^2/6 there: error xi^2/30
+FERRO_HD inline double series_below(double) { return 1e-4; }
+
+// p_m(h) = mu0 int_0^h M dh (Pa) at field magnitude h (A/m), for susceptibility chi and
+// saturation Ms (A/m; 0: the linear law).
+template <class R>
+FERRO_HD inline R fluid_magnetic_pressure(R chi, R Ms, R h) {
+  const R mu0 = mu0_of(R(0));
+  if (Ms <= R(0)) return R(0.5) * mu0 * chi * h * h;
+  const R xi = R(3) * chi * h / Ms;
+  R lnsh;  // ln(sinh(xi) / xi)
+  if (xi < series_below(R(0)))
+    lnsh = xi * xi / R(6);
+  else if (xi > R(20))
+    lnsh = xi - log_of(R(2) * xi);
   else
-    lnsh = logf(sinhf(xi) / xi);
-  return mu0 * law.Ms * law.Ms / (3.0f * law.chi) * lnsh;
+    lnsh = log_of(sinh_of(xi) / xi);
+  return mu0 * Ms * Ms / (R(3) * chi) * lnsh;
+}
+
+FERRO_HD inline float fluid_magnetic_pressure(const MagnetizationLaw& law, float h) {
+  return fluid_magnetic_pressure<float>(law.chi, law.Ms, h);
 }
 
 // T = p_m(|H|) + mu0 (M.n)^2 / 2 (Pa) where the field inside is H, with M = chi_sec(|H|) H the

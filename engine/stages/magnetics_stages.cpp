@@ -137,10 +137,11 @@ void stage_magnetic_traction(Simulation& sim) {
       c += vb * K.W(r);
       gc += vb * K.gradW(d, r);
     });
-    const bool surface = norm(gc) * K.H >= T.surface_gradient;
+    const float gn = norm(gc);
+    const bool surface = gn * K.H >= T.surface_gradient;
     Vec3 h = H[i];
     if (surface) {
-      const float gn = norm(gc), delta = surface_distance(c, gc, 0.5f, P.spacing);
+      const float delta = surface_distance(c, gc, 0.5f, P.spacing);
       const Vec3 xs = xi - (delta / gn) * gc;
       h += external_field(mags, xs) - external_field(mags, xi);
     }
@@ -164,7 +165,8 @@ void stage_magnetic_traction(Simulation& sim) {
   });
   // T on the surface at the kernel's scale: the W-weighted mean over the free-surface neighbours
   // (a spike tip one particle wide would otherwise set T_max alone, by its own noisy normal).
-  float* smooth = f.scratch2.data();
+  // Reads band (others'), writes ts (own) and, for the maximum, the free surface's T into fs.
+  float* fs = f.scratch2.data();
   parallel_for(sim.exec(), "traction_smooth", n, [=] FERRO_HD(int i) {
     const SphKernel& K = P.kernel;
     float sw = 0.0f, st = 0.0f;
@@ -175,13 +177,10 @@ void stage_magnetic_traction(Simulation& sim) {
         const float w = K.W(sqrtf(r2));
         sw += w, st += w * bj;
       });
-    smooth[i] = sw > 0.0f ? st / sw : ts[i];
+    if (sw > 0.0f) ts[i] = st / sw;
+    fs[i] = band[i] >= 0.0f ? ts[i] : 0.0f;
   });
-  parallel_for(sim.exec(), "traction_smooth_copy", n, [=] FERRO_HD(int i) {
-    ts[i] = smooth[i];
-    band[i] = band[i] >= 0.0f ? smooth[i] : 0.0f;
-  });
-  const float tmax = reduce_max(sim.exec(), band, n);
+  const float tmax = reduce_max(sim.exec(), fs, n);
   Vec3* F = g.force.data();
   Vec3* a = f.a.data();
   parallel_for(sim.exec(), "traction_push", n, [=] FERRO_HD(int i) {
