@@ -142,10 +142,11 @@ struct MagneticsState {
   // magnetics.force = "traction": T = p_m + mu0 Mn^2/2 (Pa) at the free surface above each
   // particle (kernels/magnetic_traction.h); sized on first use
   Buffer<float> traction;
-  // The fluid's mutual part of the force (N) from the last solve: with update_every > 1 the
-  // moments are held between solves, and so is the force they exert on each other (the
-  // magnets' part is recomputed every step). Follows the particles.
-  // |H_ext| over the fluid at the last solve (A/m): held steps scale the held force by it.
+  // The fluid's mutual part from the last solve: with update_every > 1 the moments are held
+  // between solves, and so is what they do to each other (the magnets' part is recomputed every
+  // step): their force on each other (N) with force = "kelvin", the fluid's own field (A/m) with
+  // "traction". Follows the particles.
+  // |H_ext| over the fluid at the last solve (A/m): held steps scale the held part by it.
   double hext_norm_at_solve = 0;
   Buffer<Vec3> mutual;
   long long solves = 0, unconverged = 0, total_iterations = 0;

@@ -12,15 +12,25 @@
 #     tree       ferro bench --tree: 18k-4M at theta 0.2, 0.25, 0.3, 0.5
 #     surface    ferro bench --surface: both surface modes at 100k and 1M
 #     layer      the fine layer sweep of issue 15 (scripts/device_layer_sweep.sh; SWEEP_K narrows)
+#     layer_traction  the same with magnetics.force = "traction" (both solvers)
 #   ./scripts/gpu_story.sh --todo   (here) lists the parts with no results file for HEAD
 # Each part's limit: PART_S seconds (default 420), so one slow part cannot take the call.
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-all="gpu_tests sph magnetics tree surface layer"
+all="gpu_tests sph magnetics tree surface layer layer_traction"
 rev=${GIT_REV:-$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)}
+# Whether docs/data has part $1's results for this commit (<part>_<card>_<commit>.jsonl, the card
+# one word: layer's check must not take layer_traction's file).
+have() {
+  local f
+  for f in docs/data/"$1"_*_"$rev".jsonl; do
+    [[ $(basename "$f") =~ ^$1_[a-z0-9]+_$rev\.jsonl$ ]] && return 0
+  done
+  return 1
+}
 if [[ ${1:-} == --todo ]]; then
   for p in $all; do
-    compgen -G "docs/data/${p}_*_${rev}.jsonl" > /dev/null || echo "$p"
+    have "$p" || echo "$p"
   done
   exit 0
 fi
@@ -57,7 +67,7 @@ bench_part() {
 }
 rc=0
 for p in ${*:-$all}; do
-  if compgen -G "docs/data/${p}_*_${rev}.jsonl" > /dev/null; then
+  if have "$p"; then
     echo "== $p: done (docs/data has it for $rev)"
     continue
   fi
@@ -79,6 +89,12 @@ for p in ${*:-$all}; do
     surface) bench_part surface --surface --particles 100000 1000000 --steps 5 ;;
     layer)
       build && OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_layer_sweep.sh
+      r=$?
+      [[ -f $out/layer_sweep.jsonl ]] && mv "$out/layer_sweep.jsonl" "$f"
+      ;;
+    layer_traction)
+      build && OUT=$out GIT_REV=$rev SWEEP_FORCE=traction SWEEP_AMBIENT=on timeout "$limit" \
+        bash scripts/device_layer_sweep.sh
       r=$?
       [[ -f $out/layer_sweep.jsonl ]] && mv "$out/layer_sweep.jsonl" "$f"
       ;;

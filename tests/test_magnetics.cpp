@@ -6,6 +6,7 @@
 
 #include "engine/magnets.h"
 #include "engine/simulation.h"
+#include "engine/stages/stages.h"
 #include "kernels/fieldline.h"
 #include "tests/mag_helpers.h"
 #include "tests/sim_helpers.h"
@@ -450,4 +451,43 @@ TEST(MagneticForce, HeldForceFollowsARampedField) {
   const double rel_held = std::sqrt(e_held / den), rel_unscaled = std::sqrt(e_unscaled / den);
   EXPECT_LT(rel_held, 0.3 * rel_unscaled) << "ramp " << ramp << ", held " << rel_held;
   EXPECT_GT(rel_unscaled, 0.5);  // the test would see a missing rescale
+}
+
+// The same ramp with force = "traction" (MagneticTraction_Rosensweig1985): between solves the
+// surface traction T takes the magnets' field as it is now and the fluid's own field of the last
+// solve scaled by s. Compared with T after a fresh solve at the same positions and field. Held
+// unscaled (before this was done), T ~ |H|^2 in a uniform field would be low by 1 - 1/s^2.
+TEST(MagneticForce, HeldTractionFollowsARampedField) {
+  Case c = water_case({0, 0, 0}, {0.02, 0.02, 0.02}, 0.002);
+  c.fluid.density = 1210;
+  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.02, 0.02, 0.006}));
+  MagnetSpec m;
+  m.kind = MagnetSpec::Kind::Uniform;
+  m.field = {0, 0, 1e4};
+  m.keys.push_back(MagnetKey{0.001, {}, {}, {}, Vec3d{0, 0, 5e4}});
+  c.magnets.push_back(m);
+  c.magnetics.susceptibility = 1.6;
+  c.magnetics.solver = "cg";
+  c.magnetics.tolerance = 1e-6;
+  c.magnetics.update_every = 8;
+  c.magnetics.force = "traction";
+  Simulation sim(c, Backend::Cpu);
+  MagneticsState& g = *sim.magnetics();
+  while (sim.time() < 3e-4 || g.steps_since_solve != 7) sim.step(1.0);
+  FluidState& f = sim.fluid();
+  const int n = f.n;
+  const std::vector<float> held = g.traction.to_host();
+  const double s = g.solver.external_norm(sim.exec(), g.now, f.x.data(), n) / g.hext_norm_at_solve;
+  ASSERT_GT(s, 1.1);  // the field did change since the solve
+  g.solver.solve(sim.exec(), f.x.data(), f.grid.view(f.x.data()), n, g.now, g.m.data(), g.H.data());
+  g.steps_since_solve = 0;
+  stage_magnetic_traction(sim);
+  const std::vector<float> ref = g.traction.to_host();
+  double e = 0, den = 0;
+  for (int i = 0; i < n; ++i)
+    e += double(held[i] - ref[i]) * (held[i] - ref[i]), den += double(ref[i]) * ref[i];
+  const double rel = std::sqrt(e / den), unscaled = 1.0 - 1.0 / (s * s);
+  std::printf("held traction: ramp s = %.3f, relative RMS error %.2e (unscaled: %.2e)\n", s, rel,
+              unscaled);
+  EXPECT_LT(rel, 0.1 * unscaled);
 }

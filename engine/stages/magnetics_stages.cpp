@@ -113,6 +113,28 @@ void stage_magnetic_traction(Simulation& sim) {
   const GridView bg = b.grid.view(b.x.data());
   ambient_wall_wetness(sim);
   if (g.traction.size() != size_t(n)) g.traction.reset(sim.backend(), n);
+  // The field inside is H = H_ext + H_f. The magnets' part is evaluated where and when it acts;
+  // the fluid's own part H_f is the last solve's, kept in g.mutual when solves are held
+  // (update_every > 1) and scaled between them by s = |H_ext now| / |H_ext at the solve|, as the
+  // Kelvin route scales its held force: exact for a linear law in a uniformly scaled field with
+  // particles at rest. With solver "none" there is no H_f.
+  const MagneticsParams& MP = g.solver.params();
+  const bool own_field = MP.solver != MagSolver::None;
+  const bool held_solves = MP.update_every > 1, held = own_field && held_solves;
+  float s = 1.0f;
+  if (held) {
+    if (g.steps_since_solve == 0 || g.mutual.size() != size_t(n)) {
+      g.mutual.reset(sim.backend(), n);
+      const Vec3* x = f.x.data();
+      const Vec3* H = g.H.data();
+      Vec3* hf = g.mutual.data();
+      parallel_for(sim.exec(), "traction_own_field", n,
+                   [=] FERRO_HD(int i) { hf[i] = H[i] - external_field(mags, x[i]); });
+    } else if (g.hext_norm_at_solve > 0) {
+      s = float(g.solver.external_norm(sim.exec(), mags, f.x.data(), n) / g.hext_norm_at_solve);
+    }
+  }
+  const Vec3* hf = held ? g.mutual.data() : nullptr;
   const float* psi = b.psi.data();
   const float* wet = b.wet.data();
   const Vec3* x = f.x.data();
@@ -139,12 +161,15 @@ void stage_magnetic_traction(Simulation& sim) {
     });
     const float gn = norm(gc);
     const bool surface = gn * K.H >= T.surface_gradient;
-    Vec3 h = H[i];
-    if (surface) {
-      const float delta = surface_distance(c, gc, 0.5f, P.spacing);
-      const Vec3 xs = xi - (delta / gn) * gc;
-      h += external_field(mags, xs) - external_field(mags, xi);
-    }
+    Vec3 xs = xi;
+    if (surface) xs = xi - (surface_distance(c, gc, 0.5f, P.spacing) / gn) * gc;
+    Vec3 h;
+    if (hf)
+      h = external_field(mags, xs) + s * hf[i];
+    else if (!held_solves)  // H is this step's: move its magnets' part to xs
+      h = H[i] + (external_field(mags, xs) - external_field(mags, xi));
+    else  // solver "none" between solves: H would be stale
+      h = external_field(mags, xs);
     ts[i] = magnetic_traction(T, h, gc);
     grad[i] = surface ? gc : Vec3{0, 0, 0};
   });
