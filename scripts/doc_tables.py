@@ -155,6 +155,37 @@ def tree_cpu(data):
     return out
 
 
+def accuracy(data):
+    """`ferro bench accuracy`'s table (engine/cli/bench_accuracy.cpp writes the same one into
+    its accuracy.md), from its accuracy.csv rows kept as JSON lines."""
+    def g(v, fmt="%.3g"):
+        v = float(v)
+        return "nan" if v != v or v in (float("inf"), float("-inf")) else fmt % v
+    out = []
+    for r in rows(data):
+        mm = lambda k: g(1e3 * float(r[k]))
+        line = (f"| {r['family']} | `{r['knob']}` | {g(r['wall_s_per_sim_s'])} | {r['steps']} | "
+                f"{g(r['field_fixed_rel_rms'])} | {g(r['field_rel_rms'])} | {g(r['compression_max'])} | "
+                f"{g(r['density_vs_ref_rms'])} | {mm('height_mean_diff_m')} | {g(r['seed_count'])} "
+                f"({g(r['seed_count_diff'], '%+.0f')}) | {mm('seed_mean_dist_m')} | "
+                f"{mm('surface_mean_dist_m')} / {mm('surface_hausdorff_m')} | {g(r['volume_rel_diff'])} |")
+        if r["status"] != "ok":
+            line += f" **{r['status']}**: {r['reason']}"
+        out.append(line)
+    return out
+
+
+def tree_error(data):
+    """cases/README.md: the tree's error per theta (tests/test_tree.cpp's JSON lines)."""
+    by = {(r["cloud"], round(r["theta"], 2)): r for r in rows(data)}
+    out = []
+    for t in (0.1, 0.2, 0.3, 0.5, 0.7):
+        layer, cloud = by[("fluid layer under a dipole", t)], by[("random cube, random moments", t)]
+        out.append(f"| {t:g} | {e1(layer['field_rel_rms'])} | {e1(cloud['field_rel_rms'])} | "
+                   f"{e1(layer['force_rel_rms'])} |")
+    return out
+
+
 # (document, header row prefix, results file, generator)
 TABLES = [
     ("docs/physics.md", "  | kernel, support | R (spacings) | sigma (N/m) | solver, density error |",
@@ -173,6 +204,8 @@ TABLES = [
      "docs/data/layer_sweep_traction_cpu_c5af1d87f0a4.jsonl", layer_force),
     ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",
      "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
+    ("cases/README.md", "| theta | fluid layer under a magnet | random cloud | force (layer) |",
+     "docs/data/tree_error_cpu_6979e69f1f52.jsonl", tree_error),
 ]
 
 

@@ -203,8 +203,9 @@ TEST(DipoleTree, InteractionListsCoverEveryParticleOnce) {
   }
 }
 
-// Error against all-pairs per opening angle (relative RMS over the particles, and the largest
-// error over the RMS magnitude); prints the table that docs/accuracy.md quotes.
+// Error against the double-precision direct sum per opening angle (relative RMS over the
+// particles, and the largest error over the RMS magnitude); prints the JSON lines that
+// cases/README.md's table is made from (scripts/doc_tables.py).
 TEST(DipoleTree, ErrorAgainstAllPairsFallsWithTheta) {
   // theta_1e3: an opening angle at which the field error must be <= 1e-3 (measured, CPU, leaf
   // 32 with group lists: random 1.2e-4 at 0.5; the layers 1.8e-4 to 2.6e-4 at 0.3, against a
@@ -227,8 +228,12 @@ TEST(DipoleTree, ErrorAgainstAllPairsFallsWithTheta) {
       DipoleField_BarnesHut bh(theta);
       const Sums s = sums(bh, k.c);
       const FieldError eh = field_error(s.H, ref.H), ef = field_error(s.F, ref.F);
-      std::printf("%-28s n=%zu theta %.2f  field rms %.2e max %.2e  force rms %.2e max %.2e\n",
-                  k.name, k.c.x.size(), theta, eh.rel_rms, eh.rel_max, ef.rel_rms, ef.rel_max);
+      // One JSON line each: docs/data/tree_error_cpu_<commit>.jsonl, cases/README.md's table.
+      std::printf(
+          "{\"test\": \"tree_error\", \"cloud\": \"%s\", \"n\": %zu, \"theta\": %.2f, "
+          "\"field_rel_rms\": %.3e, \"field_rel_max\": %.3e, \"force_rel_rms\": %.3e, "
+          "\"force_rel_max\": %.3e}\n",
+          k.name, k.c.x.size(), theta, eh.rel_rms, eh.rel_max, ef.rel_rms, ef.rel_max);
       EXPECT_GE(eh.rel_rms, 0.5 * last_h) << theta;  // grows with theta (up to noise)
       EXPECT_GE(ef.rel_rms, 0.5 * last_f) << theta;
       last_h = eh.rel_rms, last_f = ef.rel_rms;
