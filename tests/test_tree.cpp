@@ -228,7 +228,7 @@ TEST(DipoleTree, ErrorAgainstAllPairsFallsWithTheta) {
       DipoleField_BarnesHut bh(theta);
       const Sums s = sums(bh, k.c);
       const FieldError eh = field_error(s.H, ref.H), ef = field_error(s.F, ref.F);
-      // One JSON line each: docs/data/tree_error_cpu_<commit>.jsonl, cases/README.md's table.
+      // One JSON line each: docs/data/tree_error_cpu_*.jsonl, cases/README.md's table.
       std::printf(
           "{\"test\": \"tree_error\", \"cloud\": \"%s\", \"n\": %zu, \"theta\": %.2f, "
           "\"field_rel_rms\": %.3e, \"field_rel_max\": %.3e, \"force_rel_rms\": %.3e, "
