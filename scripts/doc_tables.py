@@ -121,6 +121,14 @@ def layer_force(data):
     return out
 
 
+def layer_force_spacing(data):  # layer_force with the spacing from the run's --set
+    out = []
+    for r, line in zip(rows(data), layer_force(data)):
+        sp = next(float(kv.split("=")[1]) for kv in r["sets"] if kv.startswith("fluid.spacing="))
+        out.append(line.replace(f"| {r['solver']} | ", f"| {r['solver']} | {1e3 * sp:g} | ", 1))
+    return out
+
+
 def heap(data):
     out = []
     for r in rows(data):
@@ -202,6 +210,8 @@ TABLES = [
      "docs/data/ferrohydrostatics_cpu_2c3a9f0e7496.jsonl", heap),
     ("docs/physics.md", "| solver | force | M / Mc | exit |",
      "docs/data/layer_sweep_traction_cpu_c5af1d87f0a4.jsonl", layer_force),
+    ("docs/physics.md", "| solver | spacing (mm) | force | M / Mc | exit |",
+     "docs/data/layer_sweep_traction_1p25mm_cpu_6979e69f1f52.jsonl", layer_force_spacing),
     ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",
      "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
     ("cases/README.md", "| theta | fluid layer under a magnet | random cloud | force (layer) |",
