@@ -194,6 +194,24 @@ def tree_error(data):
     return out
 
 
+def tree_gpu(data):
+    """docs/benchmarks.md: the staged tree on a GPU, one row per size, the thetas side by side."""
+    g3 = sig3
+    by = {}
+    for r in rows(data):
+        by.setdefault(r["particles"], []).append(r)
+    out = []
+    for n, rs in sorted(by.items()):
+        rs.sort(key=lambda r: r["theta"])
+        col = lambda k, f: " / ".join(f(r[k]) for r in rs)
+        ap = rs[0]
+        out.append(f"| {n:,} | {col('build_ms', g3)} | {col('field_ms', g3)} | {col('force_ms', g3)} | "
+                   f"{col('field_rel_rms', lambda x: f'{x:.1e}')} | "
+                   f"{col('force_rel_rms', lambda x: f'{x:.1e}')} | "
+                   f"{g3(ap['all_pairs_field_ms'])}{'*' if ap['all_pairs_estimated'] else ''} |")
+    return out
+
+
 # (document, header row prefix, results file, generator)
 TABLES = [
     ("docs/physics.md", "  | kernel, support | R (spacings) | sigma (N/m) | solver, density error |",
@@ -214,6 +232,8 @@ TABLES = [
      "docs/data/layer_sweep_traction_1p25mm_cpu_6979e69f1f52.jsonl", layer_force_spacing),
     ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",
      "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
+    ("docs/benchmarks.md", "| particles | build | field | force | field error | force error | all-pairs field |",
+     "docs/data/tree_h100_c406a9d.jsonl", tree_gpu),
     ("cases/README.md", "| theta | fluid layer under a magnet | random cloud | force (layer) |",
      "docs/data/tree_error_cpu_6979e69f1f52.jsonl", tree_error),
 ]
