@@ -3,7 +3,7 @@
 docs/accuracy.md's table from them): one line per accuracy.csv row, with the run's command,
 backend, device, commit and particles from its accuracy.md header.
 
-  python3 scripts/accuracy_jsonl.py RUN_DIR > docs/data/accuracy_<case>_<card>_<commit>.jsonl
+  python3 scripts/accuracy_jsonl.py RUN_DIR > docs/data/accuracy_*.jsonl (accuracy_<case>_<card>_<commit>)
 """
 import csv
 import json

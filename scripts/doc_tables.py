@@ -212,7 +212,7 @@ def tree_gpu(data):
     return out
 
 
-# (document, header row prefix, results file, generator)
+# (document, header row prefix, results file, generator[, the line the table is the first below])
 TABLES = [
     ("docs/physics.md", "  | kernel, support | R (spacings) | sigma (N/m) | solver, density error |",
      "docs/data/droplet_oscillation_cpu_4519a80bbe6a.jsonl", droplet),
@@ -234,14 +234,25 @@ TABLES = [
      "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
     ("docs/benchmarks.md", "| particles | build | field | force | field error | force error | all-pairs field |",
      "docs/data/tree_h100_c406a9d.jsonl", tree_gpu),
+    ("docs/accuracy.md", "| family | knob | s/sim s | steps | field rel RMS (fixed config) |",
+     "docs/data/accuracy_magnet_below_cpu_1d1c15c52ac8.jsonl", accuracy, "## magnet_below on the CPU"),
     ("cases/README.md", "| theta | fluid layer under a magnet | random cloud | force (layer) |",
      "docs/data/tree_error_cpu_6979e69f1f52.jsonl", tree_error),
 ]
 
 
-def table_span(lines, header):
-    """Index of the header row and one past the table's last row."""
-    starts = [i for i, l in enumerate(lines) if l.startswith(header)]
+def table_span(lines, header, after=None):
+    """Index of the header row and one past the table's last row; with `after`, the first such
+    header below the one line that starts with it (a document with several tables alike)."""
+    lo = 0
+    if after:
+        marks = [i for i, l in enumerate(lines) if l.startswith(after)]
+        if len(marks) != 1:
+            raise SystemExit(f"doc_tables.py: anchor {after!r} found {len(marks)} times")
+        lo = marks[0]
+    starts = [i for i, l in enumerate(lines) if i > lo and l.startswith(header)]
+    if after:
+        starts = starts[:1]
     if len(starts) != 1:
         raise SystemExit(f"doc_tables.py: header {header!r} found {len(starts)} times")
     i = starts[0] + 2  # header, separator
@@ -255,10 +266,10 @@ def table_span(lines, header):
 def main():
     mode = sys.argv[1] if len(sys.argv) > 1 else "--check"
     bad = 0
-    for doc, header, data, gen in TABLES:
+    for doc, header, data, gen, *after in TABLES:
         path = os.path.join(ROOT, doc)
         lines = open(path).read().split("\n")
-        i, j, indent = table_span(lines, header)
+        i, j, indent = table_span(lines, header, *after)
         want = [indent + r for r in gen(data)]
         have = lines[i:j]
         if have != want:

@@ -163,6 +163,10 @@ def main():
     ap.add_argument("--ambient", nargs="+", default=["on", "off"])
     ap.add_argument("--set", dest="sets", action="append", default=[])
     ap.add_argument("--backend", default="cpu")
+    ap.add_argument("--ramp", action="store_true",
+                    help="the field rises from 0 to H0 along the case's first [[magnet.key]] "
+                    "(a --case whose magnet[0] has one key, e.g. t = 0.1) instead of being "
+                    "switched on at t = 0")
     a = ap.parse_args()
     # The case's constants (cases/layer_uniform.toml): chi 1.6, rho 1210, sigma 0.029, g 9.81,
     # spacing 2.5 mm (or a --set fluid.spacing), the container 25 x 25 mm.
@@ -190,7 +194,9 @@ def main():
                     run = os.path.join(a.out, f"{solver}_{amb}_{k:g}")
                     cmd = [a.ferro, "run", a.case, "--backend", a.backend, "--quiet",
                            "--overwrite", "--out", run, "--set", f"sph.solver=\"{solver}\"",
-                           "--set", f"magnet[0].field=[0,0,{h0:.1f}]"]
+                           "--set", f"magnet[0].field=[0,0,{0 if a.ramp else h0:.1f}]"]
+                    if a.ramp:
+                        cmd += ["--set", f"magnet[0].key[0].field=[0,0,{h0:.1f}]"]
                     if amb == "off":
                         cmd += ["--set", "fluid.ambient_pressure=0"]
                     for kv in a.sets:
@@ -199,7 +205,8 @@ def main():
                     rc = subprocess.run(cmd, capture_output=True, text=True).returncode
                     row = {"solver": solver, "ambient": amb, "M_over_Mc": k, "H0_A_m": h0,
                            "exit": rc, "wall_s": round(time.time() - t0, 1), "commit": rev,
-                           "backend": a.backend, "sets": a.sets}
+                           "backend": a.backend, "sets": a.sets, "case": a.case,
+                           "ramp": a.ramp}
                     try:
                         j = json.load(open(os.path.join(run, "run.json")))
                         row.update({"steps": j.get("steps"), "t_s": j.get("simulated_time_s"),
