@@ -230,6 +230,8 @@ TABLES = [
      "docs/data/layer_sweep_traction_cpu_c5af1d87f0a4.jsonl", layer_force),
     ("docs/physics.md", "| solver | spacing (mm) | force | M / Mc | exit |",
      "docs/data/layer_sweep_traction_1p25mm_cpu_6979e69f1f52.jsonl", layer_force_spacing),
+    ("docs/physics.md", "| solver | force (H ramped from 0 over 0.1 s) | M / Mc | exit |",
+     "docs/data/layer_sweep_traction_ramp_cpu_1d1c15c52ac8.jsonl", layer_force),
     ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",
      "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
     ("docs/benchmarks.md", "| particles | build | field | force | field error | force error | all-pairs field |",
