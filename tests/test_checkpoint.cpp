@@ -250,7 +250,8 @@ TEST(Checkpoint, BlowUpExits3AndKeepsOutputs) {
 // cadence) and an HDF5 round trip: bit-identical on the CPU.
 #include "tests/sim_helpers.h"
 
-TEST(Checkpoint, MagnetRunRestoresBitIdentical) {
+// force "traction" too: its held part (the fluid's own field between solves) is checkpointed.
+void magnet_run_restores_bit_identical(const std::string& force) {
   using namespace ferro;
   Case c = water_case({0, 0, 0}, {0.04, 0.02, 0.02}, 0.002);
   c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.04, 0.02, 0.006}));
@@ -263,6 +264,7 @@ TEST(Checkpoint, MagnetRunRestoresBitIdentical) {
   c.magnetics.law = "langevin";
   c.magnetics.saturation = 3e4;
   c.magnetics.update_every = 3;
+  c.magnetics.force = force;
   Simulation a(c, Backend::Cpu), part(c, Backend::Cpu);
   for (int i = 0; i < 60; ++i) a.step(1.0);
   for (int i = 0; i < 25; ++i) part.step(1.0);
@@ -286,3 +288,6 @@ TEST(Checkpoint, MagnetRunRestoresBitIdentical) {
   EXPECT_EQ(a.magnetics()->solves, resumed.magnetics()->solves);
   EXPECT_EQ(a.magnetics()->total_iterations, resumed.magnetics()->total_iterations);
 }
+
+TEST(Checkpoint, MagnetRunRestoresBitIdentical) { magnet_run_restores_bit_identical("kelvin"); }
+TEST(Checkpoint, TractionRunRestoresBitIdentical) { magnet_run_restores_bit_identical("traction"); }
