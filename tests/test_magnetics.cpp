@@ -400,14 +400,8 @@ TEST(MagneticForce, FluidIsPulledTowardTheMagnet) {
   EXPECT_NEAR(xz, 0.045f, 0.012f);
 }
 
-// magnetics.update_every > 1 holds the moments between solves (issue 15): the magnets' field
-// ramps from 1e4 to 5e4 A/m over 1 ms, so a force held 7 steps after its solve is stale by
-// about (|H| ratio)^2 - 1 unless it is rescaled. The held force (rescaled by s and s^2) and the
-// same force unscaled are compared with a fresh solve and force at the same positions and
-// field. The rescaling is exact for a linear law in a uniformly scaled field only while the
-// particles stay where the solve saw them; here they moved for 7 steps (measured: 17.7% left,
-// 88% unscaled).
-TEST(MagneticForce, HeldForceFollowsARampedField) {
+// A 6 mm layer in a uniform field ramped from 1e4 to 5e4 A/m over 1 ms, solved every 8 steps.
+Case ramped_layer(const std::string& force) {
   Case c = water_case({0, 0, 0}, {0.02, 0.02, 0.02}, 0.002);
   c.fluid.density = 1210;
   c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.02, 0.02, 0.006}));
@@ -420,6 +414,19 @@ TEST(MagneticForce, HeldForceFollowsARampedField) {
   c.magnetics.solver = "cg";
   c.magnetics.tolerance = 1e-6;
   c.magnetics.update_every = 8;
+  c.magnetics.force = force;
+  return c;
+}
+
+// magnetics.update_every > 1 holds the moments between solves (issue 15): the magnets' field
+// ramps from 1e4 to 5e4 A/m over 1 ms, so a force held 7 steps after its solve is stale by
+// about (|H| ratio)^2 - 1 unless it is rescaled. The held force (rescaled by s and s^2) and the
+// same force unscaled are compared with a fresh solve and force at the same positions and
+// field. The rescaling is exact for a linear law in a uniformly scaled field only while the
+// particles stay where the solve saw them; here they moved for 7 steps (measured: 17.7% left,
+// 88% unscaled).
+TEST(MagneticForce, HeldForceFollowsARampedField) {
+  const Case c = ramped_layer("kelvin");
   Simulation sim(c, Backend::Cpu);
   MagneticsState& g = *sim.magnetics();
   while (sim.time() < 3e-4 || g.steps_since_solve != 7) sim.step(1.0);
@@ -458,19 +465,7 @@ TEST(MagneticForce, HeldForceFollowsARampedField) {
 // solve scaled by s. Compared with T after a fresh solve at the same positions and field. Held
 // unscaled (before this was done), T ~ |H|^2 in a uniform field would be low by 1 - 1/s^2.
 TEST(MagneticForce, HeldTractionFollowsARampedField) {
-  Case c = water_case({0, 0, 0}, {0.02, 0.02, 0.02}, 0.002);
-  c.fluid.density = 1210;
-  c.fluid.blocks.push_back(box_block({0, 0, 0}, {0.02, 0.02, 0.006}));
-  MagnetSpec m;
-  m.kind = MagnetSpec::Kind::Uniform;
-  m.field = {0, 0, 1e4};
-  m.keys.push_back(MagnetKey{0.001, {}, {}, {}, Vec3d{0, 0, 5e4}});
-  c.magnets.push_back(m);
-  c.magnetics.susceptibility = 1.6;
-  c.magnetics.solver = "cg";
-  c.magnetics.tolerance = 1e-6;
-  c.magnetics.update_every = 8;
-  c.magnetics.force = "traction";
+  const Case c = ramped_layer("traction");
   Simulation sim(c, Backend::Cpu);
   MagneticsState& g = *sim.magnetics();
   while (sim.time() < 3e-4 || g.steps_since_solve != 7) sim.step(1.0);
