@@ -84,15 +84,16 @@ def tension_droplets(data):
     return out
 
 
-def layer(data):
-    out = []
-    for r in rows(data):
-        out.append(
-            f"| {r['solver']} | {r['ambient']} | {r['M_over_Mc']:g} | {r['ambient_pressure_Pa']:.0f} "
-            f"| {r['exit']} | {r['t_s']:.2f} | {r['rho_med_min']:.3f}-{r['rho_med_max']:.3f} | "
+def layer_tail(r):
+    """The layer sweeps' columns from the exit code on (scripts/layer_sweep.py's measures)."""
+    return (f"{r['exit']} | {r['t_s']:.2f} | {r['rho_med_min']:.3f}-{r['rho_med_max']:.3f} | "
             f"{r['vol_min']:.3f}-{r['vol_max']:.3f} | {r['detached_max']} | "
             f"{r['top_rms_mm']:.2f} | {r['top_max_mm']:.1f} | {r['vmax_interior']:.3f} |")
-    return out
+
+
+def layer(data):
+    return [f"| {r['solver']} | {r['ambient']} | {r['M_over_Mc']:g} | "
+            f"{r['ambient_pressure_Pa']:.0f} | {layer_tail(r)}" for r in rows(data)]
 
 
 def layer_density(data):
@@ -109,24 +110,21 @@ def layer_density(data):
     return out
 
 
-def layer_force(data):
+def layer_force(data, spacing=False):
+    """The force route's sweeps; with `spacing`, a column of the run's fluid.spacing (mm)."""
     out = []
     for r in rows(data):
         force = "traction" if any("traction" in kv for kv in r.get("sets", [])) else "kelvin"
-        out.append(
-            f"| {r['solver']} | {force} | {r['M_over_Mc']:g} | {r['exit']} | {r['t_s']:.2f} | "
-            f"{r['rho_med_min']:.3f}-{r['rho_med_max']:.3f} | {r['vol_min']:.3f}-{r['vol_max']:.3f} | "
-            f"{r['detached_max']} | {r['top_rms_mm']:.2f} | {r['top_max_mm']:.1f} | "
-            f"{r['vmax_interior']:.3f} |")
+        lead = f"| {r['solver']} | "
+        if spacing:
+            sp = next(float(kv.split("=")[1]) for kv in r["sets"] if kv.startswith("fluid.spacing="))
+            lead += f"{1e3 * sp:g} | "
+        out.append(f"{lead}{force} | {r['M_over_Mc']:g} | {layer_tail(r)}")
     return out
 
 
-def layer_force_spacing(data):  # layer_force with the spacing from the run's --set
-    out = []
-    for r, line in zip(rows(data), layer_force(data)):
-        sp = next(float(kv.split("=")[1]) for kv in r["sets"] if kv.startswith("fluid.spacing="))
-        out.append(line.replace(f"| {r['solver']} | ", f"| {r['solver']} | {1e3 * sp:g} | ", 1))
-    return out
+def layer_force_spacing(data):
+    return layer_force(data, spacing=True)
 
 
 def heap(data):
