@@ -58,6 +58,15 @@ void magnetics_scaled_sum(const Exec& ex, const char* name, float a, const Vec3*
   parallel_for(ex, name, n, [=] FERRO_HD(int i) { out[i] = a * A[i] + b * B[i]; });
 }
 
+// Between held solves, s = |H_ext now| / |H_ext at the solve| (2-norms over the fluid): the
+// factor both force routes scale the held part of the fluid's magnetization by.
+static float held_field_scale(Simulation& sim) {
+  MagneticsState& g = *sim.magnetics();
+  FluidState& f = sim.fluid();
+  if (g.hext_norm_at_solve <= 0) return 1.0f;
+  return float(g.solver.external_norm(sim.exec(), g.now, f.x.data(), f.n) / g.hext_norm_at_solve);
+}
+
 void stage_magnetic_force(Simulation& sim) {
   MagneticsState& g = *sim.magnetics();
   FluidState& f = sim.fluid();
@@ -81,8 +90,7 @@ void stage_magnetic_force(Simulation& sim) {
     // fluid) and the fluid's mutual part (quadratic in m) by s^2. Exact for a linear law, a
     // field scaled by one factor everywhere, and particles that have not moved since the solve;
     // otherwise the first-order estimate the next solve corrects.
-    const double now = g.solver.external_norm(sim.exec(), g.now, f.x.data(), n);
-    const float s = g.hext_norm_at_solve > 0 ? float(now / g.hext_norm_at_solve) : 1.0f;
+    const float s = held_field_scale(sim);
     g.solver.external_force(sim.exec(), n, g.now, f.x.data(), g.m.data(), f.tmp3.data());
     magnetics_scaled_sum(sim.exec(), "magnetic_force_held", s, f.tmp3.data(), s * s,
                          g.mutual.data(), g.force.data(), n);
@@ -130,8 +138,8 @@ void stage_magnetic_traction(Simulation& sim) {
       Vec3* hf = g.mutual.data();
       parallel_for(sim.exec(), "traction_own_field", n,
                    [=] FERRO_HD(int i) { hf[i] = H[i] - external_field(mags, x[i]); });
-    } else if (g.hext_norm_at_solve > 0) {
-      s = float(g.solver.external_norm(sim.exec(), mags, f.x.data(), n) / g.hext_norm_at_solve);
+    } else {
+      s = held_field_scale(sim);
     }
   }
   const Vec3* hf = held ? g.mutual.data() : nullptr;
