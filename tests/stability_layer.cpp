@@ -77,6 +77,15 @@ double median(std::vector<float> v) {
   return v[v.size() / 2];
 }
 
+// The liquid holds together at time t: median density within 1% of rho0 and the volume
+// N m / median(rho) within 2% of the start's v0 (issue 15's criteria).
+void expect_density_and_volume(const Simulation& sim, double rho0, double v0, double t) {
+  const double rho_med = median(sim.densities());
+  EXPECT_NEAR(rho_med / rho0, 1.0, 0.01) << "t = " << t;
+  EXPECT_NEAR(sim.fluid_count() * double(sim.params().mass) / rho_med / v0, 1.0, 0.02)
+      << "t = " << t;
+}
+
 void check_layer(const std::string& solver, double m_over_mc) {
   const Case c = layer_case(solver, m_over_mc);
   Simulation sim(c, Backend::Cpu);
@@ -93,10 +102,7 @@ void check_layer(const std::string& solver, double m_over_mc) {
   try {
     for (double t = 0.05; t <= 0.3 + 1e-9; t += 0.05) {
       while (sim.time() < t - 1e-12) sim.step(t);
-      const double rho_med = median(sim.densities());
-      const double vol = sim.fluid_count() * double(sim.params().mass) / rho_med;
-      EXPECT_NEAR(rho_med / rho0, 1.0, 0.01) << "t = " << t;
-      EXPECT_NEAR(vol / v0, 1.0, 0.02) << "t = " << t;
+      expect_density_and_volume(sim, rho0, v0, t);
       EXPECT_EQ(detached(sim.positions(), s), 0) << "t = " << t;
     }
   } catch (const NumericalError& e) {
@@ -162,10 +168,7 @@ double traction_layer_rms(double m_over_mc) {
   try {
     for (double t = 0.1; t <= 0.3 + 1e-9; t += 0.1) {
       while (sim.time() < t - 1e-12) sim.step(t);
-      const double rho_med = median(sim.densities());
-      EXPECT_NEAR(rho_med / rho0, 1.0, 0.01) << "t = " << t;
-      EXPECT_NEAR(sim.fluid_count() * double(sim.params().mass) / rho_med / v0, 1.0, 0.02)
-          << "t = " << t;
+      expect_density_and_volume(sim, rho0, v0, t);
     }
   } catch (const NumericalError& e) {
     ADD_FAILURE() << "blow-up: " << e.what();
