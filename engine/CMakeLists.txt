@@ -4,7 +4,7 @@
 #   ferro_cli:    the run loop and the benchmark programs, on top of the engine;
 #   ferro:        the command line (cli/main.cpp).
 set(FERRO_ENGINE_SOURCES neighbor_search.cpp simulation.cpp state.cpp scene.cpp magnets.cpp magnetics.cpp
-  fieldlines.cpp checkpoint.cpp surface.cpp dipole_tree.cpp accuracy_metrics.cpp
+  fieldlines.cpp checkpoint.cpp surface.cpp dipole_tree.cpp accuracy_metrics.cpp spike_pattern.cpp
   stages/registry.cpp stages/sph_wcsph.cpp stages/sph_dfsph.cpp stages/magnetics_stages.cpp
   stages/seeds.cpp stages/spikes.cpp)
 add_library(ferro_engine STATIC ${FERRO_ENGINE_SOURCES})

@@ -102,6 +102,14 @@ CheckpointData Simulation::checkpoint() const {
     d.f64["seed_upd_spawned"] = sp;
     d.f64["seed_upd_retired"] = rt;
   }
+  if (pattern_on_) {  // per frame: t, tip count n, then x, y, z, height of each tip
+    std::vector<double> f;
+    for (const PatternFrame& p : pattern_frames_) {
+      f.push_back(p.t), f.push_back(double(p.tips.size()));
+      for (const SpikeTip& k : p.tips) f.insert(f.end(), {k.x, k.y, k.z, k.height});
+    }
+    d.f64["pattern_frames"] = f;
+  }
   return d;
 }
 
@@ -206,6 +214,22 @@ void Simulation::restore(const CheckpointData& d) {
                                  d.f64.at("seed_upd_target")[q], d.f64.at("seed_upd_area")[q],
                                  int(d.f64.at("seed_upd_spawned")[q]),
                                  int(d.f64.at("seed_upd_retired")[q])});
+  }
+  if (pattern_on_) {
+    pattern_frames_.clear();
+    auto it = d.f64.find("pattern_frames");
+    const std::vector<double> none;
+    const std::vector<double>& f = it == d.f64.end() ? none : it->second;
+    for (size_t q = 0; q + 2 <= f.size();) {
+      PatternFrame p;
+      p.t = f[q];
+      const size_t n = size_t(f[q + 1]);
+      q += 2;
+      if (q + 4 * n > f.size())
+        throw CheckpointError("checkpoint array 'pattern_frames' is cut short");
+      for (size_t k = 0; k < n; ++k, q += 4) p.tips.push_back({f[q], f[q + 1], f[q + 2], f[q + 3]});
+      pattern_frames_.push_back(std::move(p));
+    }
   }
 }
 

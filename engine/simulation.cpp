@@ -273,7 +273,7 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
     for (const MagnetSpec& m : c.magnets)
       P.body_contact = P.body_contact || body_reaches_domain(m, c, 0.5 * s);
   }
-  if (c.spikes.enabled && P.magnetics) {
+  if (c.spikes.enabled && P.magnetics && c.spikes.method != "physical") {
     // Defaults in SI (docs/physics.md, "Spikes"): the hexagonal spacing a of the Rosensweig
     // pattern sets the LJ sigma (minimum at sqrt2 sigma = a); epsilon makes the LJ force at
     // d = sigma equal the seed's weight (F(sigma) = 8 eps / sigma); the central-line spring
@@ -332,6 +332,17 @@ Simulation::Simulation(const Case& c, Backend backend) {
     seeds_from_host(*seeds_, backend, SeedHost{});
   }
   if (c.sph.solver == "dfsph") dfsph_ = std::make_unique<DfsphState>();
+  if (c.spikes.enabled && c.spikes.method == "physical") {
+    // The critical wavelength of the linear theory sets the finder's scale (the case loader
+    // has checked that the spacing resolves it); the walls are the container's.
+    const Rosensweig ro = rosensweig(
+        c.magnetics.susceptibility, c.fluid.density, std::max(1e-6, double(norm(params_.gravity))),
+        c.fluid.surface_tension, c.magnetics.law == "langevin" ? c.magnetics.saturation : 0.0);
+    const double lo[2] = {c.domain.min[0], c.domain.min[1]};
+    const double hi[2] = {c.domain.max[0], c.domain.max[1]};
+    pattern_on_ = true;
+    pattern_finder_ = spike_finder(c.fluid.spacing, ro.wavelength, lo, hi);
+  }
   for (const StageEntry* s : stages_) timing_.push_back({s->name, 0.0, 0});
   init_particles(c, fs);
   // The registry's start-up stages once before the first frame, so frame 0 (and its surface)
@@ -645,6 +656,15 @@ PointCloud Simulation::boundary_cloud() const {
   add_i32(pc, "kind", std::vector<int32_t>(x.size(), 1));  // 1 boundary
   add_f32(pc, "psi", boundary_.psi.to_host());
   return pc;
+}
+
+}  // namespace ferro
+
+namespace ferro {
+
+void Simulation::record_spike_pattern() {
+  if (!pattern_on_) return;
+  pattern_frames_.push_back({t_, find_spikes(positions(), pattern_finder_)});
 }
 
 }  // namespace ferro

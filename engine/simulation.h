@@ -6,6 +6,7 @@
 
 #include "engine/magnetics.h"
 #include "engine/scene.h"
+#include "engine/spike_pattern.h"
 #include "engine/state.h"
 #include "engine/surface.h"
 #include "io/case.h"
@@ -161,6 +162,16 @@ class Simulation {
   const MagneticsState* magnetics() const { return mag_.get(); }
   SeedState* seeds() { return seeds_.get(); }
   const SeedState* seeds() const { return seeds_.get(); }
+  // [spikes] method = "physical" (issue 17): the tips found on the fluid at each recorded
+  // frame (engine/spike_pattern.h); record_spike_pattern finds them now and appends a frame.
+  struct PatternFrame {
+    double t = 0;
+    std::vector<SpikeTip> tips;
+  };
+  bool spike_pattern() const { return pattern_on_; }
+  const SpikeFinder& pattern_finder() const { return pattern_finder_; }
+  const std::vector<PatternFrame>& pattern_frames() const { return pattern_frames_; }
+  void record_spike_pattern();
   // DFSPH's kappa and solve statistics; null unless [sph] solver = "dfsph".
   DfsphState* dfsph() { return dfsph_.get(); }
   const DfsphState* dfsph() const { return dfsph_.get(); }
@@ -178,6 +189,9 @@ class Simulation {
   std::unique_ptr<MagneticsState> mag_;
   std::unique_ptr<SeedState> seeds_;
   std::unique_ptr<DfsphState> dfsph_;
+  bool pattern_on_ = false;
+  SpikeFinder pattern_finder_;
+  std::vector<PatternFrame> pattern_frames_;
   // Boundary samples on the host (walls first, then magnet bodies), to rebuild moving bodies.
   std::vector<Vec3> boundary_host_x_;
   std::vector<float> boundary_host_psi_;

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -31,9 +32,16 @@ namespace case_detail {
 
 namespace {
 
-constexpr double kMaxParticles = 50e6;     // hard limit on fluid + boundary particles
-constexpr double kBytesPerParticle = 400;  // rough footprint used for the memory check
-constexpr int kMagnetLimit = 16;           // kernels/magnet_set.h holds at most this many
+constexpr double kMaxParticles = 50e6;           // hard limit on fluid + boundary particles
+constexpr double kBytesPerParticle = 400;        // rough footprint used for the memory check
+constexpr int kMagnetLimit = 16;                 // kernels/magnet_set.h holds at most this many
+constexpr double kMinSpacingsPerWavelength = 4;  // [spikes] physical: lambda_c / spacing
+
+std::string short_number(double v) {  // 4 significant digits, for derived values in messages
+  char b[32];
+  std::snprintf(b, sizeof b, "%.4g", v);
+  return b;
+}
 
 }  // namespace
 
@@ -57,6 +65,34 @@ void Loader::check_unknown(const toml::table& t, const Spec& spec, const std::st
             check_unknown(*sub, *s, key + "[" + std::to_string(i) + "]", found, msgs);
     }
   }
+}
+
+// The physical mode makes its spikes from the fluid's own instability (issue 17), so the seed
+// keys mean nothing there and are refused rather than ignored; the critical wavelength lambda_c =
+// 2 pi sqrt(sigma / (rho g)) must span kMinSpacingsPerWavelength spacings: below that a crest and
+// its trough are a single support apart and no pattern forms (docs/physics.md, "Physical spikes").
+void Loader::check_physical_spikes(const toml::table& t, const toml::node* method_n,
+                                   const toml::node* spacing_n, const Case& c) const {
+  only_keys(t, "spikes", {"method"},
+            "is a seed setting; method = \"physical\" has no seeds (the spikes come from the "
+            "fluid's instability), so only spikes.method may be set");
+  const double g = std::sqrt(c.gravity[0] * c.gravity[0] + c.gravity[1] * c.gravity[1] +
+                             c.gravity[2] * c.gravity[2]);
+  const toml::node* gravity_n = root_ ? root_->get("gravity") : nullptr;
+  FERRO_CHECK(g > 0 && c.gravity[2] < 0 && -c.gravity[2] > (1 - 1e-9) * g,
+              gravity_n ? gravity_n : method_n, gravity_n ? "gravity" : "spikes.method",
+              "method = \"physical\" needs gravity along -z (the instability's wavelength "
+              "depends on g; its tips are found as heights along +z)");
+  const double lambda =
+      2 * 3.14159265358979 * std::sqrt(c.fluid.surface_tension / (c.fluid.density * g));
+  FERRO_CHECK(lambda >= kMinSpacingsPerWavelength * c.fluid.spacing * (1 - 1e-9), spacing_n,
+              "fluid.spacing",
+              "too coarse for [spikes] method = \"physical\": the critical wavelength 2 pi "
+              "sqrt(sigma / (rho g)) = " +
+                  short_number(lambda * 1e3) + " mm needs at least " +
+                  fmt(kMinSpacingsPerWavelength) + " spacings, so the spacing must be <= " +
+                  short_number(lambda / kMinSpacingsPerWavelength) + " m (got " +
+                  fmt(c.fluid.spacing) + ")");
 }
 
 Case Loader::build(const toml::table& root) {
@@ -410,7 +446,8 @@ Case Loader::build(const toml::table& root) {
                 "needs fluid.surface_tension > 0 (the Rosensweig critical field and spike spacing "
                 "depend on it)");
     const toml::node* n = opt_string(t, "method", p, k.method);
-    one_of(n, p + ".method", k.method, {"dynamic", "fixed"});
+    one_of(n, p + ".method", k.method, {"dynamic", "fixed", "physical"});
+    if (k.method == "physical") check_physical_spikes(*t, n, spacing_n, c);
     n = opt_number(t, "alpha", p, k.alpha);
     FERRO_CHECK(k.alpha > 0 && k.alpha <= 1, n, p + ".alpha",
                 "must be in (0, 1] (seed mass / particle mass) (got " + fmt(k.alpha) + ")");

@@ -22,6 +22,7 @@
 #include "io/run_json.h"
 #include "io/vtk_writer.h"
 #include "kernels/host_memory.h"
+#include "kernels/seed_lj.h"
 
 namespace fs = std::filesystem;
 
@@ -170,6 +171,44 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     m.set("solve_iterations", its);
     m.set("solve_residual", res);
     j.set("magnetics", m);
+  }
+  if (sim.spike_pattern()) {
+    // The tips the fluid's own instability made, per particle frame (engine/spike_pattern.h;
+    // scripts/rosensweig_pattern.py reads these), and their pattern over the interior: the tips
+    // at least one critical wavelength from the walls.
+    const SpikeFinder& f = sim.pattern_finder();
+    const double g = std::max(1e-6, double(norm(P.gravity)));
+    const Rosensweig ro =
+        rosensweig(c.magnetics.susceptibility, c.fluid.density, g, c.fluid.surface_tension,
+                   c.magnetics.law == "langevin" ? c.magnetics.saturation : 0.0);
+    Json k = Json::object();
+    k.set("method", c.spikes.method);
+    k.set("critical_wavelength_m", ro.wavelength);
+    k.set("critical_magnetization_A_m", ro.critical_magnetization);
+    // B = mu0 (H + M) at onset: the applied field B = mu0 H0 of a flat layer in a normal field.
+    k.set("critical_applied_B_T",
+          4e-7 * 3.14159265358979 * (ro.critical_field + ro.critical_magnetization));
+    k.set("finder_column_m", f.column);
+    k.set("finder_separation_m", f.separation);
+    k.set("finder_min_height_m", f.min_height);
+    k.set("interior_margin_m", ro.wavelength);
+    Json frames = Json::array();
+    for (const Simulation::PatternFrame& p : sim.pattern_frames()) {
+      const PatternStats st = pattern_stats(p.tips, f, ro.wavelength);
+      Json o = Json::object();
+      o.set("t", p.t);
+      o.set("count", st.tips);
+      o.set("interior", st.interior);
+      o.set("six_neighbour_fraction", st.six_fraction);
+      o.set("mean_nn_distance_m", st.mean_nn_distance);
+      o.set("mean_height_m", st.mean_height);
+      Json tips = Json::array();
+      for (const SpikeTip& q : p.tips) tips.push_back(Json::array({q.x, q.y, q.z, q.height}));
+      o.set("tips_xyzA", tips);
+      frames.push_back(o);
+    }
+    k.set("frames", frames);
+    j.set("spikes", k);
   }
   if (const SeedState* S = sim.seeds()) {
     Json k = Json::object();
@@ -342,6 +381,7 @@ class Session {
     series_ = std::make_unique<PvdSeries>(dir_.string(), "particles", fmt);
     open_extra_series(false);
     series_->add(0.0, sim_->fluid_cloud(c_.output.fields));
+    sim_->record_spike_pattern();
     write_lines();
     write_surface();
     next_ckpt_ = 0;
@@ -381,6 +421,7 @@ class Session {
         sim_->step(t_frame);
         if (sim_->time() >= t_frame) {
           series_->add(sim_->time(), sim_->fluid_cloud(c_.output.fields));
+          sim_->record_spike_pattern();
           write_lines();
           write_surface();
           ++frame_;
