@@ -102,10 +102,10 @@ CheckpointData Simulation::checkpoint() const {
     d.f64["seed_upd_spawned"] = sp;
     d.f64["seed_upd_retired"] = rt;
   }
-  if (pattern_on_) {  // per frame: t, tip count n, then x, y, z, height of each tip
+  if (pattern_on_) {  // per frame: t, relief, tip count n, then x, y, z, height of each tip
     std::vector<double> f;
     for (const PatternFrame& p : pattern_frames_) {
-      f.push_back(p.t), f.push_back(double(p.tips.size()));
+      f.push_back(p.t), f.push_back(p.relief), f.push_back(double(p.tips.size()));
       for (const SpikeTip& k : p.tips) f.insert(f.end(), {k.x, k.y, k.z, k.height});
     }
     d.f64["pattern_frames"] = f;
@@ -220,11 +220,12 @@ void Simulation::restore(const CheckpointData& d) {
     auto it = d.f64.find("pattern_frames");
     const std::vector<double> none;
     const std::vector<double>& f = it == d.f64.end() ? none : it->second;
-    for (size_t q = 0; q + 2 <= f.size();) {
+    for (size_t q = 0; q + 3 <= f.size();) {
       PatternFrame p;
       p.t = f[q];
-      const size_t n = size_t(f[q + 1]);
-      q += 2;
+      p.relief = f[q + 1];
+      const size_t n = size_t(f[q + 2]);
+      q += 3;
       if (q + 4 * n > f.size())
         throw CheckpointError("checkpoint array 'pattern_frames' is cut short");
       for (size_t k = 0; k < n; ++k, q += 4) p.tips.push_back({f[q], f[q + 1], f[q + 2], f[q + 3]});

@@ -342,6 +342,7 @@ Simulation::Simulation(const Case& c, Backend backend) {
     const double hi[2] = {c.domain.max[0], c.domain.max[1]};
     pattern_on_ = true;
     pattern_finder_ = spike_finder(c.fluid.spacing, ro.wavelength, lo, hi);
+    pattern_margin_ = ro.wavelength;
   }
   for (const StageEntry* s : stages_) timing_.push_back({s->name, 0.0, 0});
   init_particles(c, fs);
@@ -664,7 +665,9 @@ namespace ferro {
 
 void Simulation::record_spike_pattern() {
   if (!pattern_on_) return;
-  pattern_frames_.push_back({t_, find_spikes(positions(), pattern_finder_)});
+  const std::vector<Vec3> x = positions();
+  pattern_frames_.push_back(
+      {t_, surface_relief(x, pattern_finder_, pattern_margin_), find_spikes(x, pattern_finder_)});
 }
 
 }  // namespace ferro

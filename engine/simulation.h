@@ -166,10 +166,12 @@ class Simulation {
   // frame (engine/spike_pattern.h); record_spike_pattern finds them now and appends a frame.
   struct PatternFrame {
     double t = 0;
+    double relief = 0;  // m: surface_relief over the interior (one lambda_c from the walls)
     std::vector<SpikeTip> tips;
   };
   bool spike_pattern() const { return pattern_on_; }
   const SpikeFinder& pattern_finder() const { return pattern_finder_; }
+  double pattern_margin() const { return pattern_margin_; }
   const std::vector<PatternFrame>& pattern_frames() const { return pattern_frames_; }
   void record_spike_pattern();
   // DFSPH's kappa and solve statistics; null unless [sph] solver = "dfsph".
@@ -191,6 +193,7 @@ class Simulation {
   std::unique_ptr<DfsphState> dfsph_;
   bool pattern_on_ = false;
   SpikeFinder pattern_finder_;
+  double pattern_margin_ = 0;  // m: interior = this far from the walls (issue 17: lambda_c)
   std::vector<PatternFrame> pattern_frames_;
   // Boundary samples on the host (walls first, then magnet bodies), to rebuild moving bodies.
   std::vector<Vec3> boundary_host_x_;

@@ -37,6 +37,23 @@ std::vector<SpikeTip> find_spikes(const std::vector<Vec3>& x, const SpikeFinder&
       who[c] = int(i);
     }
   }
+  // The map the tips are found on: each column's top averaged over the occupied columns within
+  // 1.5 columns (a lone particle above the lattice, the noise of a flat layer's surface, rises a
+  // spacing in one column but a ninth of that in the average; a spike is several columns wide).
+  std::vector<double> smooth(top.size(), -inf);
+  for (int cy = 0; cy < ny; ++cy)
+    for (int cx = 0; cx < nx; ++cx) {
+      if (who[size_t(cy) * nx + cx] < 0) continue;
+      double sum = 0;
+      int k = 0;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int ex = cx + dx, ey = cy + dy;
+          if (ex < 0 || ey < 0 || ex >= nx || ey >= ny || who[size_t(ey) * nx + ex] < 0) continue;
+          sum += top[size_t(ey) * nx + ex], ++k;
+        }
+      smooth[size_t(cy) * nx + cx] = sum / k;
+    }
   // Candidates: columns highest within the separation (ties to the lower index).
   const int r = int(std::floor(f.separation / f.column));
   const double r2 = (f.separation / f.column) * (f.separation / f.column);
@@ -53,14 +70,14 @@ std::vector<SpikeTip> find_spikes(const std::vector<Vec3>& x, const SpikeFinder&
               double(dx * dx + dy * dy) > r2)
             continue;
           const size_t e = size_t(ey) * nx + ex;
-          if (top[e] > top[c] || (top[e] == top[c] && e < c)) best = false;
+          if (smooth[e] > smooth[c] || (smooth[e] == smooth[c] && e < c)) best = false;
         }
       if (best) cand.push_back(c);
     }
   // Voronoi cells over the occupied columns; drop the tips too low above their cell.
   std::vector<SpikeTip> tips;
   for (;;) {
-    std::vector<double> low(cand.size(), inf);
+    std::vector<double> low(cand.size(), inf), low_smooth(cand.size(), inf);
     for (size_t c = 0; c < top.size(); ++c) {
       if (who[c] < 0) continue;
       const Vec3& p = x[size_t(who[c])];
@@ -74,21 +91,55 @@ std::vector<SpikeTip> find_spikes(const std::vector<Vec3>& x, const SpikeFinder&
           best = k;
         }
       }
-      if (!cand.empty()) low[best] = std::min(low[best], top[c]);
+      if (cand.empty()) continue;
+      low[best] = std::min(low[best], top[c]);
+      low_smooth[best] = std::min(low_smooth[best], smooth[c]);
     }
     std::vector<size_t> keep;
     tips.clear();
     for (size_t k = 0; k < cand.size(); ++k) {
-      const double h = top[cand[k]] - low[k];
-      if (h < f.min_height) continue;
+      if (smooth[cand[k]] - low_smooth[k] < f.min_height) continue;
       keep.push_back(cand[k]);
-      const Vec3& q = x[size_t(who[cand[k]])];
-      tips.push_back({q.x, q.y, q.z, h});
+      // The tip is the highest particle among the candidate column and its neighbours (the
+      // average may peak a column off the spike's top); its height is over the raw lowest.
+      size_t tip = cand[k];
+      const int cx = int(tip % nx), cy = int(tip / nx);
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int ex = cx + dx, ey = cy + dy;
+          if (ex < 0 || ey < 0 || ex >= nx || ey >= ny) continue;
+          const size_t e = size_t(ey) * nx + ex;
+          if (who[e] >= 0 && top[e] > top[tip]) tip = e;
+        }
+      const Vec3& q = x[size_t(who[tip])];
+      tips.push_back({q.x, q.y, q.z, top[tip] - low[k]});
     }
     if (keep.size() == cand.size()) break;
     cand = std::move(keep);
   }
   return tips;
+}
+
+double surface_relief(const std::vector<Vec3>& x, const SpikeFinder& f, double margin) {
+  const int nx = std::max(1, int(std::ceil((f.hi[0] - f.lo[0]) / f.column)));
+  const int ny = std::max(1, int(std::ceil((f.hi[1] - f.lo[1]) / f.column)));
+  std::vector<double> top(size_t(nx) * ny, -std::numeric_limits<double>::infinity());
+  for (const Vec3& p : x) {
+    if (p.x - f.lo[0] < margin || f.hi[0] - p.x < margin || p.y - f.lo[1] < margin ||
+        f.hi[1] - p.y < margin)
+      continue;
+    const int cx = std::clamp(int(std::floor((p.x - f.lo[0]) / f.column)), 0, nx - 1);
+    const int cy = std::clamp(int(std::floor((p.y - f.lo[1]) / f.column)), 0, ny - 1);
+    double& t = top[size_t(cy) * nx + cx];
+    t = std::max(t, double(p.z));
+  }
+  double sum = 0, sum2 = 0;
+  int n = 0;
+  for (double t : top)
+    if (std::isfinite(t)) sum += t, sum2 += t * t, ++n;
+  if (n == 0) return 0;
+  const double mean = sum / n;
+  return std::sqrt(std::max(0.0, sum2 / n - mean * mean));
 }
 
 std::vector<int> voronoi_neighbours(const std::vector<double>& px, const std::vector<double>& py) {

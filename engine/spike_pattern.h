@@ -33,11 +33,18 @@ struct SpikeFinder {
 SpikeFinder spike_finder(double spacing, double critical_wavelength, const double lo[2],
                          const double hi[2]);
 
-// Tips on the height map of the particles' column tops (the highest particle of each column).
-// Candidates are the columns highest within `separation`; each gets the Voronoi cell of the
-// columns nearest to it among the candidates, and those whose height above the cell's lowest
-// column is under `min_height` are dropped and the cells recomputed, until none is dropped.
+// Tips on the height map of the particles' column tops (the highest particle of each column),
+// averaged over 3 x 3 columns against the particles' own noise. Candidates are the columns
+// highest on that map within `separation`; each gets the Voronoi cell of the columns nearest to
+// it among the candidates, and those whose averaged height above the cell's averaged lowest is
+// under `min_height` are dropped and the cells recomputed, until none is dropped. A tip's
+// position and height are the raw ones: its highest particle among the 3 x 3 columns, above the
+// raw lowest column top of its cell.
 std::vector<SpikeTip> find_spikes(const std::vector<Vec3>& x, const SpikeFinder& f);
+
+// RMS (m) of the column tops about their mean over the columns at least `margin` from the walls:
+// the pattern's relief, whose growth rate gives the onset (scripts/rosensweig_sweep.py).
+double surface_relief(const std::vector<Vec3>& x, const SpikeFinder& f, double margin);
 
 // Number of Delaunay (= Voronoi) neighbours of each point in the plane (Bowyer-Watson; O(n^2),
 // for the few hundred tips of a pattern). Fewer than 3 points: their mutual count.

@@ -13,11 +13,13 @@
 #     surface    ferro bench --surface: both surface modes at 100k and 1M
 #     layer      the fine layer sweep of issue 15 (scripts/device_layer_sweep.sh; SWEEP_K narrows)
 #     layer_traction  the same with magnetics.force = "traction" (both solvers)
+#     rosensweig  issue 17's onset sweep of cases/rosensweig_apg512a.toml at 1 mm
+#                 (scripts/device_rosensweig.sh; RS_SPACING, RS_B, RS_END change it)
 #   ./scripts/gpu_story.sh --todo   (here) lists the parts with no results file for HEAD
 # Each part's limit: PART_S seconds (default 420), so one slow part cannot take the call.
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-all="gpu_tests sph magnetics tree surface layer layer_traction"
+all="gpu_tests sph magnetics tree surface layer layer_traction rosensweig"
 rev=${GIT_REV:-$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)}
 # Whether docs/data has part $1's results for this commit (<part>_<card>_<commit>.jsonl, the card
 # one word: layer's check must not take layer_traction's file).
@@ -97,6 +99,11 @@ for p in ${*:-$all}; do
         bash scripts/device_layer_sweep.sh
       r=$?
       [[ -f $out/layer_sweep.jsonl ]] && mv "$out/layer_sweep.jsonl" "$f"
+      ;;
+    rosensweig)
+      build && OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_rosensweig.sh
+      r=$?
+      [[ -f $out/rosensweig.jsonl ]] && mv "$out/rosensweig.jsonl" "$f"
       ;;
     *)
       echo "gpu_story.sh: unknown part '$p' (parts: $all)" >&2

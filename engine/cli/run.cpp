@@ -191,10 +191,10 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     k.set("finder_column_m", f.column);
     k.set("finder_separation_m", f.separation);
     k.set("finder_min_height_m", f.min_height);
-    k.set("interior_margin_m", ro.wavelength);
+    k.set("interior_margin_m", sim.pattern_margin());
     Json frames = Json::array();
     for (const Simulation::PatternFrame& p : sim.pattern_frames()) {
-      const PatternStats st = pattern_stats(p.tips, f, ro.wavelength);
+      const PatternStats st = pattern_stats(p.tips, f, sim.pattern_margin());
       Json o = Json::object();
       o.set("t", p.t);
       o.set("count", st.tips);
@@ -202,6 +202,7 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
       o.set("six_neighbour_fraction", st.six_fraction);
       o.set("mean_nn_distance_m", st.mean_nn_distance);
       o.set("mean_height_m", st.mean_height);
+      o.set("interior_relief_m", p.relief);
       Json tips = Json::array();
       for (const SpikeTip& q : p.tips) tips.push_back(Json::array({q.x, q.y, q.z, q.height}));
       o.set("tips_xyzA", tips);
