@@ -263,6 +263,17 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
     P.traction = c.magnetics.force == "traction";
     P.traction_params.law = P.mag.law;
     P.traction_params.normal_term = P.mag.solver != MagSolver::None;
+    {  // T_max away from the side walls: one critical wavelength (kernels/magnetic_traction.h)
+      const double g = norm(P.gravity);
+      if (g > 0 && c.fluid.surface_tension > 0) {
+        P.traction_params.wall_margin = float(
+            2 * 3.14159265358979 * std::sqrt(c.fluid.surface_tension / (c.fluid.density * g)));
+        P.traction_params.lo = P.domain_min;
+        P.traction_params.hi = P.domain_max;
+        const float ga[3] = {P.gravity.x, P.gravity.y, P.gravity.z};
+        for (int a = 0; a < 3; ++a) P.traction_params.side[a] = std::abs(ga[a]) < 0.5f * float(g);
+      }
+    }
     if (P.traction)
       P.traction_params.inv_push =
           float(1.0 / ambient_push_per_area(P.kernel, P.ambient, s, P.mass / P.rho0));

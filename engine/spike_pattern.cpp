@@ -14,7 +14,7 @@ SpikeFinder spike_finder(double spacing, double critical_wavelength, const doubl
   SpikeFinder f;
   f.column = spacing;
   f.separation = 0.5 * (2.0 * critical_wavelength / std::sqrt(3.0));
-  f.min_height = 0.5 * spacing;
+  f.min_height = spacing;
   for (int a = 0; a < 2; ++a) {
     f.lo[a] = lo[a];
     f.hi[a] = hi[a];

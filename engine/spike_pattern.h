@@ -27,9 +27,10 @@ struct SpikeFinder {
 
 // The finder ferro uses for a case (engine/simulation.cpp; the metrics script the same): columns
 // of one spacing; a tip is the highest column within half the hexagonal spacing a = 2 lambda_c /
-// sqrt3 (nearest tips of the pattern are a apart), and rises at least half a spacing above the
-// lowest column of its Voronoi cell (a flat layer's column tops scatter by less: the particles'
-// lattice puts them within about a third of a spacing of each other).
+// sqrt3 (nearest tips of the pattern are a apart), and rises at least a spacing above the
+// lowest column of its Voronoi cell on the averaged map (a flat DFSPH layer's averaged column
+// tops scatter by less: at 1.25 mm and 0.8 Bc, half a spacing still let one to three noise
+// bumps through; a spike at 1.5 Bc stands 3.4 mm).
 SpikeFinder spike_finder(double spacing, double critical_wavelength, const double lo[2],
                          const double hi[2]);
 

@@ -24,8 +24,10 @@
 #include <math.h>
 
 #include "kernels/ambient_pressure.h"
+#include "kernels/grid.h"
 #include "kernels/hd.h"
 #include "kernels/magnetization.h"
+#include "kernels/sph_kernel.h"
 #include "kernels/vec.h"
 
 namespace ferro {
@@ -42,7 +44,27 @@ struct MagneticTractionParams {
   // 1 / the ambient term's push per area over its pressure on a flat lattice surface (0.92 for
   // the cubic kernel at support 2: engine/simulation.cpp, ambient_push_per_area)
   float inv_push = 1.0f;
+  // m: T_max is taken over the free surface at least this far from the container's side walls
+  // (the faces along gravity), when any is: the critical wavelength lambda_c (0: everywhere).
+  // A finite layer's edge field raises T near its walls (a 9.6 mm APG512a layer at 18.9 mT:
+  // 116 Pa within 2 mm of a wall, 87 Pa in its middle), and a T_max set there would press the
+  // whole interior with the difference, whose spurious tension (about 0.5 A s, docs/physics.md)
+  // stiffens the interior surface against the instability: at 2.4 mm spacing 0.05 N/m, 1.6
+  // times APG512a's sigma. Near the walls A is then 0 where T exceeds T_max.
+  float wall_margin = 0.0f;
+  Vec3 lo{0, 0, 0}, hi{0, 0, 0};         // m: the container (the domain box)
+  bool side[3] = {false, false, false};  // the axes whose faces are side walls
 };
+
+// Distance (m) from x to the nearest side wall of the container; +inf-like when none.
+FERRO_HD inline float side_wall_distance(const MagneticTractionParams& T, Vec3 x) {
+  float d = 3.0e38f;
+  const float xs[3] = {x.x, x.y, x.z}, lo[3] = {T.lo.x, T.lo.y, T.lo.z},
+              hi[3] = {T.hi.x, T.hi.y, T.hi.z};
+  for (int a = 0; a < 3; ++a)
+    if (T.side[a]) d = fminf(d, fminf(xs[a] - lo[a], hi[a] - xs[a]));
+  return d;
+}
 
 // Per-precision pieces of fluid_magnetic_pressure: the kernels use float, the host's bound on
 // the magnetic pressure (engine/simulation.cpp, magnetic_pressure_bound) double.
@@ -98,6 +120,51 @@ FERRO_HD inline float surface_distance(float c, Vec3 g, float iso, float max_del
   if (gn <= 0.0f) return 0.0f;
   const float d = (c - iso) / gn;
   return d < 0.0f ? 0.0f : (d > max_delta ? max_delta : d);
+}
+
+// The fluid's own field h (A/m) carried from particle i at xi to the free surface at xi + delta:
+// h_i + G L^-1 delta, with G = sum_j V (h_j - h_i) (x) grad W_ij and L = sum_j V (x_j - x_i) (x)
+// grad W_ij over the fluid neighbours (the renormalised SPH gradient, exact for a linear field
+// on the one-sided neighbourhood of a surface particle). Why: a surface ripple of wavenumber k
+// changes the field inside by M k zeta / (1 + r) e^(-k depth), so a particle half a spacing s
+// under the surface sees e^(-k s/2) of the change that sets T there: a layer of APG512a at
+// lambda_c / s = 4 saw 0.47 of the theory's dT / zeta, at 8 0.64 (the traction's averaging over
+// the surface then 0.38 and 0.60). The correction is limited to half of |h_i|: a noisy gradient
+// at a ragged surface must not set T. Singular L (a particle with too few neighbours): h_i.
+FERRO_HD inline Vec3 own_field_at_surface(const SphKernel& K, const GridView& fg, const Vec3* h,
+                                          float V, int i, Vec3 xi, Vec3 delta) {
+  const Vec3 hi = h[i];
+  float G[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}}, L[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  for_each_neighbor(fg, xi, K.H * K.H, [&](int j, Vec3 d, float r2) {
+    if (j == i) return;
+    const Vec3 gw = V * K.gradW(d, sqrtf(r2));
+    const Vec3 dh = ldg(h + j) - hi;
+    const float dx[3] = {-d.x, -d.y, -d.z}, df[3] = {dh.x, dh.y, dh.z}, g[3] = {gw.x, gw.y, gw.z};
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) G[a][b] += df[a] * g[b], L[a][b] += dx[a] * g[b];
+  });
+  // u = L^-1 delta by Cramer's rule.
+  const float det = L[0][0] * (L[1][1] * L[2][2] - L[1][2] * L[2][1]) -
+                    L[0][1] * (L[1][0] * L[2][2] - L[1][2] * L[2][0]) +
+                    L[0][2] * (L[1][0] * L[2][1] - L[1][1] * L[2][0]);
+  if (!(fabsf(det) > 1e-3f)) return hi;  // L is about the identity for a full neighbourhood
+  const float b[3] = {delta.x, delta.y, delta.z};
+  float u[3];
+  for (int c = 0; c < 3; ++c) {
+    float M[3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int e = 0; e < 3; ++e) M[a][e] = e == c ? b[a] : L[a][e];
+    u[c] = (M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) -
+            M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
+            M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0])) /
+           det;
+  }
+  Vec3 dhs{G[0][0] * u[0] + G[0][1] * u[1] + G[0][2] * u[2],
+           G[1][0] * u[0] + G[1][1] * u[1] + G[1][2] * u[2],
+           G[2][0] * u[0] + G[2][1] * u[1] + G[2][2] * u[2]};
+  const float cap2 = 0.25f * dot(hi, hi), d2 = dot(dhs, dhs);
+  if (d2 > cap2) dhs = sqrtf(cap2 / d2) * dhs;
+  return hi + dhs;
 }
 
 }  // namespace ferro

@@ -27,6 +27,12 @@ add_executable(ferro_droplet_sweep droplet_sweep.cpp)
 target_link_libraries(ferro_droplet_sweep PRIVATE ferro_engine ferro_io ferro_kernels)
 target_include_directories(ferro_droplet_sweep PRIVATE ${CMAKE_SOURCE_DIR})
 
+# The traction's ripple response at given spacings (scripts/traction_ripple.sh): a measurement.
+add_executable(ferro_traction_ripple traction_ripple.cpp)
+target_link_libraries(ferro_traction_ripple PRIVATE ferro_engine ferro_io ferro_kernels)
+target_include_directories(ferro_traction_ripple PRIVATE ${CMAKE_SOURCE_DIR})
+target_compile_definitions(ferro_traction_ripple PRIVATE FERRO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
 # Our iso-extraction against VTK's vtkFlyingEdges3D on the same grid (needs VTK's FiltersCore).
 if(FERRO_VTK)
   find_package(VTK COMPONENTS CommonCore CommonDataModel FiltersCore QUIET)

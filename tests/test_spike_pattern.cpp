@@ -65,13 +65,16 @@ TEST(SpikePattern, HexagonalSurfaceGivesItsTipsSpacingAndHeight) {
   EXPECT_NEAR(st.mean_height, 4.5 * c, 0.05 * c);
 }
 
-// A flat layer (column tops within a fraction of a spacing of each other) has no tips.
+// A flat layer (column tops within a fraction of a spacing of each other) has no tips, not even
+// where a lone particle sits a spacing above the others (a flat DFSPH layer at rest has such).
 TEST(SpikePattern, FlatLayerHasNoTips) {
   const double L = 0.08, s = 2e-3;
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> jitter(-0.15f * float(s), 0.15f * float(s));
   std::vector<Vec3> x = layer(L, s, [](double, double) { return 5e-3; });
   for (Vec3& p : x) p.x += jitter(rng), p.y += jitter(rng), p.z += jitter(rng);
+  for (double px = 0.011; px < L; px += 0.013)
+    for (double py = 0.009; py < L; py += 0.017) x.push_back({float(px), float(py), 6e-3f});
   const double lo[2] = {0, 0}, hi[2] = {L, L};
   const SpikeFinder f = spike_finder(s, 0.01, lo, hi);
   EXPECT_EQ(find_spikes(x, f).size(), 0u);

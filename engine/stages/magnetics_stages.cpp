@@ -128,10 +128,10 @@ void stage_magnetic_traction(Simulation& sim) {
   // particles at rest. With solver "none" there is no H_f.
   const MagneticsParams& MP = g.solver.params();
   const bool own_field = MP.solver != MagSolver::None;
-  const bool held_solves = MP.update_every > 1, held = own_field && held_solves;
+  const bool held_solves = MP.update_every > 1;
   float s = 1.0f;
-  if (held) {
-    if (g.steps_since_solve == 0 || g.mutual.size() != size_t(n)) {
+  if (own_field) {
+    if (!held_solves || g.steps_since_solve == 0 || g.mutual.size() != size_t(n)) {
       g.mutual.reset(sim.backend(), n);
       const Vec3* x = f.x.data();
       const Vec3* H = g.H.data();
@@ -142,11 +142,10 @@ void stage_magnetic_traction(Simulation& sim) {
       s = held_field_scale(sim);
     }
   }
-  const Vec3* hf = held ? g.mutual.data() : nullptr;
+  const Vec3* hf = own_field ? g.mutual.data() : nullptr;
   const float* psi = b.psi.data();
   const float* wet = b.wet.data();
   const Vec3* x = f.x.data();
-  const Vec3* H = g.H.data();
   float* band = f.scratch1.data();
   Vec3* grad = f.tmp3.data();
   float* ts = g.traction.data();
@@ -171,13 +170,9 @@ void stage_magnetic_traction(Simulation& sim) {
     const bool surface = gn * K.H >= T.surface_gradient;
     Vec3 xs = xi;
     if (surface) xs = xi - (surface_distance(c, gc, 0.5f, P.spacing) / gn) * gc;
-    Vec3 h;
-    if (hf)
-      h = external_field(mags, xs) + s * hf[i];
-    else if (!held_solves)  // H is this step's: move its magnets' part to xs
-      h = H[i] + (external_field(mags, xs) - external_field(mags, xi));
-    else  // solver "none" between solves: H would be stale
-      h = external_field(mags, xs);
+    // The magnets' field where T acts, the fluid's own carried there from the particle.
+    Vec3 h = external_field(mags, xs);
+    if (hf) h += s * (surface ? own_field_at_surface(K, fg, hf, V, i, xi, xs - xi) : hf[i]);
     ts[i] = magnetic_traction(T, h, gc);
     grad[i] = surface ? gc : Vec3{0, 0, 0};
   });
@@ -213,7 +208,17 @@ void stage_magnetic_traction(Simulation& sim) {
     if (sw > 0.0f) ts[i] = st / sw;
     fs[i] = band[i] >= 0.0f ? ts[i] : 0.0f;
   });
-  const float tmax = reduce_max(sim.exec(), fs, n);
+  // T_max over the free surface away from the side walls (their edge field: T.wall_margin),
+  // over all of it when none is that far. T >= 0, so 0 stands for "no particle".
+  float tmax = 0.0f;
+  if (T.wall_margin > 0.0f) {
+    float* away = f.scratch1.data();  // band is read no more
+    parallel_for(sim.exec(), "traction_away_from_walls", n, [=] FERRO_HD(int i) {
+      away[i] = side_wall_distance(T, x[i]) >= T.wall_margin ? fs[i] : 0.0f;
+    });
+    tmax = reduce_max(sim.exec(), away, n);
+  }
+  if (tmax <= 0.0f) tmax = reduce_max(sim.exec(), fs, n);
   Vec3* F = g.force.data();
   Vec3* a = f.a.data();
   parallel_for(sim.exec(), "traction_push", n, [=] FERRO_HD(int i) {
