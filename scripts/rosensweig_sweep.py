@@ -5,9 +5,11 @@ APG512a), each ramped from 0 over --ramp seconds and then held, and reads run.js
 
   onset      (default) for each b: the growth rate of the interior relief (RMS of the column
              tops one lambda_c from the walls), the largest slope of ln(relief) over --window
-             seconds of the held field while the relief is under half its largest; then the
-             onset Bc as the zero of a line through the growing runs' rates against B^2
-             (near onset the rate is linear in eps = (B / Bc)^2 - 1).
+             seconds from --from s on (after the ramp and the first noise build-up of a
+             layer at rest), while the relief is under half its largest; then the onset Bc as
+             the zero of a line through the rates of the runs above 0.5 Bc against B^2 (near
+             onset the rate is linear in eps = (B / Bc)^2 - 1, negative below it), in the
+             applied B and in the bulk B = mu0 (H + M)_z at the layer's centre.
   amplitude  for each eps (--eps, from --bc, ferro's own onset), the pattern at the end (mean
              over the last --average seconds): tips, six-neighbour fraction, nearest-tip
              distance, mean height A against Gollwitzer et al. 2007's fit.
@@ -112,6 +114,7 @@ def main():
     ap.add_argument("--end", type=float, default=1.0)
     ap.add_argument("--ramp", type=float, default=0.05)
     ap.add_argument("--window", type=float, default=0.1)
+    ap.add_argument("--from", dest="t_from", type=float, default=0.2)
     ap.add_argument("--average", type=float, default=0.1)
     ap.add_argument("--fps", type=float, default=50)
     ap.add_argument("--backend", default="cpu")
@@ -159,7 +162,7 @@ def main():
                 t = [f["t"] for f in fr]
                 rel = [f["interior_relief_m"] for f in fr]
                 row["relief_end_m"] = rel[-1]
-                row["growth_rate_1_s"] = growth_rate(t, rel, a.ramp, a.window)
+                row["growth_rate_1_s"] = growth_rate(t, rel, max(a.ramp, a.t_from), a.window)
                 last = [f for f in fr if f["t"] >= t[-1] - a.average - 1e-9]
                 for key in ("count", "interior", "six_neighbour_fraction",
                             "mean_nn_distance_m", "mean_height_m"):
@@ -173,20 +176,22 @@ def main():
             rows.append(row)
             print(json.dumps(row), file=sys.stderr)
         if a.mode == "onset":
-            g = [(r["B_T"], r["growth_rate_1_s"]) for r in rows if r.get("growth_rate_1_s")]
-            up = [(B, k) for B, k in g if k > 1.0]  # clearly growing: e-folds in under 1 s
+            g = [r for r in rows if r.get("growth_rate_1_s") is not None
+                 and r["B_over_Bc_theory"] > 0.5]
             summary = {"summary": "onset", "commit": rev, "spacing_m": s, "runs": len(rows),
-                       "growing": len(up), "bc_theory_T": BC_THEORY, "measured_T": 0.01675}
-            if len(up) >= 2:
-                B2 = np.array([B * B for B, _ in up])
-                k = np.array([k for _, k in up])
-                p = np.polyfit(B2, k, 1)
-                bc = math.sqrt(-p[1] / p[0]) if p[0] > 0 and -p[1] / p[0] > 0 else None
-                summary.update({"bc_T": bc, "fit_slope_1_s_T2": p[0], "fit_rates_1_s": list(k),
-                                "fit_B_T": [B for B, _ in up]})
+                       "fitted": len(g), "bc_theory_T": BC_THEORY, "measured_T": 0.01675,
+                       "from_s": a.t_from, "window_s": a.window}
+            for key, name in (("B_T", "applied"), ("bulk_B_T", "bulk")):
+                pts = [(r[key], r["growth_rate_1_s"]) for r in g if r.get(key)]
+                if len(pts) < 2:
+                    continue
+                p = np.polyfit([B * B for B, _ in pts], [k for _, k in pts], 1)
+                b2 = -p[1] / p[0] if p[0] > 0 else -1
+                bc = math.sqrt(b2) if b2 > 0 else None
+                summary[f"bc_{name}_T"] = bc
+                summary[f"fit_{name}_slope_1_s_T2"] = p[0]
                 if bc:
-                    summary["bc_vs_theory"] = bc / BC_THEORY - 1
-                    summary["bc_vs_measured"] = bc / 0.01675 - 1
+                    summary[f"bc_{name}_vs_theory"] = bc / BC_THEORY - 1
             jl.write(json.dumps(summary) + "\n")
             print(json.dumps(summary))
 
