@@ -210,6 +210,25 @@ def tree_gpu(data):
     return out
 
 
+def ripple(data):
+    return [f"| {1e3 * r['spacing_m']:g} | {r['spacings_per_lambda_c']:.3g} | {r['particles']:,} | "
+            f"{1e3 * r['zeta_m']:g} | {r['bulk_M_A_m']:.0f} | {r['r0']:.3f} | {r['theory_dT_Pa']:.1f} | "
+            f"{r['dT_Pa']:.1f} | {r['ratio']:.2f} |" for r in rows(data)]
+
+
+def onset_sweep(data):
+    out = []
+    for r in rows(data):
+        if "summary" in r:
+            continue
+        out.append(f"| {r['B_over_Bc_theory']:.2f} | {1e3 * r['B_T']:.2f} | "
+                   f"{1e3 * r['bulk_B_T']:.2f} | {r['exit']} | {1e3 * r['relief_end_m']:.2f} | "
+                   f"{r['growth_rate_1_s']:+.1f} | {r['interior']:.1f} | "
+                   f"{1e3 * r['mean_height_m']:.2f} | {1e3 * r['mean_nn_distance_m']:.1f} | "
+                   f"{r['six_neighbour_fraction']:.2f} | {r['wall_s']:.0f} |")
+    return out
+
+
 # (document, header row prefix, results file, generator[, the line the table is the first below])
 TABLES = [
     ("docs/physics.md", "  | kernel, support | R (spacings) | sigma (N/m) | solver, density error |",
@@ -223,13 +242,15 @@ TABLES = [
     ("docs/physics.md", "| solver | density | M / Mc | p_a (Pa) | exit |",
      "docs/data/layer_sweep_cpu_a8cc1b655fe3.jsonl", layer_density),
     ("docs/physics.md", "| force | solver | spacing (mm) | analytic centre rise (mm) |",
-     "docs/data/ferrohydrostatics_cpu_2c3a9f0e7496.jsonl", heap),
+     "docs/data/ferrohydrostatics_cpu_ebb0d43a3dae.jsonl", heap),
     ("docs/physics.md", "| solver | force | M / Mc | exit |",
      "docs/data/layer_sweep_traction_cpu_c5af1d87f0a4.jsonl", layer_force),
     ("docs/physics.md", "| solver | spacing (mm) | force | M / Mc | exit |",
      "docs/data/layer_sweep_traction_1p25mm_cpu_6979e69f1f52.jsonl", layer_force_spacing),
     ("docs/physics.md", "| solver | force (H ramped from 0 over 0.1 s) | M / Mc | exit |",
      "docs/data/layer_sweep_traction_ramp_cpu_1d1c15c52ac8.jsonl", layer_force),
+    ("docs/physics.md", "| spacing (mm) | spacings per lambda_c | particles | ripple (mm) |",
+     "docs/data/traction_ripple_cpu_ebb0d43a3dae.jsonl", ripple),
     ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",
      "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
     ("docs/benchmarks.md", "| particles | build | field | force | field error | force error | all-pairs field |",

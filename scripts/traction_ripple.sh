@@ -12,7 +12,8 @@ build=${1:-build-cpu}
 rev=$(git rev-parse --short=12 HEAD)
 [[ -z $(git status --porcelain -- engine kernels io tests) ]] || rev="$rev-dirty"
 card="CPU ($(nproc) cores, OMP_NUM_THREADS=${OMP_NUM_THREADS:-$(nproc)})"
-out=docs/data/traction_ripple_cpu_$rev.jsonl
+data=docs/data
+out=$data/traction_ripple_cpu_$rev.jsonl
 # spacing, ripple amplitude, layer depth (m): a ripple under a spacing, four or more layers
 "$build/tests/ferro_traction_ripple" 0.0024 0.001 0.0096 0.00125 0.001 0.0096 0.0008 0.0005 0.0064 |
   python3 -c '

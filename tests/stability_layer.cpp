@@ -182,8 +182,8 @@ double traction_layer_rms(double m_over_mc) {
 
 }  // namespace
 
-// Measured (CPU): 0.24 mm at 0.8 Mc (0.38 at 0.5, 0.45 at 1.0) and 1.17 mm at 1.5 Mc (1.98 at 2);
-// the fields issue 17 names for its CI check of the onset.
+// Measured (CPU, ebb0d43a3dae): 0.32 mm at 0.8 Mc and 1.70 mm at 1.5 Mc (before issue 17's
+// traction changes: 0.24, 0.38 at 0.5, 0.45 at 1.0, 1.17 at 1.5 and 1.98 at 2 Mc).
 TEST(Stability, TractionLayerBelowCriticalStaysFlat) {
   EXPECT_LT(traction_layer_rms(0.8), 0.2 * 0.0025);
 }

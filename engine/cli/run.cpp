@@ -174,7 +174,7 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
   }
   if (sim.spike_pattern()) {
     // The tips the fluid's own instability made, per particle frame (engine/spike_pattern.h;
-    // scripts/rosensweig_pattern.py reads these), and their pattern over the interior: the tips
+    // scripts/rosensweig_sweep.py reads these), and their pattern over the interior: the tips
     // at least one critical wavelength from the walls.
     const SpikeFinder& f = sim.pattern_finder();
     const double g = std::max(1e-6, double(norm(P.gravity)));
