@@ -251,6 +251,8 @@ TABLES = [
      "docs/data/layer_sweep_traction_ramp_cpu_1d1c15c52ac8.jsonl", layer_force),
     ("docs/physics.md", "| spacing (mm) | spacings per lambda_c | particles | ripple (mm) |",
      "docs/data/traction_ripple_cpu_ebb0d43a3dae.jsonl", ripple),
+    ("docs/physics.md", "| B / Bc (applied) | applied B (mT) | bulk B (mT) | exit |",
+     "docs/data/rosensweig_onset_1p25mm_cpu_ebb0d43a3dae.jsonl", onset_sweep),
     ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",
      "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
     ("docs/benchmarks.md", "| particles | build | field | force | field error | force error | all-pairs field |",

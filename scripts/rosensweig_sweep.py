@@ -119,7 +119,15 @@ def main():
     ap.add_argument("--fps", type=float, default=50)
     ap.add_argument("--backend", default="cpu")
     ap.add_argument("--set", dest="sets", action="append", default=[])
+    ap.add_argument("--summarize", metavar="JSONL",
+                    help="only print the onset summary of an earlier sweep's lines")
     a = ap.parse_args()
+    if a.summarize:
+        rows = [json.loads(x) for x in open(a.summarize) if x.strip()]
+        rows = [r for r in rows if "summary" not in r]
+        print(json.dumps(onset_summary(rows, rows[0]["commit"], rows[0]["spacing_m"], a.t_from,
+                                       a.window)))
+        return
     s, lo, hi = 0.0005, (0.0, 0.0), (0.08, 0.08)
     for kv in a.sets:
         k, v = kv.split("=", 1)
@@ -176,24 +184,46 @@ def main():
             rows.append(row)
             print(json.dumps(row), file=sys.stderr)
         if a.mode == "onset":
-            g = [r for r in rows if r.get("growth_rate_1_s") is not None
-                 and r["B_over_Bc_theory"] > 0.5]
-            summary = {"summary": "onset", "commit": rev, "spacing_m": s, "runs": len(rows),
-                       "fitted": len(g), "bc_theory_T": BC_THEORY, "measured_T": 0.01675,
-                       "from_s": a.t_from, "window_s": a.window}
-            for key, name in (("B_T", "applied"), ("bulk_B_T", "bulk")):
-                pts = [(r[key], r["growth_rate_1_s"]) for r in g if r.get(key)]
-                if len(pts) < 2:
-                    continue
-                p = np.polyfit([B * B for B, _ in pts], [k for _, k in pts], 1)
-                b2 = -p[1] / p[0] if p[0] > 0 else -1
-                bc = math.sqrt(b2) if b2 > 0 else None
-                summary[f"bc_{name}_T"] = bc
-                summary[f"fit_{name}_slope_1_s_T2"] = p[0]
-                if bc:
-                    summary[f"bc_{name}_vs_theory"] = bc / BC_THEORY - 1
+            summary = onset_summary(rows, rev, s, a.t_from, a.window)
             jl.write(json.dumps(summary) + "\n")
             print(json.dumps(summary))
+
+
+def onset_summary(rows, rev, s, t_from, window):
+    """The onset two ways. (1) The zero of a line through the growth rates of the runs above
+    0.5 Bc against B^2, in applied and bulk B: meaningful only where the rates stand above their
+    scatter below the onset (`rate_noise_1_s`: the largest |rate| of the runs without a
+    pattern). (2) The bracket of the pattern: the highest field without one and the lowest with
+    one, a pattern being at least 3 interior tips and an interior relief 1.5 times the lowest
+    field's (the noise floor of a layer at rest)."""
+    g = [r for r in rows if r.get("growth_rate_1_s") is not None and r["B_over_Bc_theory"] > 0.5]
+    summary = {"summary": "onset", "commit": rev, "spacing_m": s, "runs": len(rows),
+               "fitted": len(g), "bc_theory_T": BC_THEORY, "measured_T": 0.01675,
+               "from_s": t_from, "window_s": window}
+    for key, name in (("B_T", "applied"), ("bulk_B_T", "bulk")):
+        pts = [(r[key], r["growth_rate_1_s"]) for r in g if r.get(key)]
+        if len(pts) < 2:
+            continue
+        p = np.polyfit([B * B for B, _ in pts], [k for _, k in pts], 1)
+        b2 = -p[1] / p[0] if p[0] > 0 else -1
+        bc = math.sqrt(b2) if b2 > 0 else None
+        summary[f"bc_{name}_T"] = bc
+        summary[f"fit_{name}_slope_1_s_T2"] = p[0]
+        if bc:
+            summary[f"bc_{name}_vs_theory"] = bc / BC_THEORY - 1
+    done = sorted((r for r in rows if "relief_end_m" in r), key=lambda r: r["B_T"])
+    if done:
+        floor = done[0]["relief_end_m"]
+        has = [r["interior"] >= 3 and r["relief_end_m"] >= 1.5 * floor for r in done]
+        summary["rate_noise_1_s"] = max([abs(r["growth_rate_1_s"] or 0)
+                                         for r, h in zip(done, has) if not h] or [0])
+        first = next((i for i, h in enumerate(has) if h), None)
+        if first is not None and first > 0 and not any(has[:first]):
+            lo, hi = done[first - 1], done[first]
+            summary["pattern_bracket_B_over_Bc"] = [lo["B_over_Bc_theory"],
+                                                    hi["B_over_Bc_theory"]]
+            summary["pattern_bracket_bulk_B_T"] = [lo.get("bulk_B_T"), hi.get("bulk_B_T")]
+    return summary
 
 
 if __name__ == "__main__":
