@@ -40,12 +40,11 @@ Outcome run_layer(double b) {
   const double h0 = b * kBc / (4e-7 * 3.14159265358979);
   char field[64];
   std::snprintf(field, sizeof field, "[0,0,%.2f]", h0);
-  const Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/rosensweig_apg512a.toml",
-                           {"fluid.spacing=0.00125", "domain.max=[0.04,0.04,0.02]",
-                            "fluid.block[0].max=[0.04,0.04,0.005]",
-                            std::string("magnet[0].field=") + field,
-                            std::string("magnet[0].key[1].field=") + field,
-                            "magnet[0].key[1].t=0.05"});
+  const Case c =
+      load_case(std::string(FERRO_SOURCE_DIR) + "/cases/rosensweig_apg512a.toml",
+                {"fluid.spacing=0.00125", "domain.max=[0.04,0.04,0.02]",
+                 "fluid.block[0].max=[0.04,0.04,0.005]", std::string("magnet[0].field=") + field,
+                 std::string("magnet[0].key[1].field=") + field, "magnet[0].key[1].t=0.05"});
   Simulation sim(c, Backend::Cpu);
   EXPECT_TRUE(sim.spike_pattern());
   EXPECT_EQ(sim.seeds(), nullptr);  // no seed stages in the physical mode
@@ -65,10 +64,11 @@ Outcome run_layer(double b) {
   } catch (const NumericalError& e) {
     ADD_FAILURE() << "blow-up: " << e.what();
   }
-  std::printf("rosensweig layer, %.2f Bc: %d interior tips (most from 0.2 s: %d), mean height "
-              "%.2f mm, interior relief %.3f mm at %.2f s (largest from 0.2 s: %.3f mm)\n",
-              b, o.end.interior, o.most_interior_late, 1e3 * o.end.mean_height,
-              1e3 * o.relief_end, sim.time(), 1e3 * o.max_relief_late);
+  std::printf(
+      "rosensweig layer, %.2f Bc: %d interior tips (most from 0.2 s: %d), mean height "
+      "%.2f mm, interior relief %.3f mm at %.2f s (largest from 0.2 s: %.3f mm)\n",
+      b, o.end.interior, o.most_interior_late, 1e3 * o.end.mean_height, 1e3 * o.relief_end,
+      sim.time(), 1e3 * o.max_relief_late);
   return o;
 }
 
