@@ -229,6 +229,7 @@ void Simulation::restore(const CheckpointData& d) {
       if (q + 4 * n > f.size())
         throw CheckpointError("checkpoint array 'pattern_frames' is cut short");
       for (size_t k = 0; k < n; ++k, q += 4) p.tips.push_back({f[q], f[q + 1], f[q + 2], f[q + 3]});
+      p.stats = pattern_stats(p.tips, pattern_finder_, pattern_margin_);
       pattern_frames_.push_back(std::move(p));
     }
   }

@@ -145,7 +145,8 @@ struct MagneticsState {
   // The fluid's mutual part from the last solve: with update_every > 1 the moments are held
   // between solves, and so is what they do to each other (the magnets' part is recomputed every
   // step): their force on each other (N) with force = "kelvin", the fluid's own field (A/m) with
-  // "traction". Follows the particles.
+  // "traction" (which also fills it every step without held solves: its gradient carries the
+  // field to the surface). Follows the particles.
   // |H_ext| over the fluid at the last solve (A/m): held steps scale the held part by it.
   double hext_norm_at_solve = 0;
   Buffer<Vec3> mutual;

@@ -677,8 +677,10 @@ namespace ferro {
 void Simulation::record_spike_pattern() {
   if (!pattern_on_) return;
   const std::vector<Vec3> x = positions();
-  pattern_frames_.push_back(
-      {t_, surface_relief(x, pattern_finder_, pattern_margin_), find_spikes(x, pattern_finder_)});
+  PatternFrame p{
+      t_, surface_relief(x, pattern_finder_, pattern_margin_), find_spikes(x, pattern_finder_), {}};
+  p.stats = pattern_stats(p.tips, pattern_finder_, pattern_margin_);
+  pattern_frames_.push_back(std::move(p));
 }
 
 }  // namespace ferro

@@ -168,6 +168,7 @@ class Simulation {
     double t = 0;
     double relief = 0;  // m: surface_relief over the interior (one lambda_c from the walls)
     std::vector<SpikeTip> tips;
+    PatternStats stats;  // of the tips, over the same interior (computed once per frame)
   };
   bool spike_pattern() const { return pattern_on_; }
   const SpikeFinder& pattern_finder() const { return pattern_finder_; }

@@ -96,10 +96,10 @@ std::vector<SpikeTip> find_spikes(const std::vector<Vec3>& x, const SpikeFinder&
       low_smooth[best] = std::min(low_smooth[best], smooth[c]);
     }
     std::vector<size_t> keep;
+    std::set<int> taken;  // two candidates may pick the same highest particle (coarse maps)
     tips.clear();
     for (size_t k = 0; k < cand.size(); ++k) {
       if (smooth[cand[k]] - low_smooth[k] < f.min_height) continue;
-      keep.push_back(cand[k]);
       // The tip is the highest particle among the candidate column and its neighbours (the
       // average may peak a column off the spike's top); its height is over the raw lowest.
       size_t tip = cand[k];
@@ -111,6 +111,8 @@ std::vector<SpikeTip> find_spikes(const std::vector<Vec3>& x, const SpikeFinder&
           const size_t e = size_t(ey) * nx + ex;
           if (who[e] >= 0 && top[e] > top[tip]) tip = e;
         }
+      if (!taken.insert(who[tip]).second) continue;  // dropped, and the cells recomputed
+      keep.push_back(cand[k]);
       const Vec3& q = x[size_t(who[tip])];
       tips.push_back({q.x, q.y, q.z, top[tip] - low[k]});
     }
@@ -158,8 +160,9 @@ std::vector<int> voronoi_neighbours(const std::vector<double>& px, const std::ve
   const double span = std::max({hi[0] - lo[0], hi[1] - lo[1], 1e-12});
   const double cx = 0.5 * (lo[0] + hi[0]), cy = 0.5 * (lo[1] + hi[1]);
   std::vector<double> X(px), Y(py);
-  X.insert(X.end(), {cx - 40 * span, cx + 40 * span, cx});
-  Y.insert(Y.end(), {cy - 30 * span, cy - 30 * span, cy + 40 * span});
+  // Far enough that no hull edge of the points is lost to a super vertex's circle.
+  X.insert(X.end(), {cx - 1e4 * span, cx + 1e4 * span, cx});
+  Y.insert(Y.end(), {cy - 1e4 * span, cy - 1e4 * span, cy + 1e4 * span});
   using Tri = std::array<size_t, 3>;
   std::vector<Tri> tris{{n, n + 1, n + 2}};
   // Whether point p lies strictly inside the circumcircle of t (counter-clockwise or not).

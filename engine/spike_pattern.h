@@ -30,7 +30,7 @@ struct SpikeFinder {
 // sqrt3 (nearest tips of the pattern are a apart), and rises at least a spacing above the
 // lowest column of its Voronoi cell on the averaged map (a flat DFSPH layer's averaged column
 // tops scatter by less: at 1.25 mm and 0.8 Bc, half a spacing still let one to three noise
-// bumps through; a spike at 1.5 Bc stands 3.4 mm).
+// bumps through; a spike at 1.5 Bc stands 3.8 mm).
 SpikeFinder spike_finder(double spacing, double critical_wavelength, const double lo[2],
                          const double hi[2]);
 

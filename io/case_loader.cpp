@@ -93,6 +93,21 @@ void Loader::check_physical_spikes(const toml::table& t, const toml::node* metho
                   fmt(kMinSpacingsPerWavelength) + " spacings, so the spacing must be <= " +
                   short_number(lambda / kMinSpacingsPerWavelength) + " m (got " +
                   fmt(c.fluid.spacing) + ")");
+  // The instability needs the field to concentrate at a crest, which only the fluid's own field
+  // does (solver "none" has none), and a surface free of the Kelvin route's ambient skin (60-300
+  // times sigma: docs/physics.md), which holds a layer flat far above the onset.
+  const toml::table* mt = root_ ? root_->get_as<toml::table>("magnetics") : nullptr;
+  const toml::node* solver_n = mt ? mt->get("solver") : nullptr;
+  const toml::node* force_n = mt ? mt->get("force") : nullptr;
+  FERRO_CHECK(c.magnetics.solver != "none", solver_n ? solver_n : method_n,
+              solver_n ? "magnetics.solver" : "spikes.method",
+              "[spikes] method = \"physical\" needs the fluid's own field (a solver other than "
+              "\"none\"): without it a crest draws no extra field and no spike can form");
+  FERRO_CHECK(c.magnetics.force == "traction", force_n ? force_n : method_n,
+              force_n ? "magnetics.force" : "spikes.method",
+              "[spikes] method = \"physical\" needs magnetics.force = \"traction\": the "
+              "\"kelvin\" route's ambient pressure stiffens the surface 60-300 times sigma and "
+              "holds the layer flat far above the onset (docs/physics.md)");
 }
 
 Case Loader::build(const toml::table& root) {

@@ -8,7 +8,9 @@
 // its free-surface condition alone (Rosensweig's boundary condition, Sec. 5.3):
 //   p' = p_0 - T,   T = p_m(|H|) + mu0 (M.n)^2 / 2   (H, M: just inside the surface).
 // Adding a constant to p' changes nothing, so the liquid's pressure is p' + T_max - p_0 and the
-// free surface is pressed with A = T_max - T >= 0 (T_max: the largest T on the surface now):
+// free surface is pressed with A = T_max - T >= 0 (T_max: the largest T on the surface now, one
+// critical wavelength or more from the side walls where the surface reaches that far; A clipped
+// at 0 nearer them):
 // the liquid is never under tension, and a flat layer in a uniform field is pressed by nothing
 // at all (T is the same everywhere on it). Where a crest draws more field, T rises and A falls,
 // and the liquid flows into the crest: the normal-field instability in its classical form.
@@ -46,6 +48,8 @@ struct MagneticTractionParams {
   float inv_push = 1.0f;
   // m: T_max is taken over the free surface at least this far from the container's side walls
   // (the faces along gravity), when any is: the critical wavelength lambda_c (0: everywhere).
+  // A magnet whose strongest field at the surface lies within lambda_c of a wall then presses
+  // nothing there (A clipped at 0): a limit, docs/physics.md.
   // A finite layer's edge field raises T near its walls (a 9.6 mm APG512a layer at 18.9 mT:
   // 116 Pa within 2 mm of a wall, 87 Pa in its middle), and a T_max set there would press the
   // whole interior with the difference, whose spurious tension (about 0.5 A s, docs/physics.md)

@@ -85,6 +85,19 @@ def bulk_B(run, lo, hi, s):
     return float(MU0 * np.mean(H[sel, 2] + M[sel, 2]))
 
 
+def pattern_means(frames, average):
+    """The pattern over the frames of the last `average` seconds: tip counts averaged over all of
+    them, the interior tips' six-neighbour fraction, nearest-tip distance and height over the
+    frames that have interior tips (weighted by their count; a frame without one has no such
+    value, and counting it as 0 would pull a sparse pattern's numbers down)."""
+    last = [f for f in frames if f["t"] >= frames[-1]["t"] - average - 1e-9]
+    out = {k: float(np.mean([f[k] for f in last])) for k in ("count", "interior")}
+    w = [f["interior"] for f in last]
+    for k in ("six_neighbour_fraction", "mean_nn_distance_m", "mean_height_m"):
+        out[k] = float(np.average([f[k] for f in last], weights=w)) if sum(w) else 0.0
+    return out
+
+
 def growth_rate(t, relief, t_from, window):
     t, r = np.asarray(t), np.asarray(relief)
     keep = (t >= t_from - 1e-9) & (r > 0)
@@ -171,10 +184,7 @@ def main():
                 rel = [f["interior_relief_m"] for f in fr]
                 row["relief_end_m"] = rel[-1]
                 row["growth_rate_1_s"] = growth_rate(t, rel, max(a.ramp, a.t_from), a.window)
-                last = [f for f in fr if f["t"] >= t[-1] - a.average - 1e-9]
-                for key in ("count", "interior", "six_neighbour_fraction",
-                            "mean_nn_distance_m", "mean_height_m"):
-                    row[key] = float(np.mean([f[key] for f in last]))
+                row.update(pattern_means(fr, a.average))
                 row["fit_height_m"] = gollwitzer(row["eps"])
                 row["bulk_B_T"] = bulk_B(run, lo, hi, s)
             except Exception as e:  # a run that wrote no frame

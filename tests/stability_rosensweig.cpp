@@ -9,8 +9,9 @@
 // 1.25 mm, as at 0.9 Bc); at 1.25 mm it keeps 0.71, so the discrete onset lies near 1.2 Bc, and
 // 1.5 Bc is well above it. A 40 x 40 x 5 mm layer (4 lambda_c across, 4,096 particles; the
 // issue's 80 mm layer is the benchmark's, docs/physics.md) for 0.4 s, the field ramped from 0
-// over 0.05 s. Measured (CPU): at 0.8 Bc no interior tip from 0.16 s on and an interior relief of
-// 0.22-0.30 mm; at 1.5 Bc 3-4 interior tips 3.4 mm tall, relief 0.92 mm at 0.4 s.
+// over 0.05 s. Measured (CPU, the tests print it): at 0.8 Bc no interior tip from 0.2 s on and an
+// interior relief of at most 0.31 mm; at 1.5 Bc 3 interior tips 3.8 mm tall, relief 0.97 mm at
+// 0.4 s.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -54,7 +55,7 @@ Outcome run_layer(double b) {
       while (sim.time() < t - 1e-12) sim.step(t);
       sim.record_spike_pattern();
       const Simulation::PatternFrame& f = sim.pattern_frames().back();
-      const PatternStats st = pattern_stats(f.tips, sim.pattern_finder(), sim.pattern_margin());
+      const PatternStats& st = f.stats;
       if (t >= 0.2 - 1e-9) {
         o.most_interior_late = std::max(o.most_interior_late, st.interior);
         o.max_relief_late = std::max(o.max_relief_late, f.relief);

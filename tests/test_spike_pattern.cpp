@@ -2,6 +2,7 @@
 // on surfaces whose answer is known: a hexagonal height field, a flat lattice, random points.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -66,17 +67,23 @@ TEST(SpikePattern, HexagonalSurfaceGivesItsTipsSpacingAndHeight) {
 }
 
 // A flat layer (column tops within a fraction of a spacing of each other) has no tips, not even
-// where a lone particle sits a spacing above the others (a flat DFSPH layer at rest has such).
+// where a lone particle sits 1.25 spacings above the others (a flat DFSPH layer at rest has
+// such): raw, it would pass the finder's one-spacing rise; averaged over 3 x 3 columns it rises
+// a seventh of that.
 TEST(SpikePattern, FlatLayerHasNoTips) {
   const double L = 0.08, s = 2e-3;
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> jitter(-0.15f * float(s), 0.15f * float(s));
   std::vector<Vec3> x = layer(L, s, [](double, double) { return 5e-3; });
   for (Vec3& p : x) p.x += jitter(rng), p.y += jitter(rng), p.z += jitter(rng);
+  float top = 0;
+  for (const Vec3& p : x) top = std::max(top, p.z);
+  const float stray = 7.5e-3f;
   for (double px = 0.011; px < L; px += 0.013)
-    for (double py = 0.009; py < L; py += 0.017) x.push_back({float(px), float(py), 6e-3f});
+    for (double py = 0.009; py < L; py += 0.017) x.push_back({float(px), float(py), stray});
   const double lo[2] = {0, 0}, hi[2] = {L, L};
   const SpikeFinder f = spike_finder(s, 0.01, lo, hi);
+  ASSERT_GT(stray - top, f.min_height);  // each stray alone rises more than a tip must
   EXPECT_EQ(find_spikes(x, f).size(), 0u);
 }
 

@@ -1,5 +1,5 @@
 // The traction keeps the magnetic destabilisation of a rippled surface (tests/traction_ripple.h):
-// at 8 spacings per critical wavelength, 0.71 of Cowley & Rosensweig's dT (measured; 0.93 at
+// at 8 spacings per critical wavelength, 0.71 of Cowley & Rosensweig's dT (measured; 0.94 at
 // 12.5 spacings, 0.46 at 4, docs/physics.md). Without the own field carried from the particle to
 // the surface (kernels/magnetic_traction.h, own_field_at_surface) it kept 0.60 here.
 #include <gtest/gtest.h>

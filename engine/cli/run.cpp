@@ -194,7 +194,7 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     k.set("interior_margin_m", sim.pattern_margin());
     Json frames = Json::array();
     for (const Simulation::PatternFrame& p : sim.pattern_frames()) {
-      const PatternStats st = pattern_stats(p.tips, f, sim.pattern_margin());
+      const PatternStats& st = p.stats;
       Json o = Json::object();
       o.set("t", p.t);
       o.set("count", st.tips);

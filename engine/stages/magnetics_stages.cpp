@@ -105,9 +105,10 @@ void stage_magnetic_force(Simulation& sim) {
 // MagneticTraction_Rosensweig1985 (kernels/magnetic_traction.h): the magnetic stress as the
 // free surface's pressure A = T_max - T_s, in place of the Kelvin body force. Passes: the colour
 // c and its gradient g (wet walls count as liquid, as in the ambient term), and T_s, T at the
-// free surface above a surface particle (its field moved there by the magnets' field's change,
-// which near a magnet changes T several-fold within a spacing; the fluid's own field is kept);
-// the largest T_s on the free surface; the push. g.force keeps the magnetic force (N) for output.
+// free surface above a surface particle (the magnets' field evaluated there, which near a magnet
+// changes T several-fold within a spacing; the fluid's own field carried there by its gradient);
+// the largest T_s on the free surface (away from the side walls where it reaches that far);
+// the push. g.force keeps the magnetic force (N) for output.
 void stage_magnetic_traction(Simulation& sim) {
   MagneticsState& g = *sim.magnetics();
   FluidState& f = sim.fluid();
@@ -122,10 +123,11 @@ void stage_magnetic_traction(Simulation& sim) {
   ambient_wall_wetness(sim);
   if (g.traction.size() != size_t(n)) g.traction.reset(sim.backend(), n);
   // The field inside is H = H_ext + H_f. The magnets' part is evaluated where and when it acts;
-  // the fluid's own part H_f is the last solve's, kept in g.mutual when solves are held
-  // (update_every > 1) and scaled between them by s = |H_ext now| / |H_ext at the solve|, as the
-  // Kelvin route scales its held force: exact for a linear law in a uniformly scaled field with
-  // particles at rest. With solver "none" there is no H_f.
+  // the fluid's own part H_f goes into g.mutual (every step, as its gradient needs the
+  // neighbours' values; with held solves, update_every > 1, only at a solve, and scaled between
+  // them by s = |H_ext now| / |H_ext at the solve|, as the Kelvin route scales its held force:
+  // exact for a linear law in a uniformly scaled field with particles at rest). With solver
+  // "none" there is no H_f.
   const MagneticsParams& MP = g.solver.params();
   const bool own_field = MP.solver != MagSolver::None;
   const bool held_solves = MP.update_every > 1;
