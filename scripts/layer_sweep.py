@@ -53,10 +53,16 @@ def load(run, f):
 
 
 def load_builtin(path):
-    # io/vtk_writer.cpp's built-in format: <DataArray format="binary">, base64 of a UInt32 byte
-    # count and the raw little-endian data.
+    arrays = builtin_arrays(path)
+    return arrays["Points"], arrays["density"], arrays["velocity"]
+
+
+def builtin_arrays(path):
+    """Every array of a frame in io/vtk_writer.cpp's built-in format (<DataArray
+    format="binary">: base64 of a UInt32 byte count and the raw little-endian data), by name;
+    the points as "Points". Empty for a file VTK's own writer made (appended raw data)."""
     import base64
-    text = open(path).read()
+    text = open(path, encoding="latin-1").read()
     arrays = {}
     for m in re.finditer(r'<DataArray type="(\w+)"(?: Name="([^"]*)")?(?: NumberOfComponents='
                          r'"(\d+)")? format="binary">\s*([A-Za-z0-9+/=]*)\s*</DataArray>', text):
@@ -65,7 +71,7 @@ def load_builtin(path):
         dt = {"Float32": np.float32, "Int32": np.int32, "Float64": np.float64}.get(kind, np.uint8)
         a = np.frombuffer(raw, dtype=dt)
         arrays.setdefault(name or "Points", a.reshape(-1, comps) if comps > 1 else a)
-    return arrays["Points"], arrays["density"], arrays["velocity"]
+    return arrays
 
 
 def detached(x, s):

@@ -21,7 +21,6 @@ One JSON line per run and a summary line, to OUT/sweep.jsonl and stdout; numpy o
 GPU machine). GIT_REV names the commit where there is no .git.
 """
 import argparse
-import base64
 import json
 import math
 import os
@@ -31,6 +30,8 @@ import sys
 import time
 
 import numpy as np
+
+from layer_sweep import builtin_arrays  # the built-in writer's frames (scripts/)
 
 MU0 = 4e-7 * math.pi
 BC_THEORY = 0.0172226  # T: rosensweig() in kernels/seed_lj.h for APG512a (tests check it)
@@ -51,15 +52,7 @@ def last_frame_arrays(run):
     writer is read through its Python where the built-in regex finds nothing)."""
     pvd = open(os.path.join(run, "particles.pvd")).read()
     f = re.findall(r'file="([^"]+)"', pvd)[-1]
-    text = open(os.path.join(run, f), encoding="latin-1").read()
-    arrays = {}
-    for m in re.finditer(r'<DataArray type="(\w+)"(?: Name="([^"]*)")?(?: NumberOfComponents='
-                         r'"(\d+)")? format="binary">\s*([A-Za-z0-9+/=]*)\s*</DataArray>', text):
-        kind, name, comps, data = m.group(1), m.group(2) or "", int(m.group(3) or 1), m.group(4)
-        raw = base64.b64decode(data)[4:]
-        dt = {"Float32": np.float32, "Int32": np.int32, "Float64": np.float64}.get(kind, np.uint8)
-        a = np.frombuffer(raw, dtype=dt)
-        arrays.setdefault(name or "Points", a.reshape(-1, comps) if comps > 1 else a)
+    arrays = builtin_arrays(os.path.join(run, f))
     if "H" not in arrays:
         from vtkmodules.util.numpy_support import vtk_to_numpy
         from vtkmodules.vtkIOXML import vtkXMLUnstructuredGridReader
