@@ -291,3 +291,48 @@ void magnet_run_restores_bit_identical(const std::string& force) {
 
 TEST(Checkpoint, MagnetRunRestoresBitIdentical) { magnet_run_restores_bit_identical("kelvin"); }
 TEST(Checkpoint, TractionRunRestoresBitIdentical) { magnet_run_restores_bit_identical("traction"); }
+
+// [spikes] method = "physical": the spike frames recorded before the checkpoint come back with
+// it (run.json lists every frame from t = 0 after a resume), and the run goes on bit for bit.
+TEST(Checkpoint, PhysicalSpikeFramesSurviveARestore) {
+  using namespace ferro;
+  const Case c =
+      load_case(std::string(FERRO_SOURCE_DIR) + "/cases/rosensweig_apg512a.toml",
+                {"fluid.spacing=0.0024", "domain.max=[0.04,0.04,0.02]",
+                 "fluid.block[0].max=[0.04,0.04,0.0072]", "magnet[0].key[0].field=[0,0,25000]",
+                 "magnet[0].field=[0,0,25000]", "magnet[0].key[1].field=[0,0,25000]"});
+  Simulation a(c, Backend::Cpu), part(c, Backend::Cpu);
+  for (Simulation* s : {&a, &part}) s->record_spike_pattern();
+  for (int i = 0; i < 40; ++i) a.step(1.0);
+  for (int i = 0; i < 20; ++i) part.step(1.0);
+  a.record_spike_pattern();  // a: frames at 0 and at step 40
+  part.record_spike_pattern();
+  CheckpointData d = part.checkpoint();
+  if (checkpoints_available()) {
+    const fs::path dir = scratch("physical");
+    fs::create_directories(dir);
+    write_checkpoint((dir / "c.h5").string(), d);
+    d = read_checkpoint((dir / "c.h5").string());
+  }
+  Simulation resumed(c, Backend::Cpu);
+  resumed.restore(d);
+  ASSERT_EQ(resumed.pattern_frames().size(), 2u);
+  for (size_t k = 0; k < 2; ++k) {
+    const auto &p = part.pattern_frames()[k], &r = resumed.pattern_frames()[k];
+    EXPECT_EQ(p.t, r.t);
+    EXPECT_EQ(p.relief, r.relief);
+    ASSERT_EQ(p.tips.size(), r.tips.size());
+    for (size_t q = 0; q < p.tips.size(); ++q) {
+      EXPECT_EQ(p.tips[q].x, r.tips[q].x);
+      EXPECT_EQ(p.tips[q].height, r.tips[q].height);
+    }
+    EXPECT_EQ(p.stats.interior, r.stats.interior);
+  }
+  for (int i = 0; i < 20; ++i) resumed.step(1.0);
+  resumed.record_spike_pattern();
+  const auto xa = a.positions(), xr = resumed.positions();
+  ASSERT_EQ(xa.size(), xr.size());
+  for (size_t i = 0; i < xa.size(); ++i) ASSERT_EQ(xa[i].z, xr[i].z) << i;
+  EXPECT_EQ(a.pattern_frames().back().tips.size(), resumed.pattern_frames().back().tips.size());
+  EXPECT_EQ(a.pattern_frames().back().relief, resumed.pattern_frames().back().relief);
+}
