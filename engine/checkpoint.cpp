@@ -32,6 +32,8 @@ CheckpointData Simulation::checkpoint() const {
   d.scalars["dt"] = dt_;
   d.scalars["steps"] = double(steps_);
   d.scalars["dt_scale"] = dt_scale_;
+  for (int b = 0; b < kDtBounds; ++b)
+    d.scalars[std::string("dt_bound_steps_") + dt_bound_name(b)] = double(bound_steps_[b]);
   d.scalars["fluid_n"] = fluid_.n;
   d.f32["x"] = flat(fluid_.x.to_host());
   d.f32["v"] = flat(fluid_.v.to_host());
@@ -109,6 +111,9 @@ CheckpointData Simulation::checkpoint() const {
       for (const SpikeTip& k : p.tips) f.insert(f.end(), {k.x, k.y, k.z, k.height});
     }
     d.f64["pattern_frames"] = f;
+    std::vector<double> w;
+    for (const PatternFrame& p : pattern_frames_) w.push_back(p.wall);
+    d.f64["pattern_walls"] = w;
   }
   return d;
 }
@@ -128,6 +133,9 @@ void Simulation::restore(const CheckpointData& d) {
   t_ = d.scalar("t");
   dt_ = d.scalar("dt");
   steps_ = static_cast<long long>(d.scalar("steps"));
+  for (int b = 0; b < kDtBounds; ++b)  // older checkpoints: not counted
+    bound_steps_[b] =
+        static_cast<long long>(d.scalar_or(std::string("dt_bound_steps_") + dt_bound_name(b), 0));
   dt_scale_ = d.scalar("dt_scale");
   auto secs = d.f64.find("stage_seconds"), calls = d.f64.find("stage_calls");
   if (secs != d.f64.end() && calls != d.f64.end() && secs->second.size() == timing_.size())
@@ -232,6 +240,9 @@ void Simulation::restore(const CheckpointData& d) {
       p.stats = pattern_stats(p.tips, pattern_finder_, pattern_margin_);
       pattern_frames_.push_back(std::move(p));
     }
+    auto w = d.f64.find("pattern_walls");  // older checkpoints: none
+    if (w != d.f64.end() && w->second.size() == pattern_frames_.size())
+      for (size_t q = 0; q < w->second.size(); ++q) pattern_frames_[q].wall = w->second[q];
   }
 }
 

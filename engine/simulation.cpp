@@ -4,6 +4,7 @@
 #include <chrono>
 #include <climits>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "engine/dipole_tree.h"
@@ -366,12 +367,22 @@ Simulation::Simulation(const Case& c, Backend backend) {
   if (mag_) mag_->force.zero();
   // Viscous and capillary limits do not change during a run: fold them into dt_limit_.
   const double h = 0.5 * params_.kernel.H;
-  dt_limit_ = params_.dt_max;
-  if (params_.visc.nu_fluid > 0)
-    dt_limit_ = std::min(dt_limit_, 0.125 * h * h / params_.visc.nu_fluid);
-  if (params_.surface_tension)
-    dt_limit_ = std::min(dt_limit_, 0.25 * std::sqrt(params_.rho0 * h * h * h /
-                                                     (2 * 3.14159265358979 * params_.sigma)));
+  const double inf = std::numeric_limits<double>::infinity();
+  fixed_bound_[kDtMax] = params_.dt_max;
+  fixed_bound_[kViscous] = params_.visc.nu_fluid > 0 ? 0.125 * h * h / params_.visc.nu_fluid : inf;
+  fixed_bound_[kCapillary] =
+      params_.surface_tension
+          ? 0.25 * std::sqrt(params_.rho0 * h * h * h / (2 * 3.14159265358979 * params_.sigma))
+          : inf;
+  dt_limit_ = inf;
+  for (int b = kDtMax; b <= kCapillary; ++b)
+    if (fixed_bound_[b] < dt_limit_) dt_limit_ = fixed_bound_[b], dt_limit_bound_ = DtBound(b);
+}
+
+const char* Simulation::dt_bound_name(int b) {
+  static const char* names[kDtBounds] = {"dt_max", "viscous",  "capillary",
+                                         "seeds",  "velocity", "acceleration"};
+  return b >= 0 && b < kDtBounds ? names[b] : "?";
 }
 
 Simulation::~Simulation() = default;
@@ -674,11 +685,14 @@ PointCloud Simulation::boundary_cloud() const {
 
 namespace ferro {
 
-void Simulation::record_spike_pattern() {
+void Simulation::record_spike_pattern(double wall_s) {
   if (!pattern_on_) return;
   const std::vector<Vec3> x = positions();
-  PatternFrame p{
-      t_, surface_relief(x, pattern_finder_, pattern_margin_), find_spikes(x, pattern_finder_), {}};
+  PatternFrame p{t_,
+                 wall_s,
+                 surface_relief(x, pattern_finder_, pattern_margin_),
+                 find_spikes(x, pattern_finder_),
+                 {}};
   p.stats = pattern_stats(p.tips, pattern_finder_, pattern_margin_);
   pattern_frames_.push_back(std::move(p));
 }

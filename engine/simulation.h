@@ -139,6 +139,14 @@ class Simulation {
   double dt() const { return dt_; }
   void set_dt(double dt) { dt_ = dt; }
   double dt_limit() const { return dt_limit_; }  // viscous, capillary and dt_max bounds
+  // What sets the time step: the bound each step took (run.json "time_step"). The first three
+  // are fixed for a run (folded into dt_limit); the others come from the state each step.
+  enum DtBound { kDtMax, kViscous, kCapillary, kSeeds, kCfl, kAcceleration, kDtBounds };
+  static const char* dt_bound_name(int b);
+  DtBound dt_limit_bound() const { return dt_limit_bound_; }
+  double fixed_dt_bound(int b) const { return fixed_bound_[b]; }  // s; inf where none applies
+  void count_dt_bound(DtBound b) { ++bound_steps_[b]; }
+  long long dt_bound_steps(int b) const { return bound_steps_[b]; }
   double t_limit() const { return t_limit_; }    // the step must not pass this time
   MagneticsState* magnetics() { return mag_.get(); }
   // The fluid as smoothed dipoles for field evaluation away from the particles (field lines,
@@ -166,6 +174,7 @@ class Simulation {
   // frame (engine/spike_pattern.h); record_spike_pattern finds them now and appends a frame.
   struct PatternFrame {
     double t = 0;
+    double wall = -1;   // s: the run's wall time at this frame (-1: not given)
     double relief = 0;  // m: surface_relief over the interior (one lambda_c from the walls)
     std::vector<SpikeTip> tips;
     PatternStats stats;  // of the tips, over the same interior (computed once per frame)
@@ -174,7 +183,7 @@ class Simulation {
   const SpikeFinder& pattern_finder() const { return pattern_finder_; }
   double pattern_margin() const { return pattern_margin_; }
   const std::vector<PatternFrame>& pattern_frames() const { return pattern_frames_; }
-  void record_spike_pattern();
+  void record_spike_pattern(double wall_s = -1);
   // DFSPH's kappa and solve statistics; null unless [sph] solver = "dfsph".
   DfsphState* dfsph() { return dfsph_.get(); }
   const DfsphState* dfsph() const { return dfsph_.get(); }
@@ -216,6 +225,9 @@ class Simulation {
   std::vector<StageTiming> timing_;
   double t_ = 0, dt_ = 0, dt_limit_ = 0, t_limit_ = 0, dt_scale_ = 1;
   long long steps_ = 0;
+  DtBound dt_limit_bound_ = kDtMax;
+  double fixed_bound_[3] = {0, 0, 0};
+  long long bound_steps_[kDtBounds] = {};
 };
 
 }  // namespace ferro

@@ -231,6 +231,24 @@ TEST(Cli, RunJsonListsStagesAndCounts) {
     EXPECT_NE(json.find(k), std::string::npos) << k << "\n" << json;
   // dam_break.toml has no surface tension: no surface-tension stage was built.
   EXPECT_EQ(json.find("SurfaceTension"), std::string::npos);
+  // What set the time step: every step is counted once, under one bound; the WCSPH dam break
+  // runs at the acoustic CFL bound (c = 10 sqrt(2 g h) ~ 30 m/s: h / c ~ 1e-4 s, far under
+  // dt_max 1 ms and the viscous bound), and it has no capillary bound.
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(json, m, std::regex("\"steps\": ([0-9]+)")));
+  const long long steps = std::stoll(m[1]);
+  ASSERT_TRUE(std::regex_search(json, m, std::regex("\"steps_bound_by\": \\{([^}]*)\\}")));
+  const std::string by = m[1];
+  long long sum = 0, velocity = -1;
+  const std::regex entry("\"([a-z_]+)\": ([0-9]+)");
+  for (std::sregex_iterator it(by.begin(), by.end(), entry), e; it != e; ++it) {
+    sum += std::stoll((*it)[2]);
+    if ((*it)[1] == "velocity") velocity = std::stoll((*it)[2]);
+  }
+  EXPECT_GT(steps, 0);
+  EXPECT_EQ(sum, steps) << by;
+  EXPECT_EQ(velocity, steps) << by;
+  EXPECT_NE(json.find("\"capillary_s\": null"), std::string::npos) << json;
 }
 
 // A magnet case end to end: field lines and the sampled field next to the particles, and

@@ -117,6 +117,21 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
   p.set("ambient_pressure_Pa", P.ambient.p);              // 0: no AmbientPressure stage
   p.set("ambient_surface_tension_N_m", P.ambient_sigma);  // its spurious tension, an estimate
   j.set("parameters", p);
+  {
+    // What set the time step: the fixed bounds (s; null where none applies) and how many steps
+    // each bound, fixed or from the state (velocity: CFL; acceleration: 0.25 sqrt(h/|a|)), set.
+    Json ts = Json::object();
+    ts.set("mean_dt_s", sim.steps() > 0 ? sim.time() / double(sim.steps()) : 0.0);
+    for (int b = Simulation::kDtMax; b <= Simulation::kCapillary; ++b) {
+      const double v = sim.fixed_dt_bound(b);
+      ts.set(std::string(Simulation::dt_bound_name(b)) + "_s", std::isfinite(v) ? Json(v) : Json());
+    }
+    Json n = Json::object();
+    for (int b = 0; b < Simulation::kDtBounds; ++b)
+      n.set(Simulation::dt_bound_name(b), sim.dt_bound_steps(b));
+    ts.set("steps_bound_by", n);
+    j.set("time_step", ts);
+  }
   Json stages = Json::array();
   for (const StageTiming& t : sim.timings()) {
     Json s = Json::object();
@@ -203,6 +218,7 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
       o.set("mean_nn_distance_m", st.mean_nn_distance);
       o.set("mean_height_m", st.mean_height);
       o.set("interior_relief_m", p.relief);
+      o.set("wall_s", p.wall >= 0 ? Json(p.wall) : Json());  // the run's wall time here
       Json tips = Json::array();
       for (const SpikeTip& q : p.tips) tips.push_back(Json::array({q.x, q.y, q.z, q.height}));
       o.set("tips_xyzA", tips);
@@ -382,7 +398,7 @@ class Session {
     series_ = std::make_unique<PvdSeries>(dir_.string(), "particles", fmt);
     open_extra_series(false);
     series_->add(0.0, sim_->fluid_cloud(c_.output.fields));
-    sim_->record_spike_pattern();
+    sim_->record_spike_pattern(wall_before_ + wall());
     write_lines();
     write_surface();
     next_ckpt_ = 0;
@@ -422,7 +438,7 @@ class Session {
         sim_->step(t_frame);
         if (sim_->time() >= t_frame) {
           series_->add(sim_->time(), sim_->fluid_cloud(c_.output.fields));
-          sim_->record_spike_pattern();
+          sim_->record_spike_pattern(wall_before_ + wall());
           write_lines();
           write_surface();
           ++frame_;

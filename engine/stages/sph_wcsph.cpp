@@ -214,7 +214,11 @@ void timestep_kernel(Simulation& sim, bool acoustic) {
   FluidState& f = sim.fluid();
   const SimParams& P = sim.params();
   double dt = sim.dt_limit();
-  if (const SeedState* seeds = sim.seeds()) dt = std::min(dt, seeds->dt_bound);
+  Simulation::DtBound bound = sim.dt_limit_bound();
+  const auto bound_by = [&](double d, Simulation::DtBound b) {
+    if (d < dt) dt = d, bound = b;
+  };
+  if (const SeedState* seeds = sim.seeds()) bound_by(seeds->dt_bound, Simulation::kSeeds);
   if (f.n > 0) {
     double vmax = 0, amax = 0;
     max_speed_and_accel(sim.exec(), f.v.data(), f.a.data(), f.n, f.scratch1.data(),
@@ -251,11 +255,12 @@ void timestep_kernel(Simulation& sim, bool acoustic) {
     }
     const double h = 0.5 * P.kernel.H;  // smoothing length
     if (acoustic)
-      dt = std::min(dt, P.cfl * h / (P.c + vmax));
+      bound_by(P.cfl * h / (P.c + vmax), Simulation::kCfl);
     else if (vmax > 0)
-      dt = std::min(dt, P.cfl * h / vmax);
-    if (amax > 0) dt = std::min(dt, 0.25 * std::sqrt(h / amax));
+      bound_by(P.cfl * h / vmax, Simulation::kCfl);
+    if (amax > 0) bound_by(0.25 * std::sqrt(h / amax), Simulation::kAcceleration);
   }
+  sim.count_dt_bound(bound);
   dt *= sim.dt_scale();
   // Land exactly on t_limit, spreading the shortening over the remaining steps.
   const double remaining = sim.t_limit() - sim.time();
