@@ -148,6 +148,21 @@ double magnetic_pressure_bound(const Case& c, const std::vector<Vec3>& fluid_x, 
   return pmax;
 }
 
+Rosensweig case_rosensweig(const Case& c) {
+  const double g =
+      std::sqrt(double(c.gravity[0]) * c.gravity[0] + double(c.gravity[1]) * c.gravity[1] +
+                double(c.gravity[2]) * c.gravity[2]);
+  return rosensweig(c.magnetics.susceptibility, c.fluid.density, std::max(1e-6, g),
+                    c.fluid.surface_tension,
+                    c.magnetics.law == "langevin" ? c.magnetics.saturation : 0.0);
+}
+
+SpikeFinder case_spike_finder(const Case& c) {
+  const double lo[2] = {c.domain.min[0], c.domain.min[1]};
+  const double hi[2] = {c.domain.max[0], c.domain.max[1]};
+  return spike_finder(c.fluid.spacing, case_rosensweig(c).wavelength, lo, hi);
+}
+
 SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
   SimParams P;
   const double s = c.fluid.spacing;
@@ -267,8 +282,8 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
     {  // T_max away from the side walls: one critical wavelength (kernels/magnetic_traction.h)
       const double g = norm(P.gravity);
       if (g > 0 && c.fluid.surface_tension > 0) {
-        P.traction_params.wall_margin = float(
-            2 * 3.14159265358979 * std::sqrt(c.fluid.surface_tension / (c.fluid.density * g)));
+        P.traction_params.wall_margin =
+            float(critical_wavelength(c.fluid.surface_tension, c.fluid.density, g));
         P.traction_params.lo = P.domain_min;
         P.traction_params.hi = P.domain_max;
         const float ga[3] = {P.gravity.x, P.gravity.y, P.gravity.z};
@@ -291,9 +306,7 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
     // d = sigma equal the seed's weight (F(sigma) = 8 eps / sigma); the central-line spring
     // pulls with a tenth of the seed's weight one spacing off the line.
     const double g = std::max(1e-6, double(norm(P.gravity)));
-    const Rosensweig ro =
-        rosensweig(c.magnetics.susceptibility, c.fluid.density, g, c.fluid.surface_tension,
-                   c.magnetics.law == "langevin" ? c.magnetics.saturation : 0.0);
+    const Rosensweig ro = case_rosensweig(c);
     P.spikes = true;
     P.seed.alpha = float(c.spikes.alpha);
     P.seed.Mc = float(ro.critical_magnetization);
@@ -347,14 +360,9 @@ Simulation::Simulation(const Case& c, Backend backend) {
   if (c.spikes.enabled && c.spikes.method == "physical") {
     // The critical wavelength of the linear theory sets the finder's scale (the case loader
     // has checked that the spacing resolves it); the walls are the container's.
-    const Rosensweig ro = rosensweig(
-        c.magnetics.susceptibility, c.fluid.density, std::max(1e-6, double(norm(params_.gravity))),
-        c.fluid.surface_tension, c.magnetics.law == "langevin" ? c.magnetics.saturation : 0.0);
-    const double lo[2] = {c.domain.min[0], c.domain.min[1]};
-    const double hi[2] = {c.domain.max[0], c.domain.max[1]};
     pattern_on_ = true;
-    pattern_finder_ = spike_finder(c.fluid.spacing, ro.wavelength, lo, hi);
-    pattern_margin_ = ro.wavelength;
+    pattern_finder_ = case_spike_finder(c);
+    pattern_margin_ = case_rosensweig(c).wavelength;
   }
   for (const StageEntry* s : stages_) timing_.push_back({s->name, 0.0, 0});
   init_particles(c, fs);

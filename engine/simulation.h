@@ -19,6 +19,7 @@
 #include "kernels/fieldline.h"
 #include "kernels/magnetic_traction.h"
 #include "kernels/seed_forces.h"
+#include "kernels/seed_lj.h"
 #include "kernels/sph_kernel.h"
 #include "kernels/surface_tension.h"
 #include "kernels/viscosity.h"
@@ -71,6 +72,11 @@ struct SimParams {
 
 // fluid_x: the case's initial fluid positions if already sampled (magnet cases need them).
 SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x = nullptr);
+// The linear Rosensweig theory for the case's fluid and gravity (kernels/seed_lj.h), and the tip
+// finder at its scale over the container (engine/spike_pattern.h): the physical mode's frames,
+// the seeds' spacing and `ferro bench accuracy`'s spike metrics share them.
+Rosensweig case_rosensweig(const Case& c);
+SpikeFinder case_spike_finder(const Case& c);
 // Estimate (Pa) of the magnetic pressure the Kelvin force builds in the fluid: mu0 times the
 // magnetization integrated up to the strongest external field at the fluid's initial positions
 // along the magnets' paths (fluid drawn closer to a magnet can see more; the blow-up guard
@@ -147,7 +153,7 @@ class Simulation {
   double fixed_dt_bound(int b) const { return fixed_bound_[b]; }  // s; inf where none applies
   void count_dt_bound(DtBound b) { ++bound_steps_[b]; }
   long long dt_bound_steps(int b) const { return bound_steps_[b]; }
-  double t_limit() const { return t_limit_; }    // the step must not pass this time
+  double t_limit() const { return t_limit_; }  // the step must not pass this time
   MagneticsState* magnetics() { return mag_.get(); }
   // The fluid as smoothed dipoles for field evaluation away from the particles (field lines,
   // field grids); empty unless the solver is mutual (not "none").

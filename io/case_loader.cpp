@@ -16,6 +16,7 @@
 #include "io/case.h"
 #include "io/case_internal.h"
 #include "kernels/host_memory.h"
+#include "kernels/seed_lj.h"
 
 namespace ferro {
 
@@ -83,8 +84,7 @@ void Loader::check_physical_spikes(const toml::table& t, const toml::node* metho
               gravity_n ? gravity_n : method_n, gravity_n ? "gravity" : "spikes.method",
               "method = \"physical\" needs gravity along -z (the instability's wavelength "
               "depends on g; its tips are found as heights along +z)");
-  const double lambda =
-      2 * 3.14159265358979 * std::sqrt(c.fluid.surface_tension / (c.fluid.density * g));
+  const double lambda = critical_wavelength(c.fluid.surface_tension, c.fluid.density, g);
   FERRO_CHECK(lambda >= kMinSpacingsPerWavelength * c.fluid.spacing * (1 - 1e-9), spacing_n,
               "fluid.spacing",
               "too coarse for [spikes] method = \"physical\": the critical wavelength 2 pi "

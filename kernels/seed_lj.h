@@ -56,6 +56,11 @@ struct Rosensweig {
   double spacing;                 // m, hexagonal nearest-neighbour distance
   double critical_field;          // A/m, the field inside the flat layer at onset
 };
+// The capillary (critical) wavelength 2 pi sqrt(sigma / (rho g)), m: the one place ferro computes
+// it (the wall margin of the traction, the physical mode's finder and its loader check).
+inline double critical_wavelength(double sigma_surface, double rho, double g) {
+  return 2.0 * 3.14159265358979 * std::sqrt(sigma_surface / (rho * g));
+}
 inline Rosensweig rosensweig(double chi, double rho, double g, double sigma_surface,
                              double Ms = 0) {
   const double mu0 = 4e-7 * 3.14159265358979;
@@ -81,7 +86,7 @@ inline Rosensweig rosensweig(double chi, double rho, double g, double sigma_surf
       if (done) break;
     }
   }
-  const double lambda = 2.0 * 3.14159265358979 * std::sqrt(sigma_surface / (rho * g));
+  const double lambda = critical_wavelength(sigma_surface, rho, g);
   return {M, lambda, 2.0 * lambda / std::sqrt(3.0), H};
 }
 

@@ -192,10 +192,7 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     // scripts/rosensweig_sweep.py reads these), and their pattern over the interior: the tips
     // at least one critical wavelength from the walls.
     const SpikeFinder& f = sim.pattern_finder();
-    const double g = std::max(1e-6, double(norm(P.gravity)));
-    const Rosensweig ro =
-        rosensweig(c.magnetics.susceptibility, c.fluid.density, g, c.fluid.surface_tension,
-                   c.magnetics.law == "langevin" ? c.magnetics.saturation : 0.0);
+    const Rosensweig ro = case_rosensweig(c);
     Json k = Json::object();
     k.set("method", c.spikes.method);
     k.set("critical_wavelength_m", ro.wavelength);
