@@ -24,7 +24,16 @@ PANELS = [
     ("height_mean_diff_m", "|mean surface height - reference| (m)"),
 ]
 MARKERS = {"baseline": "*", "sph": "s", "time": "o", "magnetics": "^", "field": "v",
-           "surface": "D"}
+           "surface": "D", "spikes": "P", "reference": "*"}
+# The spikes grid (--grid spikes, issue 17): the spikes themselves against the cost, each panel
+# with its target as a dashed line where one exists (the hexagonal spacing 2 lambda_c / sqrt3,
+# Gollwitzer et al. 2007's fit at the run's eps, issue 17's 70% six-neighbour fraction).
+SPIKE_PANELS = [
+    ("spike_tips_interior", "interior tips", None),
+    ("spike_mean_nn_m", "mean nearest-tip distance (m)", "hex_spacing_m"),
+    ("spike_mean_height_m", "mean tip height A (m)", "fit_height_m"),
+    ("spike_six_fraction", "six-neighbour fraction", 0.7),
+]
 
 
 def num(s):
@@ -51,6 +60,8 @@ def main():
     path = sys.argv[1]
     out = sys.argv[2] if len(sys.argv) > 2 else path.rsplit(".", 1)[0] + ".png"
     rows = [r for r in csv.DictReader(open(path)) if r["status"] == "ok"]
+    if any(r["family"] == "spikes" for r in rows):
+        return spikes_plot(rows, out)
     panels = [(k, t) for k, t in PANELS if any(math.isfinite(num(r[k])) for r in rows)]
     ncol = min(2, len(panels))
     nrow = (len(panels) + ncol - 1) // ncol
@@ -85,6 +96,30 @@ def main():
         ax.set_title(title, fontsize=9)
         ax.grid(True, which="both", alpha=0.3)
     axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    print(out)
+
+
+def spikes_plot(rows, out):
+    """One panel per spike metric: each row's value against its cost (the reference is the
+    physical mode, the spikes rows the seed mode)."""
+    fig, axes = plt.subplots(2, 2, figsize=(11.2, 8.8), squeeze=False)
+    for ax, (key, title, target) in zip(axes.ravel(), SPIKE_PANELS):
+        for r in rows:
+            c, v = num(r["wall_s_per_sim_s"]), num(r.get(key, "nan"))
+            if not (math.isfinite(c) and math.isfinite(v) and c > 0):
+                continue
+            label = "physical (reference)" if r["family"] == "reference" else r["knob"]
+            ax.scatter([c], [v], marker=MARKERS.get(r["family"], "x"), s=60, label=label)
+            t = num(r.get(target, "nan")) if isinstance(target, str) else target
+            if t is not None and math.isfinite(t):
+                ax.axhline(t, ls="--", lw=0.8, color="k", alpha=0.6)
+        ax.set_xscale("log")
+        ax.set_xlabel("wall s per simulated s")
+        ax.set_title(title, fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
     print(out)

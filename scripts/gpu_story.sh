@@ -7,6 +7,8 @@
 #   GIT_REV=<12-char commit> bash scripts/gpu_story.sh [parts...]
 #   parts (default all, in this order):
 #     gpu_tests  build and the gpu-labelled tests (scripts/device_gpu_tests.sh)
+#     rosensweig_bench  issue 17's benchmark: the case at 0.5 mm from rest until its pattern
+#                 settles (scripts/device_rosensweig_bench.sh)
 #     sph        ferro bench: the dam break, SPH step, 100k and 1M, supports 2 and 3.5
 #     magnetics  ferro bench --magnetics: all-pairs sweeps and the CG solve, 20k and 100k
 #     tree       ferro bench --tree: 18k-4M at theta 0.2, 0.25, 0.3, 0.5
@@ -15,11 +17,13 @@
 #     layer_traction  the same with magnetics.force = "traction" (both solvers)
 #     rosensweig  issue 17's onset sweep of cases/rosensweig_apg512a.toml at 1 mm
 #                 (scripts/device_rosensweig.sh; RS_SPACING, RS_B, RS_END change it)
+#     accuracy_spikes  `ferro bench accuracy --grid spikes` on magnet_below (as it is) and the
+#                 APG512a layer at 1 mm (ACC_SPACING), both modes (scripts/device_accuracy_spikes.sh)
 #   ./scripts/gpu_story.sh --todo   (here) lists the parts with no results file for HEAD
 # Each part's limit: PART_S seconds (default 420), so one slow part cannot take the call.
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-all="gpu_tests sph magnetics tree surface layer layer_traction rosensweig"
+all="gpu_tests rosensweig_bench sph magnetics tree surface layer layer_traction rosensweig accuracy_spikes"
 rev=${GIT_REV:-$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)}
 # Whether docs/data has part $1's results for this commit (<part>_<card>_<commit>.jsonl, the card
 # one word: layer's check must not take layer_traction's file).
@@ -104,6 +108,16 @@ for p in ${*:-$all}; do
       build && OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_rosensweig.sh
       r=$?
       [[ -f $out/rosensweig.jsonl ]] && mv "$out/rosensweig.jsonl" "$f"
+      ;;
+    rosensweig_bench)
+      build && OUT=$out GIT_REV=$rev RSB_LIMIT=$((limit - 20)) bash scripts/device_rosensweig_bench.sh
+      r=$?
+      [[ -f $out/rosensweig_bench.jsonl ]] && mv "$out/rosensweig_bench.jsonl" "$f"
+      ;;
+    accuracy_spikes)
+      build && OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_accuracy_spikes.sh
+      r=$?
+      [[ -f $out/accuracy_spikes.jsonl ]] && mv "$out/accuracy_spikes.jsonl" "$f"
       ;;
     *)
       echo "gpu_story.sh: unknown part '$p' (parts: $all)" >&2

@@ -200,6 +200,55 @@ TEST(AccuracyReport, TinyMagnetCaseOneFiniteRowPerSetting) {
   EXPECT_EQ(text.find("partial"), std::string::npos) << text;
 }
 
+// --grid spikes (issue 17): the physical mode is the reference, taken whole (it needs the
+// traction), and the seed mode the row; both get the spike columns, measured by the physical
+// mode's finder, and the hexagonal spacing of the linear theory (APG512a: 2 lambda_c / sqrt3 =
+// 11.52 mm, Gollwitzer et al. 2007). A case the physical mode refuses, or one without [spikes],
+// exits 2.
+TEST(AccuracyReport, SpikesGridPutsThePhysicalAndSeedModesSideBySide) {
+  const fs::path out = scratch("spikes");
+  const std::string apg = kSrc + "/cases/rosensweig_apg512a.toml";
+  const ferro_test::Result r = ferro_test::sh(
+      std::string(FERRO_BINARY) + " bench accuracy " + apg +
+      " --backend cpu --no-plot --quiet --grid spikes --end 0.02 --set fluid.spacing=0.002 --out " +
+      out.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto rows = read_csv(out / "accuracy.csv");
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0].at("overrides"), "spikes.method=physical magnetics.force=traction");
+  EXPECT_EQ(rows[1].at("overrides"), "spikes.method=dynamic magnetics.force=kelvin");
+  for (const auto& row : rows) {
+    EXPECT_EQ(row.at("status"), "ok") << row.at("knob") << ": " << row.at("reason");
+    for (const char* k : {"spike_tips", "spike_tips_interior", "eps", "hex_spacing_m"})
+      EXPECT_TRUE(std::isfinite(std::strtod(row.at(k).c_str(), nullptr))) << k;
+    EXPECT_NEAR(std::strtod(row.at("hex_spacing_m").c_str(), nullptr), 11.52e-3, 0.01e-3);
+    // 0.02 s into the 1 s ramp: B is 2% of 18.87 mT, far below the onset (eps ~ -1).
+    EXPECT_LT(std::strtod(row.at("eps").c_str(), nullptr), -0.99);
+  }
+  // The seed mode ran with seeds (the physical mode has none): its seed column is a count.
+  EXPECT_TRUE(std::isfinite(std::strtod(rows[1].at("seed_count").c_str(), nullptr)));
+  std::ifstream md(out / "accuracy.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("Spikes at t = 0.02 s"), std::string::npos) << text;
+
+  // Too coarse for the physical mode (4 spacings per lambda_c at least): exit 2 with the
+  // loader's position, and nothing measured.
+  const fs::path bad = scratch("spikes_coarse");
+  const ferro_test::Result c = ferro_test::sh(
+      std::string(FERRO_BINARY) + " bench accuracy " + kSrc +
+      "/cases/magnet_below.toml --backend cpu --no-plot --quiet --grid spikes --end 0.01 --set "
+      "fluid.spacing=0.003 --out " +
+      bad.string());
+  EXPECT_EQ(c.code, 2) << c.out;
+  EXPECT_NE(c.out.find("fluid.spacing"), std::string::npos) << c.out;
+  EXPECT_FALSE(fs::exists(bad / "accuracy.csv"));
+  const ferro_test::Result n = ferro_test::sh(
+      std::string(FERRO_BINARY) + " bench accuracy " + kTiny +
+      " --backend cpu --no-plot --quiet --grid spikes --end 0.01 --out " + bad.string());
+  EXPECT_EQ(n.code, 2) << n.out;
+  EXPECT_NE(n.out.find("no [spikes]"), std::string::npos) << n.out;
+}
+
 namespace {
 const char* kPresetCase = R"(name = "p"
 [quality]

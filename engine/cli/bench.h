@@ -54,7 +54,7 @@ struct AccuracyOptions {
   std::string backend;            // "" = cuda when a device is present
   double end = 0.05;              // s simulated per run (or the case's time.end if smaller)
   std::string out_dir;            // "" = runs/<case>-accuracy
-  std::string grid = "default";   // "default", "quick" or a grid file
+  std::string grid = "default";   // "default", "quick", "spikes" or a grid file
   std::vector<std::string> sets;  // --set overrides applied to every run
   std::string command_line;       // for accuracy.md
   bool plot = true;               // run scripts/accuracy_plot.py when matplotlib is there

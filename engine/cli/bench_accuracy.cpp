@@ -21,6 +21,8 @@
 #include "engine/cli/run.h"
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
+#include "engine/spike_pattern.h"
+#include "engine/stages/spikes.h"
 #include "engine/stages/stages.h"
 #include "git_rev.h"
 
@@ -72,6 +74,13 @@ time time.cfl=0.6
 magnetics magnetics.solver=none
 magnetics magnetics.tolerance=1e-2
 surface surface.cube=1
+)";
+
+// Issue 17: the spike modes of one scene side by side. The reference is the physical mode (the
+// fluid's own instability under the magnetic traction, no seeds), the row the paper's seed mode
+// with the case's seed settings and the Kelvin force; each at the case's numerical settings.
+const char* kSpikesGrid = R"(reference spikes.method=physical magnetics.force=traction
+spikes spikes.method=dynamic magnetics.force=kelvin
 )";
 
 struct GridRow {
@@ -137,7 +146,8 @@ std::string knob_values(const Case& c) {
   o << c.sph.solver << ' ' << c.sph.max_density_error << ' ' << c.time.cfl << ' ' << c.time.dt_max
     << ' ' << c.magnetics.solver << ' ' << c.magnetics.tolerance << ' ' << c.magnetics.update_every
     << ' ' << c.magnetics.field_method << ' ' << c.surface.mode << ' ' << c.surface.cube << ' '
-    << c.surface.iso << ' ' << c.surface.smoothing;
+    << c.surface.iso << ' ' << c.surface.smoothing << ' ' << c.spikes.method << ' '
+    << c.magnetics.force;
   return o.str();
 }
 
@@ -167,7 +177,44 @@ struct RunState {
   std::vector<float> rho;
   std::vector<Vec3> seeds;
   std::vector<StageTiming> stages;
+  bool have_spikes = false;  // [spikes] and a surface (or the physical mode's particles)
+  PatternStats spikes;
 };
+
+// The spikes a run shows at its end, by the finder of the physical mode's frames
+// (engine/spike_pattern.h) for both modes, on what the user sees: the output surface, displaced
+// by the seeds in the seed mode (without a [surface], the physical mode's particles).
+void measure_spikes(RunState& r, const Case& c) {
+  if (!c.spikes.enabled) return;
+  Simulation& s = *r.sim;
+  std::vector<Vec3> pts;
+  if (c.surface.enabled) {
+    const float cube = float(c.surface.cube * c.fluid.spacing), iso = float(c.surface.iso);
+    pts = (s.seeds() ? spiked_surface_mesh(s, cube, iso) : s.surface_mesh(cube, iso)).vertex;
+  } else if (s.spike_pattern()) {
+    pts = r.x;
+  } else {
+    return;
+  }
+  const SpikeFinder f = case_spike_finder(c);
+  r.spikes = pattern_stats(find_spikes(pts, f), f, case_rosensweig(c).wavelength);
+  r.have_spikes = true;
+}
+
+// eps = (B / Bc)^2 - 1 of a case whose magnets are all uniform fields, B = mu0 |H0| at time t,
+// Bc the linear theory's applied field at onset; NaN for other magnets.
+double uniform_field_eps(const Case& c, const Simulation& s, double t) {
+  if (c.magnets.empty()) return kNaN;
+  for (const MagnetSpec& m : c.magnets)
+    if (m.kind != MagnetSpec::Kind::Uniform) return kNaN;
+  const MagneticsState* g = s.magnetics();
+  if (!g) return kNaN;
+  const Vec3 H0 = external_field(g->system.at(t), make_vec3(0, 0, 0));
+  const Rosensweig ro = case_rosensweig(c);
+  const double Bc = ro.critical_field + ro.critical_magnetization;  // / mu0
+  const double r = double(norm(H0)) / Bc;
+  return r * r - 1;
+}
 
 RunState simulate(const Case& c, Backend b, double T) {
   RunState r;
@@ -188,6 +235,7 @@ RunState simulate(const Case& c, Backend b, double T) {
   if (const MagneticsState* g = s.magnetics()) r.H = by_id(g->H.to_host(), s.fluid().id.to_host());
   if (const SeedState* k = s.seeds()) r.seeds = seeds_to_host(*k).x;
   r.stages = s.timings();
+  measure_spikes(r, c);
   return r;
 }
 
@@ -207,7 +255,9 @@ SurfaceMesh surface_of(Simulation& s, const SurfaceOptions& o, double& seconds) 
 // divergence. By particle id; seconds: the solve.
 std::vector<Vec3> fixed_field(const Case& c, Backend b, const CheckpointData& state,
                               double& seconds) {
-  Simulation s(c, b);
+  Case cc = c;  // the field needs no seeds, and the reference may have none to restore
+  cc.spikes.enabled = false;
+  Simulation s(cc, b);
   s.restore(state);
   stage_sort(s);
   MagneticsState& g = *s.magnetics();
@@ -231,7 +281,12 @@ struct Row {
   double height_mean = kNaN, height_peak = kNaN;
   double seeds = kNaN, seed_diff = kNaN, seed_dist = kNaN;
   double hausdorff = kNaN, mesh_mean = kNaN, volume = kNaN;
-  std::map<std::string, double> stage;  // s per simulated s
+  // The spikes at the end (measure_spikes): all tips, interior tips (one lambda_c from the
+  // walls), their six-neighbour fraction, mean nearest-tip distance (m) and height A (m); for
+  // uniform fields eps and Gollwitzer et al.'s fit at that eps (m).
+  double tips = kNaN, tips_interior = kNaN, six = kNaN, tip_nn = kNaN, tip_height = kNaN;
+  double eps = kNaN, fit_height = kNaN, hex_spacing = kNaN;  // m: 2 lambda_c / sqrt3
+  std::map<std::string, double> stage;                       // s per simulated s
   void note(const std::string& s) { reason += (reason.empty() ? "" : "; ") + s; }
 };
 
@@ -279,6 +334,8 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
   std::string grid_text = kDefaultGrid, grid_name = "<grid default>";
   if (o.grid == "quick") {
     grid_text = kQuickGrid, grid_name = "<grid quick>";
+  } else if (o.grid == "spikes") {
+    grid_text = kSpikesGrid, grid_name = "<grid spikes>";
   } else if (o.grid != "default") {
     std::ifstream f(o.grid);
     if (!f) throw CaseError(o.grid, 1, 1, "<file>", "cannot read the grid file");
@@ -289,15 +346,39 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
 
   const fs::path out =
       o.out_dir.empty() ? fs::path("runs") / (base.name + "-accuracy") : fs::path(o.out_dir);
-  fs::create_directories(out);
   std::vector<std::string> notes;
   auto say = [&](const std::string& s) {
     if (!o.quiet) std::cerr << "accuracy: " << s << "\n";
   };
 
-  // The reference: each of its overrides that applies to the case and that the parser accepts.
+  // The reference: its overrides that apply to the case, all at once if the parser accepts
+  // them together (some need each other: the physical mode needs the traction), else each one
+  // that it accepts. The spikes grid's reference must be accepted whole.
   std::vector<std::string> ref_sets = base_sets;
+  if (o.grid == "spikes" && !base.spikes.enabled) {
+    std::cerr << "ferro: bench accuracy --grid spikes: " << case_path
+              << " has no [spikes] section: there are no spikes to compare\n";
+    return kExitBadInput;
+  }
+  {
+    std::vector<std::string> all = base_sets;
+    for (const std::string& s : grid.reference)
+      if (not_applicable(base, {s}).empty()) all.push_back(s);
+    try {
+      load_case(case_path, all);
+    } catch (const CaseError& e) {
+      if (o.grid == "spikes") {
+        std::cerr << "ferro: bench accuracy --grid spikes: the case cannot run in the physical "
+                     "mode (the reference):\n"
+                  << e.what() << "\n";
+        return kExitBadInput;
+      }
+      all.clear();
+    }
+    if (!all.empty()) ref_sets = all;
+  }
   for (const std::string& s : grid.reference) {
+    if (ref_sets.size() > base_sets.size()) break;  // taken whole
     const std::string na = not_applicable(base, {s});
     if (!na.empty()) continue;
     std::vector<std::string> trial = ref_sets;
@@ -310,6 +391,7 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
     }
   }
   const Case ref_case = load_case(case_path, ref_sets);
+  fs::create_directories(out);  // only once the input is known good
   const bool mag = !base.magnets.empty(), surf = base.surface.enabled;
   const double fps = base.output.fps;
   say("reference (" +
@@ -377,6 +459,16 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
     }
     r.wall = r.step_cost + r.surface_cost;
     if (!mag) r.note("no [[magnet]]: no field metrics");
+    if (s.have_spikes) {
+      r.tips = s.spikes.tips, r.tips_interior = s.spikes.interior, r.six = s.spikes.six_fraction;
+      r.tip_nn = s.spikes.interior > 0 ? s.spikes.mean_nn_distance : kNaN;
+      r.tip_height = s.spikes.interior > 0 ? s.spikes.mean_height : kNaN;
+      const Rosensweig ro = case_rosensweig(c);
+      r.hex_spacing = ro.spacing;
+      r.eps = uniform_field_eps(c, *s.sim, T);
+      if (std::isfinite(r.eps))
+        r.fit_height = gollwitzer_amplitude(r.eps, 2 * 3.14159265358979 / ro.wavelength);
+    }
   };
 
   std::vector<Row> rows;
@@ -408,18 +500,44 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
            "compression_max,"
            "density_vs_ref_rms,"
            "height_mean_diff_m,height_peak_diff_m,seed_count,seed_count_diff,seed_mean_dist_m,"
-           "surface_hausdorff_m,surface_mean_dist_m,volume_rel_diff";
+           "surface_hausdorff_m,surface_mean_dist_m,volume_rel_diff,spike_tips,"
+           "spike_tips_interior,spike_six_fraction,spike_mean_nn_m,spike_mean_height_m,eps,"
+           "fit_height_m,hex_spacing_m";
       for (const std::string& s : stage_names) f << ",stage_" << s << "_s_per_sim_s";
       f << ",reason\n";
       for (const Row& r : rows) {
         f << r.family << ',' << csv_text(r.knob) << ',' << csv_text(r.overrides) << ',' << r.status
           << ',' << r.steps;
-        for (double v : {r.mean_dt,     r.wall,       r.step_cost,       r.surface_cost,
-                         r.field_rms,   r.field_max,  r.field_fixed_rms, r.field_fixed_max,
-                         r.fixed_solve, r.rho_mean,   r.rho_max,         r.comp_mean,
-                         r.comp_max,    r.rho_vs_ref, r.height_mean,     r.height_peak,
-                         r.seeds,       r.seed_diff,  r.seed_dist,       r.hausdorff,
-                         r.mesh_mean,   r.volume})
+        for (double v : {r.mean_dt,
+                         r.wall,
+                         r.step_cost,
+                         r.surface_cost,
+                         r.field_rms,
+                         r.field_max,
+                         r.field_fixed_rms,
+                         r.field_fixed_max,
+                         r.fixed_solve,
+                         r.rho_mean,
+                         r.rho_max,
+                         r.comp_mean,
+                         r.comp_max,
+                         r.rho_vs_ref,
+                         r.height_mean,
+                         r.height_peak,
+                         r.seeds,
+                         r.seed_diff,
+                         r.seed_dist,
+                         r.hausdorff,
+                         r.mesh_mean,
+                         r.volume,
+                         r.tips,
+                         r.tips_interior,
+                         r.six,
+                         r.tip_nn,
+                         r.tip_height,
+                         r.eps,
+                         r.fit_height,
+                         r.hex_spacing})
           f << ',' << csv_num(v);
         for (const std::string& s : stage_names) {
           auto it = r.stage.find(s);
@@ -464,6 +582,23 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
           << g(1e3 * r.mesh_mean) << " / " << g(1e3 * r.hausdorff) << " | " << g(r.volume) << " |"
           << (r.status == "ok" ? "" : " **" + r.status + "**: " + r.reason) << "\n";
       }
+      if (std::any_of(rows.begin(), rows.end(),
+                      [](const Row& r) { return std::isfinite(r.tips); })) {
+        // The spikes at the end of each run, on the output surface (measure_spikes).
+        f << "\nSpikes at t = " << T << " s (tips on the output surface; interior: one critical "
+          << "wavelength from the walls; eps and Gollwitzer et al. 2007's fit only for uniform "
+          << "fields, eps from the linear theory's onset):\n\n";
+        f << "| family | knob | s/sim s | tips (interior) | six-neighbour fraction | mean "
+             "nearest tip mm | mean height mm | eps | fit height mm |\n";
+        f << "|---|---|---|---|---|---|---|---|---|\n";
+        for (const Row& r : rows) {
+          if (!std::isfinite(r.tips)) continue;
+          f << "| " << r.family << " | `" << r.knob << "` | " << g(r.wall) << " | " << g(r.tips)
+            << " (" << g(r.tips_interior) << ") | " << g(r.six) << " | " << g(1e3 * r.tip_nn)
+            << " | " << g(1e3 * r.tip_height) << " | " << g(r.eps) << " | " << g(1e3 * r.fit_height)
+            << " |\n";
+        }
+      }
       if (!notes.empty()) {
         f << "\nNot run:\n\n";
         for (const std::string& n : notes) f << "- " << n << "\n";
@@ -479,6 +614,7 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
   const Row* baseline = nullptr;
   size_t baseline_index = 0;
   const std::string base_knobs = knob_values(base);
+  const bool has_baseline = !todo.empty() && todo.front().family == "baseline";
   for (GridRow g : todo) {
     write_tables(false);
     const std::string label = g.sets.empty() ? g.family : join(g.sets, " ");
@@ -509,7 +645,7 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
                       ": " + e.message + ")");
       continue;
     }
-    if (g.family != "baseline" && knob_values(c) == base_knobs) {
+    if (g.family != "baseline" && has_baseline && knob_values(c) == base_knobs) {
       notes.push_back(label + ": skipped (the baseline's own value)");
       continue;
     }

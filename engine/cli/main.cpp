@@ -96,7 +96,8 @@ int main(int argc, char** argv) {
                        "cpu or cuda (default: cuda when a GPU is present)");
   accuracy->add_option("--end", ao.end, "simulated seconds per run (default 0.05, or time.end)");
   accuracy->add_option("--out", ao.out_dir, "output directory (default runs/<case>-accuracy)");
-  accuracy->add_option("--grid", ao.grid, "default, quick, or a grid file (docs/accuracy.md)");
+  accuracy->add_option("--grid", ao.grid,
+                       "default, quick, spikes, or a grid file (docs/accuracy.md)");
   accuracy->add_option("--set", sets, "override a key on every run: key=value (repeatable)");
   accuracy->add_flag("--quiet", ao.quiet, "no progress output");
   bool no_plot = false;

@@ -341,13 +341,30 @@ std::vector<float> field_magnitude_at(const Simulation& sim, const std::vector<V
   return out.to_host();
 }
 
+namespace {
+// The surface now, refined where the seeds' spikes will stand, and those spikes.
+SurfaceMesh refined_surface(const Simulation& sim, float cube, float iso,
+                            std::vector<SpikeSeed>& seeds, SpikeMapStats* stats) {
+  SurfaceMesh m = sim.surface_mesh(cube, iso);
+  seeds = sim.seeds() ? spike_seeds(seeds_with_outside_field(sim), sim.params())
+                      : std::vector<SpikeSeed>{};
+  refine_near_spikes(m, seeds, sim.params().spike_refine, stats, 10, sim.exec());
+  return m;
+}
+}  // namespace
+
+SurfaceMesh spiked_surface_mesh(const Simulation& sim, float cube, float iso,
+                                SpikeMapStats* stats) {
+  std::vector<SpikeSeed> seeds;
+  SurfaceMesh m = refined_surface(sim, cube, iso, seeds, stats);
+  displace_spikes(m, seeds, stats, sim.exec());
+  return m;
+}
+
 PointCloud spiked_surface_cloud(const Simulation& sim, float cube, float iso,
                                 PointCloud* undisplaced, SpikeMapStats* stats) {
-  SurfaceMesh m = sim.surface_mesh(cube, iso);
-  const SeedState* S = sim.seeds();
-  const std::vector<SpikeSeed> seeds =
-      S ? spike_seeds(seeds_with_outside_field(sim), sim.params()) : std::vector<SpikeSeed>{};
-  refine_near_spikes(m, seeds, sim.params().spike_refine, stats, 10, sim.exec());
+  std::vector<SpikeSeed> seeds;
+  SurfaceMesh m = refined_surface(sim, cube, iso, seeds, stats);
   const std::vector<float> H = field_magnitude_at(sim, m.vertex);
   if (undisplaced) {
     *undisplaced = surface_cloud(m);

@@ -44,8 +44,12 @@ std::vector<float> displace_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>&
 // magnets' field where no particle is within the support. On the simulation's backend.
 std::vector<float> field_magnitude_at(const Simulation& sim, const std::vector<Vec3>& p);
 
-// The frame's surface with spikes: DIR/surface.pvd's cloud (arrays normal, displacement, |H|);
-// `undisplaced`, if given, receives the surface before mapping (arrays normal, |H|).
+// The frame's surface with spikes as a mesh, displaced (what `ferro bench accuracy` measures the
+// seed mode's spikes on).
+SurfaceMesh spiked_surface_mesh(const Simulation& sim, float cube, float iso,
+                                SpikeMapStats* stats = nullptr);
+// The same as DIR/surface.pvd's cloud (arrays normal, displacement, |H|); `undisplaced`, if
+// given, receives the surface before mapping (arrays normal, |H|).
 PointCloud spiked_surface_cloud(const Simulation& sim, float cube, float iso,
                                 PointCloud* undisplaced = nullptr, SpikeMapStats* stats = nullptr);
 
