@@ -75,6 +75,10 @@ struct Case {
     double fps = 30;  // frames per simulated second
     std::vector<std::string> fields{"velocity", "density", "pressure"};
     std::string format = "vtu";  // "vtu" | "vtp"
+    // The surface (with its spikes) also as a mesh sequence for Blender and Houdini, one file a
+    // frame in DIR/mesh/: "ply" (binary, per-vertex normal, velocity and |H|), "obj" (positions
+    // and normals) or "none". Needs [surface].
+    std::string mesh = "none";
     // Simulated seconds between checkpoints (DIR/checkpoints/*.h5); absent = a tenth of
     // time.end, 0 = none. Checkpoints land on output frames.
     std::optional<double> checkpoint_every;

@@ -181,6 +181,7 @@ Case Loader::build(const toml::table& root) {
   // [output]
   const toml::node* magnetic_field_n = nullptr;  // the first field that needs a magnet
   std::string magnetic_field_key, magnetic_field_name;
+  const toml::node* mesh_n = nullptr;  // output.mesh, checked against [surface] below
   {
     const toml::table* t = table(&root, "output", "output");
     opt_string(t, "dir", "output", c.output.dir);
@@ -207,6 +208,8 @@ Case Loader::build(const toml::table& root) {
     }
     n = opt_string(t, "format", "output", c.output.format);
     one_of(n, "output.format", c.output.format, {"vtu", "vtp"});
+    mesh_n = opt_string(t, "mesh", "output", c.output.mesh);
+    one_of(mesh_n, "output.mesh", c.output.mesh, {"none", "ply", "obj"});
     double every = -1;
     n = opt_number(t, "checkpoint_every", "output", every);
     if (n) {
@@ -236,6 +239,10 @@ Case Loader::build(const toml::table& root) {
     FERRO_CHECK(c.surface.smoothing >= 0 && c.surface.smoothing <= 1, n, "surface.smoothing",
                 "must be in [0, 1] (got " + fmt(c.surface.smoothing) + ")");
   }
+
+  FERRO_CHECK(c.output.mesh == "none" || c.surface.enabled, mesh_n, "output.mesh",
+              "\"" + c.output.mesh +
+                  "\" writes the reconstructed surface: the case needs a [surface] section");
 
   // [solver]
   {

@@ -29,6 +29,7 @@ const Spec& schema() {
             {"fps", Kind::Value, {}},
             {"fields", Kind::Value, {}},
             {"format", Kind::Value, {}},
+            {"mesh", Kind::Value, {}},
             {"checkpoint_every", Kind::Value, {}},
             {"checkpoint_keep", Kind::Value, {}}}},
           {"surface",

@@ -591,6 +591,9 @@ const Bad kBadCases[] = {
      "must be > fieldlines.bounds[0] on every axis (y: max 0 <= min 0)"},
     {"output_field_h_without_magnet.toml", 12, 23, "output.fields[1]",
      "\"H\" needs at least one [[magnet]]"},
+    {"output_mesh_unknown.toml", 5, 8, "output.mesh",
+     "must be one of \"none\", \"ply\", \"obj\" (got \"fbx\")"},
+    {"output_mesh_without_surface.toml", 5, 8, "output.mesh", "the case needs a [surface] section"},
 };
 
 TEST(Case, BadCaseCorpus) {

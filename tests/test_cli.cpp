@@ -251,6 +251,39 @@ TEST(Cli, RunJsonListsStagesAndCounts) {
   EXPECT_NE(json.find("\"capillary_s\": null"), std::string::npos) << json;
 }
 
+// [output] mesh = "ply": the surface of every frame also as DIR/mesh/surface_NNNNNN.ply, the same
+// vertices as that frame's surface.vtp (with its spikes), indexed by time in frames.txt.
+TEST(Cli, MeshExportWritesOnePlyPerSurfaceFrame) {
+  const fs::path out = scratch("mesh");
+  const Result r = ferro("run " + kSrc +
+                         "/cases/magnet_below.toml --quiet --backend cpu --set fluid.spacing=0.003 "
+                         "--set time.end=0.05 --set output.mesh=ply --out " +
+                         out.string());
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto read = [](const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  };
+  int frames = 0;
+  for (; fs::exists(out / "surface" / ("surface_00000" + std::to_string(frames) + ".vtp"));
+       ++frames) {
+    const std::string k = "00000" + std::to_string(frames);
+    const std::string vtp = read(out / "surface" / ("surface_" + k + ".vtp"));
+    const std::string ply = read(out / "mesh" / ("surface_" + k + ".ply"));
+    std::smatch a, b;
+    ASSERT_TRUE(std::regex_search(vtp, a, std::regex("NumberOfPoints=\"([0-9]+)\"")));
+    ASSERT_TRUE(std::regex_search(ply, b, std::regex("element vertex ([0-9]+)\n"))) << k;
+    EXPECT_EQ(a[1], b[1]) << "frame " << k;
+    EXPECT_GT(std::stoll(a[1]), 100);
+    for (const char* p : {"property float nx\n", "property float velocity_z\n",
+                          "property float H\n", "property float displacement\n"})
+      EXPECT_NE(ply.find(p), std::string::npos) << p;
+  }
+  EXPECT_EQ(frames, 3);  // t = 0, 1/30 and the end, 0.05 s
+  const std::string idx = read(out / "mesh" / "frames.txt");
+  EXPECT_NE(idx.find("2 0.050000000000000003 surface_000002.ply"), std::string::npos) << idx;
+}
+
 // A magnet case end to end: field lines and the sampled field next to the particles, and
 // every magnetization solve recorded in run.json.
 TEST(Cli, MagnetCaseWritesFieldLinesFieldGridAndSolves) {

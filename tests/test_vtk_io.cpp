@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "io/mesh_writer.h"
 #include "io/point_data.h"
 #include "io/run_json.h"
 #include "io/vtk_writer.h"
@@ -786,4 +787,138 @@ TEST(RunJson, WriteFileAtomically) {
   EXPECT_EQ(slurp(p), "{\n  \"b\": 2\n}\n");
   EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
   EXPECT_THROW(write_json_file((d / "no/dir/run.json").string(), Json()), std::runtime_error);
+}
+
+// ---- the mesh export (io/mesh_writer.h) ----
+
+namespace {
+// A minimal PLY reader written from the format's specification (Turk 1994: a text header of
+// `element` and `property` lines, then the binary body in their order), not from the writer.
+struct Ply {
+  std::vector<std::string> props;       // vertex properties, in order
+  std::vector<std::vector<float>> col;  // per property, one value per vertex
+  std::vector<std::array<int32_t, 3>> faces;
+};
+Ply read_ply(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "ply");
+  size_t nv = 0, nf = 0;
+  std::string element;
+  Ply r;
+  while (std::getline(in, line) && line != "end_header") {
+    std::istringstream w(line);
+    std::string kw;
+    w >> kw;
+    if (kw == "format") {
+      std::string f;
+      w >> f;
+      EXPECT_EQ(f, "binary_little_endian");
+    } else if (kw == "element") {
+      size_t n = 0;
+      w >> element >> n;
+      (element == "vertex" ? nv : nf) = n;
+    } else if (kw == "property" && element == "vertex") {
+      std::string type, name;
+      w >> type >> name;
+      EXPECT_EQ(type, "float") << name;
+      r.props.push_back(name);
+    } else if (kw == "property" && element == "face") {
+      EXPECT_EQ(line, "property list uchar int vertex_indices");
+    }
+  }
+  r.col.assign(r.props.size(), std::vector<float>(nv));
+  for (size_t i = 0; i < nv; ++i)
+    for (size_t k = 0; k < r.props.size(); ++k) in.read(reinterpret_cast<char*>(&r.col[k][i]), 4);
+  for (size_t t = 0; t < nf; ++t) {
+    unsigned char count = 0;
+    in.read(reinterpret_cast<char*>(&count), 1);
+    EXPECT_EQ(count, 3);
+    std::array<int32_t, 3> f{};
+    in.read(reinterpret_cast<char*>(f.data()), 12);
+    r.faces.push_back(f);
+  }
+  EXPECT_TRUE(in.good());
+  in.peek();
+  EXPECT_TRUE(in.eof()) << "bytes after the last face";
+  return r;
+}
+
+// A tetrahedron's surface with a normal, a vector and a scalar array.
+PointCloud tetra() {
+  PointCloud c;
+  c.xyz = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1};
+  c.triangles = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+  c.arrays.push_back(
+      {"normal", 3, {0, 0, -1, 0, -1, 0, -1, 0, 0, 0.57735f, 0.57735f, 0.57735f}, {}, false});
+  c.arrays.push_back({"velocity", 3, {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12}, {}, false});
+  c.arrays.push_back({"|H|", 1, {100, 200, 300, 400}, {}, false});
+  return c;
+}
+}  // namespace
+
+TEST(MeshWriter, PlyCarriesPositionsNormalsEveryArrayAndFaces) {
+  const fs::path f = test_dir() / "t.ply";
+  const PointCloud c = tetra();
+  write_ply(f.string(), c);
+  const Ply r = read_ply(f);
+  const std::vector<std::string> want = {"x",  "y",          "z",          "nx",         "ny",
+                                         "nz", "velocity_x", "velocity_y", "velocity_z", "H"};
+  ASSERT_EQ(r.props, want);
+  for (size_t i = 0; i < 4; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_EQ(r.col[size_t(k)][i], c.xyz[3 * i + size_t(k)]);
+      EXPECT_EQ(r.col[3 + size_t(k)][i], c.arrays[0].f32[3 * i + size_t(k)]);
+      EXPECT_EQ(r.col[6 + size_t(k)][i], c.arrays[1].f32[3 * i + size_t(k)]);
+    }
+    EXPECT_EQ(r.col[9][i], c.arrays[2].f32[i]);
+  }
+  ASSERT_EQ(r.faces.size(), 4u);
+  for (size_t t = 0; t < 4; ++t)
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(r.faces[t][size_t(k)], c.triangles[3 * t + size_t(k)]);
+  EXPECT_FALSE(fs::exists(f.string() + ".tmp"));
+}
+
+TEST(MeshWriter, ObjHasOneBasedFacesWithNormalsAndBadMeshesThrow) {
+  const fs::path f = test_dir() / "t.obj";
+  write_obj(f.string(), tetra());
+  std::ifstream in(f);
+  std::string line;
+  int v = 0, vn = 0, faces = 0;
+  std::string first_face;
+  while (std::getline(in, line)) {
+    if (line.rfind("v ", 0) == 0) ++v;
+    if (line.rfind("vn ", 0) == 0) ++vn;
+    if (line.rfind("f ", 0) == 0 && faces++ == 0) first_face = line;
+  }
+  EXPECT_EQ(v, 4);
+  EXPECT_EQ(vn, 4);
+  EXPECT_EQ(faces, 4);
+  EXPECT_EQ(first_face, "f 1//1 3//3 2//2");
+  PointCloud bad = tetra();
+  bad.triangles[4] = 4;  // no vertex 4
+  EXPECT_THROW(write_ply((test_dir() / "bad.ply").string(), bad), std::runtime_error);
+  bad = tetra();
+  bad.arrays[2].f32.pop_back();
+  EXPECT_THROW(write_obj((test_dir() / "bad.obj").string(), bad), std::runtime_error);
+}
+
+// The series: one file a frame and an index of times; a resumed run cuts it back.
+TEST(MeshWriter, SeriesIndexesFramesAndTruncates) {
+  const fs::path d = test_dir();
+  {
+    MeshSeries s(d.string(), "ply");
+    for (int k = 0; k < 3; ++k) s.add(0.1 * k, tetra());
+  }
+  for (int k = 0; k < 3; ++k)
+    EXPECT_TRUE(fs::exists(d / "mesh" / ("surface_00000" + std::to_string(k) + ".ply")));
+  MeshSeries again(d.string(), "ply");
+  again.truncate(2);
+  EXPECT_EQ(again.frames(), 2);
+  EXPECT_FALSE(fs::exists(d / "mesh" / "surface_000002.ply"));
+  again.add(0.15, tetra());
+  const std::string idx = slurp(d / "mesh" / "frames.txt");
+  EXPECT_NE(idx.find("2 0.14999999999999999 surface_000002.ply"), std::string::npos) << idx;
+  EXPECT_NE(idx.find("1 0.10000000000000001 surface_000001.ply"), std::string::npos) << idx;
 }

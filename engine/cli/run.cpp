@@ -19,6 +19,7 @@
 #include "engine/stages/spikes.h"
 #include "git_rev.h"  // FERRO_GIT_REV, written at build time
 #include "io/checkpoint.h"
+#include "io/mesh_writer.h"
 #include "io/run_json.h"
 #include "io/vtk_writer.h"
 #include "kernels/host_memory.h"
@@ -413,6 +414,7 @@ class Session {
     open_extra_series(true);
     if (lines_) lines_->truncate(int(d.scalar_or("lines_frames", 0)));
     if (surface_) surface_->truncate(int(d.scalar_or("particles_frames", 0)));
+    if (mesh_) mesh_->truncate(int(d.scalar_or("particles_frames", 0)));
     if (seeds_) seeds_->truncate(int(d.scalar_or("particles_frames", 0)));
     if (flat_) flat_->truncate(int(d.scalar_or("particles_frames", 0)));
     if (grid_) grid_->truncate(int(d.scalar_or("grid_frames", 0)));
@@ -553,6 +555,8 @@ class Session {
                                                 : PvdSeries(dir_.string(), base, fmt));
     };
     if (c_.surface.enabled) surface_ = open("surface", "vtp");
+    if (c_.surface.enabled && c_.output.mesh != "none")
+      mesh_ = std::make_unique<MeshSeries>(dir_.string(), c_.output.mesh);
     if (sim_->seeds()) seeds_ = open("seeds", "vtp");
     if (sim_->seeds() && c_.surface.enabled && c_.spikes.undisplaced)
       flat_ = open("surface_undisplaced", "vtp");
@@ -569,13 +573,13 @@ class Session {
     if (seeds_) seeds_->add(sim_->time(), seed_cloud(*sim_));
     if (!surface_) return;
     const float cube = float(c_.surface.cube * c_.fluid.spacing);
-    if (!sim_->seeds()) {
-      surface_->add(sim_->time(), sim_->surface_cloud(cube, float(c_.surface.iso)));
-      return;
-    }
     PointCloud flat;
-    surface_->add(sim_->time(), spiked_surface_cloud(*sim_, cube, float(c_.surface.iso),
-                                                     flat_ ? &flat : nullptr));
+    PointCloud pc = sim_->seeds() ? spiked_surface_cloud(*sim_, cube, float(c_.surface.iso),
+                                                         flat_ ? &flat : nullptr)
+                                  : sim_->surface_cloud(cube, float(c_.surface.iso));
+    if (mesh_) add_surface_attributes(*sim_, pc);  // velocity and |H| for Blender and Houdini
+    surface_->add(sim_->time(), pc);
+    if (mesh_) mesh_->add(sim_->time(), pc);
     if (flat_) flat_->add(sim_->time(), flat);
   }
 
@@ -667,6 +671,7 @@ class Session {
   Backend backend_;
   std::unique_ptr<Simulation> sim_;
   std::unique_ptr<PvdSeries> series_, lines_, grid_, surface_, seeds_, flat_;
+  std::unique_ptr<MeshSeries> mesh_;  // [output] mesh: the surface for Blender and Houdini
   std::unique_ptr<FieldLineTracer> tracer_;
   std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
   int frame_ = 1;

@@ -341,6 +341,52 @@ std::vector<float> field_magnitude_at(const Simulation& sim, const std::vector<V
   return out.to_host();
 }
 
+std::vector<Vec3> velocity_at(const Simulation& sim, const std::vector<Vec3>& p) {
+  if (p.empty()) return {};
+  const FluidState& f = const_cast<Simulation&>(sim).fluid();
+  Buffer<Vec3> pts;
+  pts.from_host(sim.backend(), p);
+  Buffer<Vec3> out(sim.backend(), p.size());
+  const GridView fg = f.grid.view(f.x.data());
+  const float* rho = f.rho.data();
+  const Vec3* v = f.v.data();
+  const Vec3* q = pts.data();
+  Vec3* o = out.data();
+  const SimParams P = sim.params();
+  parallel_for(sim.exec(), "surface_velocity", int(p.size()), [=] FERRO_HD(int i) {
+    const SphKernel& K = P.kernel;
+    Vec3 u{0, 0, 0};
+    float w = 0.0f;
+    for_each_neighbor(fg, q[i], K.H * K.H, [&](int j, Vec3, float r2) {
+      const float c = P.mass / ldg(rho + j) * K.W(sqrtf(r2));
+      u += c * ldg(v + j);
+      w += c;
+    });
+    o[i] = w > 0.0f ? (1.0f / w) * u : Vec3{0, 0, 0};
+  });
+  return out.to_host();
+}
+
+void add_surface_attributes(const Simulation& sim, PointCloud& pc) {
+  std::vector<Vec3> x(pc.size());
+  for (size_t i = 0; i < x.size(); ++i)
+    x[i] = Vec3{pc.xyz[3 * i], pc.xyz[3 * i + 1], pc.xyz[3 * i + 2]};
+  const auto has = [&](const char* name) {
+    for (const PointArray& a : pc.arrays)
+      if (a.name == name) return true;
+    return false;
+  };
+  if (!has("velocity")) {
+    const std::vector<Vec3> u = velocity_at(sim, x);
+    std::vector<float> flat(3 * u.size());
+    for (size_t i = 0; i < u.size(); ++i)
+      flat[3 * i] = u[i].x, flat[3 * i + 1] = u[i].y, flat[3 * i + 2] = u[i].z;
+    pc.arrays.push_back(PointArray{"velocity", 3, std::move(flat), {}, false});
+  }
+  if (sim.magnetics() && !has("|H|"))
+    pc.arrays.push_back(PointArray{"|H|", 1, field_magnitude_at(sim, x), {}, false});
+}
+
 namespace {
 // The surface now, refined where the seeds' spikes will stand, and those spikes.
 SurfaceMesh refined_surface(const Simulation& sim, float cube, float iso,

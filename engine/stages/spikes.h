@@ -44,6 +44,13 @@ std::vector<float> displace_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>&
 // magnets' field where no particle is within the support. On the simulation's backend.
 std::vector<float> field_magnitude_at(const Simulation& sim, const std::vector<Vec3>& p);
 
+// Velocity (m/s) at points near the fluid: Shepard interpolation of the particles' velocities
+// (zero where no particle is within the support).
+std::vector<Vec3> velocity_at(const Simulation& sim, const std::vector<Vec3>& p);
+// Adds the arrays a mesh export carries to a surface cloud, where it lacks them: "velocity" and,
+// with magnets, "|H|" (at the cloud's points).
+void add_surface_attributes(const Simulation& sim, PointCloud& pc);
+
 // The frame's surface with spikes as a mesh, displaced (what `ferro bench accuracy` measures the
 // seed mode's spikes on).
 SurfaceMesh spiked_surface_mesh(const Simulation& sim, float cube, float iso,
