@@ -106,16 +106,21 @@ def spikes_plot(rows, out):
     physical mode, the spikes rows the seed mode)."""
     fig, axes = plt.subplots(2, 2, figsize=(11.2, 8.8), squeeze=False)
     for ax, (key, title, target) in zip(axes.ravel(), SPIKE_PANELS):
+        top_x = top_y = 0.0
         for r in rows:
             c, v = num(r["wall_s_per_sim_s"]), num(r.get(key, "nan"))
             if not (math.isfinite(c) and math.isfinite(v) and c > 0):
                 continue
             label = "physical (reference)" if r["family"] == "reference" else r["knob"]
             ax.scatter([c], [v], marker=MARKERS.get(r["family"], "x"), s=60, label=label)
+            top_x, top_y = max(top_x, c), max(top_y, v)
             t = num(r.get(target, "nan")) if isinstance(target, str) else target
             if t is not None and math.isfinite(t):
                 ax.axhline(t, ls="--", lw=0.8, color="k", alpha=0.6)
-        ax.set_xscale("log")
+                top_y = max(top_y, t)
+        # Two modes, costs within a small factor: linear axes from 0.
+        ax.set_xlim(0, 1.15 * top_x if top_x > 0 else 1)
+        ax.set_ylim(0, 1.15 * top_y if top_y > 0 else 1)
         ax.set_xlabel("wall s per simulated s")
         ax.set_title(title, fontsize=9)
         ax.grid(True, which="both", alpha=0.3)

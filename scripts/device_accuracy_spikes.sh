@@ -4,7 +4,7 @@
 # mode as the row): magnet_below as it is (1 mm, 18k particles, 0.5 s) and the APG512a layer at
 # ACC_SPACING (default 0.001 m, 32,000 particles) over its whole 2 s (the ramp and 1 s at eps 0.2).
 #   GIT_REV=<commit> bash scripts/device_accuracy_spikes.sh    (device tool: carry [".deps"])
-# Writes $OUT/accuracy_spikes.jsonl (docs/data/accuracy_spikes_<card>_<commit>.jsonl) and each
+# Writes $OUT/accuracy_spikes.jsonl (kept in docs/data/ as accuracy_spikes_<card>_<commit>.jsonl) and each
 # case's accuracy.md/.csv under $OUT/accuracy_spikes/; a case cut off keeps its finished rows.
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."

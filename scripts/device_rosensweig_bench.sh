@@ -6,7 +6,7 @@
 # went and what set the time step. RSB_END (default 3 s) and RSB_LIMIT (default 540 s) bound the
 # run; cut off by the limit, run.json (rewritten every frame) still holds the frames so far.
 #   GIT_REV=<commit> bash scripts/device_rosensweig_bench.sh    (device tool: carry [".deps"])
-# Writes $OUT/rosensweig_bench.jsonl (docs/data/rosensweig_bench_<card>_<commit>.jsonl).
+# Writes $OUT/rosensweig_bench.jsonl (kept in docs/data/ as rosensweig_bench_<card>_<commit>.jsonl).
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 out=${OUT:-device-out}

@@ -181,6 +181,25 @@ def accuracy(data):
     return out
 
 
+def accuracy_spikes(data):
+    """docs/accuracy.md: `ferro bench accuracy --grid spikes`, the spike modes side by side (its
+    accuracy.md's spikes table, with the steps and the mean time step)."""
+    def g(v, fmt="%.3g"):
+        v = float(v)
+        return "nan" if v != v or v in (float("inf"), float("-inf")) else fmt % v
+    out = []
+    for r in rows(data):
+        mode = "physical (reference)" if r["family"] == "reference" else "seeds (`dynamic`, Kelvin)"
+        mm = lambda k: g(1e3 * float(r[k]))
+        out.append(f"| {mode} | {g(r['wall_s_per_sim_s'])} | {r['steps']} | "
+                   f"{g(1e6 * float(r['mean_dt_s']))} | {g(r['seed_count'])} | "
+                   f"{g(r['spike_tips'])} ({g(r['spike_tips_interior'])}) | "
+                   f"{g(r['spike_six_fraction'], '%.2f')} | {mm('spike_mean_nn_m')} | "
+                   f"{mm('hex_spacing_m')} | {mm('spike_mean_height_m')} | {g(r['eps'], '%.3f')} | "
+                   f"{mm('fit_height_m')} |")
+    return out
+
+
 def tree_error(data):
     """cases/README.md: the tree's error per theta (tests/test_tree.cpp's JSON lines)."""
     by = {(r["cloud"], round(r["theta"], 2)): r for r in rows(data)}
@@ -259,6 +278,9 @@ TABLES = [
      "docs/data/tree_h100_c406a9d.jsonl", tree_gpu),
     ("docs/accuracy.md", "| family | knob | s/sim s | steps | field rel RMS (fixed config) |",
      "docs/data/accuracy_magnet_below_cpu_1d1c15c52ac8.jsonl", accuracy, "## magnet_below on the CPU"),
+    ("docs/accuracy.md", "| mode | s/sim s | steps | mean dt (us) | seeds | tips (interior) |",
+     "docs/data/accuracy_spikes_magnet_below_2mm_cpu_6e9084dcb059.jsonl", accuracy_spikes,
+     "### magnet_below at 2 mm on the CPU"),
     ("cases/README.md", "| theta | fluid layer under a magnet | random cloud | force (layer) |",
      "docs/data/tree_error_cpu_6979e69f1f52.jsonl", tree_error),
 ]
