@@ -2,6 +2,11 @@
 
     xvfb-run -a -s "-screen 0 1280x720x24 -noreset" pvbatch scripts/render.py RUN_DIR \
         [--out DIR] [--frames all|last|N,M,...] [--color velocity|pressure|density]
+        [--movie [FILE.mp4]] [--fps N]
+
+--movie renders every frame and encodes them to an H.264 mp4 (default RUN_DIR/render/RUN.mp4)
+with ffmpeg (Debian: apt-get install ffmpeg), at the run's frame rate (output.fps from
+run.json) unless --fps says otherwise; the PNG frames stay beside it.
 
 Without a surface, particles are drawn as point sprites coloured by |velocity| (or the chosen
 array). With DIR/surface.pvd (the displaced surface when the case has [spikes]) the surface is
@@ -13,7 +18,15 @@ outline. Writes DIR/frame_NNNN.png (default RUN_DIR/render/).
 
 import argparse
 import os
+import shutil
+import subprocess
 import sys
+
+
+def fail(msg):
+    """A clear message and exit 2, before ParaView loads (pvbatch's own exit would hide it)."""
+    print("render.py: " + msg, file=sys.stderr, flush=True)
+    os._exit(2)
 
 
 def main():
@@ -25,14 +38,40 @@ def main():
     ap.add_argument("--particles", action="store_true")
     ap.add_argument("--no-seeds", action="store_true")
     ap.add_argument("--size", default="1280x720")
+    ap.add_argument("--movie", nargs="?", const="", default=None,
+                    help="also encode every frame to an mp4 (ffmpeg)")
+    ap.add_argument("--fps", type=float, default=None, help="movie frame rate (default: the run's)")
     args = ap.parse_args()
     run = os.path.abspath(args.run)
+    pvd = os.path.join(run, "particles.pvd")
+    if not os.path.isdir(run):
+        fail("%s: no such folder (give the output folder of `ferro run`)" % args.run)
+    if not os.path.isfile(pvd) or not os.path.isfile(os.path.join(run, "run.json")):
+        fail("%s: not a ferro run (no particles.pvd and run.json; give the output folder of "
+             "`ferro run`)" % args.run)
+    if not (len(args.size.split("x")) == 2 and all(v.isdigit() and int(v) > 0
+                                                   for v in args.size.split("x"))):
+        fail("--size %s: expected WIDTHxHEIGHT in pixels, e.g. 1280x720" % args.size)
+    movie = None
+    if args.movie is not None:
+        ffmpeg = shutil.which("ffmpeg")
+        if not ffmpeg:
+            fail("--movie needs ffmpeg, which is not on PATH (Debian: apt-get install ffmpeg; "
+                 "scripts/setup.sh installs it); the PNG frames alone need no --movie")
+        fps = args.fps
+        if fps is None:  # the run's own rate: the spacing of its first two frames
+            import re
+            t = [float(v) for v in re.findall(r'timestep="([^"]+)"', open(pvd).read())]
+            fps = 1.0 / (t[1] - t[0]) if len(t) > 1 and t[1] > t[0] else 30.0
+        if not fps > 0:
+            fail("--fps %s: must be > 0" % args.fps)
+        movie = (ffmpeg, fps, os.path.abspath(args.movie) if args.movie else None)
+        args.frames = "all"
     out = os.path.abspath(args.out or os.path.join(run, "render"))
     os.makedirs(out, exist_ok=True)
-    pvd = os.path.join(run, "particles.pvd")
-    if not os.path.isfile(pvd):
-        print("render.py: %s: no particles.pvd" % run)
-        os._exit(1)
+    if movie and movie[2] is None:
+        movie = (movie[0], movie[1], os.path.join(out, os.path.basename(run) + ".mp4"))
+    args.movie_spec = movie
 
     from paraview import simple as pv
 
@@ -181,6 +220,18 @@ def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surfa
         pv.SaveScreenshot(path, view, ImageResolution=[w, h])
         print("render.py: %s (t = %.3f s)" % (path, t), flush=True)
     sys.stdout.flush()
+    if args.movie_spec:
+        ffmpeg, fps, mp4 = args.movie_spec
+        # yuv420p and even sizes: what players and browsers decode.
+        cmd = [ffmpeg, "-y", "-loglevel", "error", "-framerate", "%g" % fps, "-i",
+               os.path.join(out, "frame_%04d.png"), "-vf", "scale=trunc(iw/2)*2:trunc(ih/2)*2",
+               "-c:v", "libx264", "-pix_fmt", "yuv420p", mp4]
+        r = subprocess.run(cmd)
+        if r.returncode != 0:
+            print("render.py: ffmpeg failed (%d): %s" % (r.returncode, " ".join(cmd)),
+                  file=sys.stderr, flush=True)
+            os._exit(1)
+        print("render.py: %s (%d frames at %g fps)" % (mp4, len(pick), fps), flush=True)
 
 
 main()

@@ -17,6 +17,12 @@ if(FERRO_PVBATCH AND FERRO_XVFB_RUN)
   set_tests_properties(paraview_loads_magnets PROPERTIES LABELS "unit" TIMEOUT 600
     SKIP_RETURN_CODE 77 ENVIRONMENT
     "FERRO_PV_CASE=${CMAKE_SOURCE_DIR}/cases/magnet_below.toml;FERRO_PV_SET=fluid.spacing=0.003 time.end=0.01 magnetics.solver=none;FERRO_PV_ARRAYS=H,M,magnetic_force;FERRO_PV_LINES=1")
+  # scripts/render.py: its refusals, and a run rendered to frames and an mp4 (ffmpeg).
+  add_test(NAME render_movie
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/render_movie.sh $<TARGET_FILE:ferro>
+      ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/render_movie ${FERRO_PVBATCH}
+      ${FERRO_XVFB_RUN})
+  set_tests_properties(render_movie PROPERTIES LABELS "unit" TIMEOUT 300 SKIP_RETURN_CODE 77)
 else()
   message(STATUS "ferro: pvbatch or xvfb-run not found: test paraview_loads_output is skipped")
   add_test(NAME paraview_loads_output
