@@ -200,6 +200,18 @@ def accuracy_spikes(data):
     return out
 
 
+def flat_surface(data):
+    """docs/physics.md: scripts/flat_surface_rms.py's resting layer against its plane."""
+    out = []
+    for path in data.split(","):
+        for r in rows(path):
+            a, b = r["start"], r["settled"]
+            out.append(f"| {r['solver']} | {r['mode']} | {a['rms_spacings']:.4f} | "
+                       f"{b['rms_spacings']:.4f} | {b['max_spacings']:.3f} | "
+                       f"{b['mean_height_spacings']:.2f} |")
+    return out
+
+
 def tree_error(data):
     """cases/README.md: the tree's error per theta (tests/test_tree.cpp's JSON lines)."""
     by = {(r["cloud"], round(r["theta"], 2)): r for r in rows(data)}
@@ -272,6 +284,8 @@ TABLES = [
      "docs/data/traction_ripple_cpu_ebb0d43a3dae.jsonl", ripple),
     ("docs/physics.md", "| B / Bc (applied) | applied B (mT) | bulk B (mT) | exit |",
      "docs/data/rosensweig_onset_1p25mm_cpu_ebb0d43a3dae.jsonl", onset_sweep),
+    ("docs/physics.md", "| solver | mode | RMS at start (spacings) | RMS settled (spacings) |",
+     "docs/data/flat_surface_dfsph_cpu_69781dffb95a.jsonl", flat_surface),
     ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",
      "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
     ("docs/benchmarks.md", "| particles | build | field | force | field error | force error | all-pairs field |",
