@@ -183,6 +183,16 @@ struct Case {
     double fps = 0;                    // frames per second of fieldlines.pvd; 0 = output.fps
     std::array<int, 3> grid{0, 0, 0};  // > 0: also sample H on this grid (field.pvd of .vti)
   } fieldlines;
+
+  // The camera of the pictures (scripts/render.py reads it from run.json); absent: render.py
+  // frames the container, the magnet bodies and the liquid from the front-left, above.
+  struct View {
+    bool enabled = false;        // true when [view] is present
+    Vec3d position{0, 0, 0};     // m, the camera
+    Vec3d focal_point{0, 0, 0};  // m, what it looks at
+    Vec3d up{0, 0, 1};           // the picture's up direction
+    double view_angle = 30;      // degrees, vertical field of view
+  } view;
 };
 
 // Loads, applies `overrides` ("key=value", TOML value syntax, arrays of tables by index:

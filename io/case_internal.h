@@ -174,6 +174,7 @@ class Loader {
                  const std::vector<std::string_view>& allowed, const std::string& msg) const;
   void check_magnet_overlap(const Case& c, const std::vector<const toml::node*>& block_nodes) const;
   void read_fieldlines(const toml::table& t, Case& c);
+  void read_view(const toml::table& t, Case& c);
   // [spikes] method = "physical": no seed keys, gravity along -z, a resolved critical wavelength.
   void check_physical_spikes(const toml::table& t, const toml::node* method_n,
                              const toml::node* spacing_n, const Case& c) const;

@@ -456,6 +456,9 @@ Case Loader::build(const toml::table& root) {
     read_fieldlines(*t, c);
   }
 
+  // [view]: the pictures' camera (io/case_sections.cpp).
+  if (const toml::table* t = table(&root, "view", "view")) read_view(*t, c);
+
   // [spikes]: seeds need a magnetized fluid and a surface tension (the Rosensweig critical
   // field and wavelength depend on sigma).
   if (const toml::table* t = table(&root, "spikes", "spikes")) {

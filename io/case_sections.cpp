@@ -1,6 +1,7 @@
 // The per-section readers of the case loader: fluid blocks, magnets and their keyframes, the
 // magnet-body overlap check, and [fieldlines].
 #include <algorithm>
+#include <cmath>
 #include <string>
 #include <string_view>
 #include <tuple>
@@ -277,6 +278,29 @@ void Loader::read_fieldlines(const toml::table& t, Case& c) {
                     " is more than the limit of 20000000");
     for (int a = 0; a < 3; ++a) f.grid[a] = static_cast<int>(g[a]);
   }
+}
+
+void Loader::read_view(const toml::table& t, Case& c) {
+  Case::View& v = c.view;
+  v.enabled = true;
+  const std::string p = "view";
+  const toml::node* pos = require(&t, "position", p, "the camera position [x, y, z] in m");
+  v.position = vec3(*pos, p + ".position");
+  const toml::node* fp = require(&t, "focal_point", p, "the point looked at [x, y, z] in m");
+  v.focal_point = vec3(*fp, p + ".focal_point");
+  const toml::node* up = opt_vec3(&t, "up", p, v.up);
+  const toml::node* an = opt_number(&t, "view_angle", p, v.view_angle);
+  const Vec3d d{v.focal_point[0] - v.position[0], v.focal_point[1] - v.position[1],
+                v.focal_point[2] - v.position[2]};
+  const double dn = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  FERRO_CHECK(dn > 0, fp, p + ".focal_point", "must differ from view.position");
+  const double un = std::sqrt(v.up[0] * v.up[0] + v.up[1] * v.up[1] + v.up[2] * v.up[2]);
+  const double along = un > 0 ? (d[0] * v.up[0] + d[1] * v.up[1] + d[2] * v.up[2]) / (dn * un) : 1;
+  FERRO_CHECK(un > 0 && std::abs(along) < 0.999, up ? up : fp, up ? p + ".up" : p + ".focal_point",
+              "the up direction must not be zero or along the line of sight (position to "
+              "focal_point)");
+  FERRO_CHECK(v.view_angle > 1 && v.view_angle < 120, an, p + ".view_angle",
+              "must be in (1, 120) degrees (got " + fmt(v.view_angle) + ")");
 }
 
 }  // namespace ferro::case_detail

@@ -13,7 +13,8 @@ array). With DIR/surface.pvd (the displaced surface when the case has [spikes]) 
 drawn shaded instead, as a dark glossy liquid (--color surface, the default then) or coloured
 by |H| (--color H); --particles adds the particles. Seeds (seeds.pvd) are small red spheres,
 field lines (fieldlines.pvd) tubes coloured by |H| on a log scale, the container a grey
-outline. Writes DIR/frame_NNNN.png (default RUN_DIR/render/).
+outline with its floor. The camera frames the container, the liquid and the field lines, or is
+the case's [view] (run.json "view"). Writes DIR/frame_NNNN.png (default RUN_DIR/render/).
 """
 
 import argparse
@@ -144,14 +145,40 @@ def main():
     render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surface)
 
 
-def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surface):
+def view_of(run):
+    """The case's [view] as run.json records it, or None."""
+    import json
+    try:
+        return json.load(open(os.path.join(run, "run.json"))).get("view")
+    except (OSError, ValueError):
+        return None
+
+
+def container_bounds(pv, run):
+    """The container's box: the wall particles' bounds (boundary.vtu); None without them."""
     for name in ("boundary.vtu", "boundary.vtp"):
         path = os.path.join(run, name)
-        if os.path.isfile(path) and surface is None:
-            walls = pv.OpenDataFile(path)
-            wd = pv.Show(pv.Outline(Input=walls), view)
-            wd.DiffuseColor = wd.AmbientColor = [0.4, 0.4, 0.4]
-            break
+        if os.path.isfile(path):
+            src = pv.OpenDataFile(path)
+            src.UpdatePipeline()
+            b = list(src.GetDataInformation().GetBounds())
+            return b if b[1] > b[0] else None
+    return None
+
+
+def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surface):
+    box = container_bounds(pv, run)
+    if box is not None:
+        # The container: a grey outline, and its floor as a light plane the liquid stands on.
+        walls = pv.OpenDataFile(os.path.join(run, "boundary.vtu" if os.path.isfile(
+            os.path.join(run, "boundary.vtu")) else "boundary.vtp"))
+        wd = pv.Show(pv.Outline(Input=walls), view)
+        wd.DiffuseColor = wd.AmbientColor = [0.55, 0.55, 0.55]
+        floor = pv.Plane(Origin=[box[0], box[2], box[4]], Point1=[box[1], box[2], box[4]],
+                         Point2=[box[0], box[3], box[4]])
+        fd = pv.Show(floor, view)
+        fd.ColorArrayName = ["POINTS", ""]
+        fd.DiffuseColor = fd.AmbientColor = [0.78, 0.78, 0.76]
 
     # Field lines (fieldlines.pvd) as tubes coloured by |H| on a log scale.
     lines_pvd = os.path.join(run, "fieldlines.pvd")
@@ -159,9 +186,10 @@ def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surfa
     if os.path.isfile(lines_pvd):
         lines = pv.PVDReader(FileName=lines_pvd)
         lines.UpdatePipeline(times[0])
-        lb = lines.GetDataInformation().GetBounds()
+        lb = box or lines.GetDataInformation().GetBounds()
         tube = pv.Tube(Input=lines)
-        tube.Radius = 0.002 * max(lb[1] - lb[0], lb[3] - lb[2], lb[5] - lb[4])
+        # Thin against the container (the lines reach far beyond it).
+        tube.Radius = 0.0025 * max(lb[1] - lb[0], lb[3] - lb[2], lb[5] - lb[4])
         td = pv.Show(tube, view)
         pv.ColorBy(td, ("POINTS", "|H|"))
         hl = pv.GetColorTransferFunction("|H|")
@@ -200,8 +228,20 @@ def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surfa
     if surface is None:
         view.ResetCamera()
         view.GetActiveCamera().Zoom(1.25)
-    else:  # field lines reach far: frame the liquid alone
-        view.CameraPosition = [c[0] - 0.5 * size, c[1] - 1.3 * size, c[2] + 0.9 * size]
+    else:  # field lines reach far: frame the liquid and its container
+        if box is not None:
+            b = [min(b[0], box[0]), max(b[1], box[1]), min(b[2], box[2]), max(b[3], box[3]),
+                 min(b[4], box[4]), max(b[5], box[5])]
+            c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
+            size = max(b[1] - b[0], b[3] - b[2], b[5] - b[4])
+        view.CameraFocalPoint = c
+        view.CameraPosition = [c[0] - 0.7 * size, c[1] - 2.0 * size, c[2] + 1.5 * size]
+    camera = view_of(run)
+    if camera:  # the case's [view]
+        view.CameraPosition = camera["position"]
+        view.CameraFocalPoint = camera["focal_point"]
+        view.CameraViewUp = camera["up"]
+        view.CameraViewAngle = camera["view_angle_deg"]
 
     if args.frames == "all":
         pick = list(range(len(times)))

@@ -594,6 +594,9 @@ const Bad kBadCases[] = {
     {"output_mesh_unknown.toml", 5, 8, "output.mesh",
      "must be one of \"none\", \"ply\", \"obj\" (got \"fbx\")"},
     {"output_mesh_without_surface.toml", 5, 8, "output.mesh", "the case needs a [surface] section"},
+    {"view_up_along_sight.toml", 14, 6, "view.up", "must not be zero or along the line of sight"},
+    {"view_angle_out_of_range.toml", 14, 14, "view.view_angle",
+     "must be in (1, 120) degrees (got 1.7e+02)"},
 };
 
 TEST(Case, BadCaseCorpus) {

@@ -252,12 +252,15 @@ TEST(Cli, RunJsonListsStagesAndCounts) {
 }
 
 // [output] mesh = "ply": the surface of every frame also as DIR/mesh/surface_NNNNNN.ply, the same
-// vertices as that frame's surface.vtp (with its spikes), indexed by time in frames.txt.
+// vertices as that frame's surface.vtp (with its spikes), indexed by time in frames.txt; and a
+// [view] recorded in run.json.
 TEST(Cli, MeshExportWritesOnePlyPerSurfaceFrame) {
   const fs::path out = scratch("mesh");
   const Result r = ferro("run " + kSrc +
                          "/cases/magnet_below.toml --quiet --backend cpu --set fluid.spacing=0.003 "
-                         "--set time.end=0.05 --set output.mesh=ply --out " +
+                         "--set time.end=0.05 --set output.mesh=ply --set "
+                         "'view.position=[-0.05,-0.1,0.08]' --set 'view.focal_point=[0.03,0.03,0]' "
+                         "--out " +
                          out.string());
   ASSERT_EQ(r.code, 0) << r.out;
   const auto read = [](const fs::path& p) {
@@ -280,6 +283,10 @@ TEST(Cli, MeshExportWritesOnePlyPerSurfaceFrame) {
       EXPECT_NE(ply.find(p), std::string::npos) << p;
   }
   EXPECT_EQ(frames, 3);  // t = 0, 1/30 and the end, 0.05 s
+  // [view] (here from --set) goes to run.json for scripts/render.py, up and angle defaulted.
+  const std::string js = read(out / "run.json");
+  EXPECT_NE(js.find("\"view\""), std::string::npos) << js;
+  EXPECT_NE(js.find("\"view_angle_deg\": 30"), std::string::npos) << js;
   const std::string idx = read(out / "mesh" / "frames.txt");
   EXPECT_NE(idx.find("2 0.050000000000000003 surface_000002.ply"), std::string::npos) << idx;
 }

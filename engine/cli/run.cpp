@@ -88,6 +88,15 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     j.set("quality", q);
   }
   j.set("output_dir", out_dir);
+  if (c.view.enabled) {  // [view]: scripts/render.py's camera
+    Json v = Json::object();
+    const auto arr = [](const Vec3d& a) { return Json::array({a[0], a[1], a[2]}); };
+    v.set("position", arr(c.view.position));
+    v.set("focal_point", arr(c.view.focal_point));
+    v.set("up", arr(c.view.up));
+    v.set("view_angle_deg", c.view.view_angle);
+    j.set("view", v);
+  }
   j.set("backend", backend_name(sim.backend()));
   j.set("device", device_name(sim.backend()));
   Json counts = Json::object();
