@@ -10,7 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "kernels/exec.h"
+#include "io/vtk_writer.h"
 
 namespace fs = std::filesystem;
 
@@ -30,30 +30,6 @@ void check_mesh(const PointCloud& c) {
     const size_t want = n * size_t(a.components);
     if ((a.is_int ? a.i32.size() : a.f32.size()) != want)
       fail("mesh: array '" + a.name + "' has the wrong size");
-  }
-}
-
-// Writes `bytes` to PATH.tmp and renames it onto PATH.
-void write_atomic(const std::string& path, const std::string& bytes) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail("cannot open " + tmp + " for writing: " + std::strerror(errno));
-    errno = 0;
-    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) {
-      const int err = errno;
-      out.close();
-      std::remove(tmp.c_str());
-      if (errno_is_disk_full(err)) throw DiskFull("disk full: cannot write " + tmp);
-      fail("error writing " + tmp);
-    }
-  }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string err = std::strerror(errno);
-    std::remove(tmp.c_str());
-    fail("cannot rename " + tmp + " to " + path + ": " + err);
   }
 }
 
@@ -123,7 +99,7 @@ void write_ply(const std::string& path, const PointCloud& c) {
     put(b, uint8_t(3));
     for (int k = 0; k < 3; ++k) put(b, c.triangles[3 * t + k]);
   }
-  write_atomic(path, b);
+  write_file_atomic(path, b);
 }
 
 void write_obj(const std::string& path, const PointCloud& c) {
@@ -153,7 +129,7 @@ void write_obj(const std::string& path, const PointCloud& c) {
       std::snprintf(line, sizeof line, "f %d %d %d\n", a, bb, cc);
     b += line;
   }
-  write_atomic(path, b);
+  write_file_atomic(path, b);
 }
 
 MeshSeries::MeshSeries(std::string dir, std::string format)
@@ -175,7 +151,7 @@ void MeshSeries::write_index() const {
   o << "# frame time_s file\n";
   for (size_t k = 0; k < times_.size(); ++k)
     o << k << ' ' << times_[k] << ' ' << fs::path(file(int(k))).filename().string() << '\n';
-  write_atomic((fs::path(dir_) / "frames.txt").string(), o.str());
+  write_file_atomic((fs::path(dir_) / "frames.txt").string(), o.str());
 }
 
 void MeshSeries::add(double time, const PointCloud& cloud) {

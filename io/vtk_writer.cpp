@@ -59,25 +59,6 @@ void commit_tmp(const std::string& tmp, const std::string& path) {
   }
 }
 
-void write_text_atomic(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    if (!out) fail("cannot open " + tmp + " for writing: " + std::strerror(errno));
-    errno = 0;
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.flush();
-    if (!out) {
-      const int err = errno;
-      out.close();
-      std::remove(tmp.c_str());
-      if (errno_is_disk_full(err)) throw DiskFull("disk full: cannot write " + tmp);
-      fail("error writing " + tmp);
-    }
-  }
-  commit_tmp(tmp, path);
-}
-
 // Shortest text that reads back as the same double.
 std::string format_double(double v) {
   char buf[64];
@@ -679,11 +660,30 @@ bool xml_attr(const std::string& tag, const std::string& name, std::string& valu
 
 }  // namespace
 
+void write_file_atomic(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) fail("cannot open " + tmp + " for writing: " + std::strerror(errno));
+    errno = 0;
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.flush();
+    if (!out) {
+      const int err = errno;
+      out.close();
+      std::remove(tmp.c_str());
+      if (errno_is_disk_full(err)) throw DiskFull("disk full: cannot write " + tmp);
+      fail("error writing " + tmp);
+    }
+  }
+  commit_tmp(tmp, path);
+}
+
 void write_points_builtin(const std::string& path, const PointCloud& cloud,
                           const std::string& format) {
   check_format(format);
   check_cloud(cloud);
-  write_text_atomic(path, builtin_xml(cloud, format));
+  write_file_atomic(path, builtin_xml(cloud, format));
 }
 
 void write_points(const std::string& path, const PointCloud& cloud, const std::string& format) {
@@ -692,13 +692,13 @@ void write_points(const std::string& path, const PointCloud& cloud, const std::s
 #ifdef FERRO_HAVE_VTK
   write_points_vtk(path, cloud, format);
 #else
-  write_text_atomic(path, builtin_xml(cloud, format));
+  write_file_atomic(path, builtin_xml(cloud, format));
 #endif
 }
 
 void write_image_builtin(const std::string& path, const ImageGrid& g) {
   check_image(g);
-  write_text_atomic(path, builtin_image_xml(g));
+  write_file_atomic(path, builtin_image_xml(g));
 }
 
 void write_image(const std::string& path, const ImageGrid& g) {
@@ -706,7 +706,7 @@ void write_image(const std::string& path, const ImageGrid& g) {
 #ifdef FERRO_HAVE_VTK
   write_image_vtk(path, g);
 #else
-  write_text_atomic(path, builtin_image_xml(g));
+  write_file_atomic(path, builtin_image_xml(g));
 #endif
 }
 
@@ -847,7 +847,7 @@ void PvdSeries::write_pvd() const {
     out += "    <DataSet timestep=\"" + format_double(e.time) + "\" group=\"\" part=\"0\" file=\"" +
            xml_escape(e.file) + "\"/>\n";
   out += "  </Collection>\n</VTKFile>\n";
-  write_text_atomic(pvd_path(), out);
+  write_file_atomic(pvd_path(), out);
 }
 
 }  // namespace ferro

@@ -16,6 +16,10 @@ namespace ferro {
 // final name. Throws std::runtime_error on failure or invalid input (array sizes, offsets).
 void write_points(const std::string& path, const PointCloud& cloud, const std::string& format);
 
+// Writes `bytes` to `path + ".tmp"` and renames it onto `path` (every ferro writer's way of never
+// leaving a half-written file under the final name). Throws DiskFull or std::runtime_error.
+void write_file_atomic(const std::string& path, const std::string& bytes);
+
 // The built-in writer behind write_points() when FERRO_HAVE_VTK is undefined: VTK XML,
 // format="binary" (base64, UInt32 header), uncompressed. Always compiled, so it can be tested
 // against the VTK reader. Same contract as write_points().

@@ -8,14 +8,8 @@
 # case's accuracy.md/.csv under $OUT/accuracy_spikes/; a case cut off keeps its finished rows.
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-out=${OUT:-device-out}
+source scripts/device_common.sh device_accuracy_spikes.sh
 mkdir -p "$out/accuracy_spikes"
-[[ -x build-dev/ferro ]] || bash scripts/device_build.sh --build-only > "$out/build.log" 2>&1 || {
-  tail -40 "$out/build.log"
-  exit 1
-}
-card=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1)
-echo "device_accuracy_spikes.sh: commit ${GIT_REV:-?} on ${card:-no GPU}"
 rc=0
 : > "$out/accuracy_spikes.jsonl"
 for c in magnet_below rosensweig_apg512a; do

@@ -8,14 +8,7 @@
 # runs magnetics.force = "traction" instead (no ambient stage: SWEEP_AMBIENT=on alone).
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-out=${OUT:-device-out}
-mkdir -p "$out"
-[[ -x build-dev/ferro ]] || bash scripts/device_build.sh --build-only > "$out/build.log" 2>&1 || {
-  tail -40 "$out/build.log"
-  exit 1
-}
-card=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1)
-echo "device_layer_sweep.sh: commit ${GIT_REV:-?} on ${card:-no GPU}"
+source scripts/device_common.sh device_layer_sweep.sh
 PYTHONUNBUFFERED=1 python3 scripts/layer_sweep.py --ferro build-dev/ferro --backend cuda \
   --out /tmp/layer_sweep --k ${SWEEP_K:-0 0.5 1 2 3.5 5} --solvers ${SWEEP_SOLVERS:-wcsph dfsph} \
   --ambient ${SWEEP_AMBIENT:-on off} --set fluid.spacing=0.00125 \

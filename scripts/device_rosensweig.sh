@@ -8,15 +8,8 @@
 # line by line, with the card, so a run cut off by its limit keeps the fields it finished.
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-out=${OUT:-device-out}
-mkdir -p "$out"
-[[ -x build-dev/ferro ]] || bash scripts/device_build.sh --build-only > "$out/build.log" 2>&1 || {
-  tail -40 "$out/build.log"
-  exit 1
-}
-card=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1)
 s=${RS_SPACING:-0.001}
-echo "device_rosensweig.sh: commit ${GIT_REV:-?} on ${card:-no GPU}, spacing $s m"
+source scripts/device_common.sh "device_rosensweig.sh (spacing $s m)"
 PYTHONUNBUFFERED=1 timeout "${RS_LIMIT:-380}" python3 scripts/rosensweig_sweep.py --ferro build-dev/ferro --backend cuda \
   --out "$out/rosensweig" --b ${RS_B:-0.9 1.0 1.05 1.1 1.2 1.3} --end "${RS_END:-0.6}" \
   --set "fluid.spacing=$s" 2> "$out/rosensweig.log" | tee "$out/rosensweig_summary.json"

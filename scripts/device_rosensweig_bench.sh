@@ -9,14 +9,7 @@
 # Writes $OUT/rosensweig_bench.jsonl (kept in docs/data/ as rosensweig_bench_<card>_<commit>.jsonl).
 set -uo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-out=${OUT:-device-out}
-mkdir -p "$out"
-[[ -x build-dev/ferro ]] || bash scripts/device_build.sh --build-only > "$out/build.log" 2>&1 || {
-  tail -40 "$out/build.log"
-  exit 1
-}
-card=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1)
-echo "device_rosensweig_bench.sh: commit ${GIT_REV:-?} on ${card:-no GPU}"
+source scripts/device_common.sh device_rosensweig_bench.sh
 run=$out/rosensweig_bench
 timeout "${RSB_LIMIT:-540}" build-dev/ferro run cases/rosensweig_apg512a.toml --backend cuda \
   --out "$run" --overwrite --set "time.end=${RSB_END:-3.0}" ${RSB_SET:-} > "$out/rosensweig_bench.log" 2>&1

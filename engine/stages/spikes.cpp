@@ -314,17 +314,26 @@ std::vector<float> displace_spikes(SurfaceMesh& m, const std::vector<SpikeSeed>&
   return disp;
 }
 
+// Shepard interpolation at x of a per-particle vector v (weights m/rho_j W): the weighted sum
+// into `sum`, the weight returned (0: no particle within the support).
+FERRO_HD inline float shepard_sum(const GridView& fg, const float* rho, const Vec3* v,
+                                  const SimParams& P, Vec3 x, Vec3& sum) {
+  const SphKernel& K = P.kernel;
+  sum = Vec3{0, 0, 0};
+  float w = 0.0f;
+  for_each_neighbor(fg, x, K.H * K.H, [&](int j, Vec3, float r2) {
+    const float c = P.mass / ldg(rho + j) * K.W(sqrtf(r2));
+    sum += c * ldg(v + j);
+    w += c;
+  });
+  return w;
+}
+
 void field_at_kernel(const Exec& ex, GridView fg, const float* rho, const Vec3* H, SimParams P,
                      MagnetSet mags, const Vec3* p, int np, float* out) {
   parallel_for(ex, "surface_field_magnitude", np, [=] FERRO_HD(int i) {
-    const SphKernel& K = P.kernel;
-    Vec3 h{0, 0, 0};
-    float w = 0.0f;
-    for_each_neighbor(fg, p[i], K.H * K.H, [&](int j, Vec3, float r2) {
-      const float c = P.mass / ldg(rho + j) * K.W(sqrtf(r2));
-      h += c * ldg(H + j);
-      w += c;
-    });
+    Vec3 h;
+    const float w = shepard_sum(fg, rho, H, P, p[i], h);
     out[i] = w > 0.0f ? norm((1.0f / w) * h) : norm(external_field(mags, p[i]));
   });
 }
@@ -354,14 +363,8 @@ std::vector<Vec3> velocity_at(const Simulation& sim, const std::vector<Vec3>& p)
   Vec3* o = out.data();
   const SimParams P = sim.params();
   parallel_for(sim.exec(), "surface_velocity", int(p.size()), [=] FERRO_HD(int i) {
-    const SphKernel& K = P.kernel;
-    Vec3 u{0, 0, 0};
-    float w = 0.0f;
-    for_each_neighbor(fg, q[i], K.H * K.H, [&](int j, Vec3, float r2) {
-      const float c = P.mass / ldg(rho + j) * K.W(sqrtf(r2));
-      u += c * ldg(v + j);
-      w += c;
-    });
+    Vec3 u;
+    const float w = shepard_sum(fg, rho, v, P, q[i], u);
     o[i] = w > 0.0f ? (1.0f / w) * u : Vec3{0, 0, 0};
   });
   return out.to_host();
