@@ -41,6 +41,73 @@ Vec3d slerp_vec(const Vec3d& a, const Vec3d& b, double t) {
 }
 }  // namespace
 
+bool magnets_have_bodies(const Case& c) {
+  for (const MagnetSpec& m : c.magnets)
+    if (m.kind == MagnetSpec::Kind::Bar || (m.kind == MagnetSpec::Kind::Dipole && m.radius > 0))
+      return true;
+  return false;
+}
+
+PointCloud magnet_body_cloud(const MagnetSet& s) {
+  PointCloud pc;
+  pc.arrays = {{"magnet", 1, {}, {}, true}, {"pole", 1, {}, {}, false}};
+  std::vector<int32_t>& index = pc.arrays[0].i32;
+  std::vector<float>& pole = pc.arrays[1].f32;
+  auto vertex = [&](Vec3 p, Vec3 n, Vec3 mdir, int k) {
+    pc.xyz.insert(pc.xyz.end(), {p.x, p.y, p.z});
+    index.push_back(k);
+    pole.push_back(dot(n, mdir));
+    return static_cast<int32_t>(pc.size() - 1);
+  };
+  auto direction = [](Vec3 v) {
+    const float l = norm(v);
+    return l > 0 ? (1.0f / l) * v : Vec3{0, 0, 0};
+  };
+  for (int k = 0; k < s.n; ++k) {
+    const Magnet& m = s.m[k];
+    if (m.kind == MagnetKind::Bar) {
+      const BarMagnet& b = m.bar;
+      const Vec3 ax[3] = {b.ex, b.ey, b.ez};
+      const float h[3] = {b.half.x, b.half.y, b.half.z};
+      const Vec3 mdir = direction(b.magnetization);
+      for (int a = 0; a < 3; ++a)
+        for (int side = -1; side <= 1; side += 2) {
+          // Face normal n = side * ax[a]; u, v span the face with u x v = n (outward winding).
+          const Vec3 n = float(side) * ax[a];
+          const int ia = (a + 1) % 3, ib = (a + 2) % 3;
+          const Vec3 u = float(side) * h[ia] * ax[ia], v = h[ib] * ax[ib];
+          const Vec3 c = b.center + h[a] * n;
+          const int32_t q0 = vertex(c - u - v, n, mdir, k), q1 = vertex(c + u - v, n, mdir, k),
+                        q2 = vertex(c + u + v, n, mdir, k), q3 = vertex(c - u + v, n, mdir, k);
+          pc.triangles.insert(pc.triangles.end(), {q0, q1, q2, q0, q2, q3});
+        }
+    } else if (m.kind == MagnetKind::Dipole && m.dipole.radius > 0) {
+      // A latitude-longitude sphere about the moment's axis, so the poles sit on it.
+      const Vec3 ez = norm(m.dipole.moment) > 0 ? direction(m.dipole.moment) : Vec3{0, 0, 1};
+      const Vec3 t = std::fabs(ez.x) < 0.9f ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+      const Vec3 ex = direction(t - dot(t, ez) * ez);
+      const Vec3 ey{ez.y * ex.z - ez.z * ex.y, ez.z * ex.x - ez.x * ex.z,
+                    ez.x * ex.y - ez.y * ex.x};
+      constexpr int kLat = 16, kLon = 32;
+      const int32_t first = static_cast<int32_t>(pc.size());
+      for (int i = 0; i <= kLat; ++i) {
+        const float th = float(M_PI) * i / kLat;
+        for (int j = 0; j <= kLon; ++j) {
+          const float ph = 2.0f * float(M_PI) * j / kLon;
+          const Vec3 n = std::cos(th) * ez + std::sin(th) * (std::cos(ph) * ex + std::sin(ph) * ey);
+          vertex(m.dipole.position + m.dipole.radius * n, n, ez, k);
+        }
+      }
+      for (int i = 0; i < kLat; ++i)
+        for (int j = 0; j < kLon; ++j) {
+          const int32_t a = first + i * (kLon + 1) + j, b = a + kLon + 1;
+          pc.triangles.insert(pc.triangles.end(), {a, b, a + 1, a + 1, b, b + 1});
+        }
+    }
+  }
+  return pc;
+}
+
 std::vector<double> track_sample_times(const MagnetSpec& m) {
   std::vector<double> keys{0.0};
   for (const MagnetKey& k : m.keys) keys.push_back(k.t);

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "io/case.h"
+#include "io/point_data.h"
 #include "kernels/magnet_set.h"
 
 namespace ferro {
@@ -21,6 +22,16 @@ struct BodySample {
   std::vector<float> volume;
 };
 BodySample sample_body(const MagnetSpec& m, double spacing, int layers);
+
+// The magnets' bodies at one instant as a triangle mesh (the run's magnets.pvd, so ParaView and
+// scripts/render.py draw them): a bar as its box, flat-shaded (four vertices of its own per
+// face), a dipole with a radius as a sphere; point dipoles and uniform fields have no body and
+// add nothing. Point arrays: "magnet" (the index in the case's [[magnet]] list) and "pole",
+// the outward normal's cosine with the magnetization (moment) direction: +1 on the north face,
+// -1 on the south face, 0 on the sides.
+PointCloud magnet_body_cloud(const MagnetSet& s);
+// Whether any magnet of the case has a body to draw (a bar, or a dipole with a radius).
+bool magnets_have_bodies(const Case& c);
 
 class MagnetTrack {
  public:

@@ -71,6 +71,15 @@ bench_part() {
     | jsonl > "$f"
   r=${PIPESTATUS[0]}
 }
+# One device script's part: build, run SCRIPT under the limit with the extra VAR=value settings,
+# and keep the $out/RESULT.jsonl it writes as $f; sets r.
+script_part() {
+  local result=$1 script=$2
+  shift 2
+  build && env OUT="$out" GIT_REV="$rev" "$@" timeout "$limit" bash "$script"
+  r=$?
+  [[ -f $out/$result.jsonl ]] && mv "$out/$result.jsonl" "$f"
+}
 rc=0
 for p in ${*:-$all}; do
   if have "$p"; then
@@ -93,32 +102,15 @@ for p in ${*:-$all}; do
         --theta 0.2 0.25 0.3 0.5 --steps 5
       ;;
     surface) bench_part surface --surface --particles 100000 1000000 --steps 5 ;;
-    layer)
-      build && OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_layer_sweep.sh
-      r=$?
-      [[ -f $out/layer_sweep.jsonl ]] && mv "$out/layer_sweep.jsonl" "$f"
-      ;;
+    layer) script_part layer_sweep scripts/device_layer_sweep.sh ;;
     layer_traction)
-      build && OUT=$out GIT_REV=$rev SWEEP_FORCE=traction SWEEP_AMBIENT=on timeout "$limit" \
-        bash scripts/device_layer_sweep.sh
-      r=$?
-      [[ -f $out/layer_sweep.jsonl ]] && mv "$out/layer_sweep.jsonl" "$f"
+      script_part layer_sweep scripts/device_layer_sweep.sh SWEEP_FORCE=traction SWEEP_AMBIENT=on
       ;;
-    rosensweig)
-      build && OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_rosensweig.sh
-      r=$?
-      [[ -f $out/rosensweig.jsonl ]] && mv "$out/rosensweig.jsonl" "$f"
+    rosensweig) script_part rosensweig scripts/device_rosensweig.sh ;;
+    rosensweig_bench)  # keeps to its own limit (it stops the run and still reports)
+      script_part rosensweig_bench scripts/device_rosensweig_bench.sh RSB_LIMIT=$((limit - 20))
       ;;
-    rosensweig_bench)
-      build && OUT=$out GIT_REV=$rev RSB_LIMIT=$((limit - 20)) bash scripts/device_rosensweig_bench.sh
-      r=$?
-      [[ -f $out/rosensweig_bench.jsonl ]] && mv "$out/rosensweig_bench.jsonl" "$f"
-      ;;
-    accuracy_spikes)
-      build && OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_accuracy_spikes.sh
-      r=$?
-      [[ -f $out/accuracy_spikes.jsonl ]] && mv "$out/accuracy_spikes.jsonl" "$f"
-      ;;
+    accuracy_spikes) script_part accuracy_spikes scripts/device_accuracy_spikes.sh ;;
     *)
       echo "gpu_story.sh: unknown part '$p' (parts: $all)" >&2
       exit 2

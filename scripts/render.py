@@ -13,11 +13,13 @@ array). With DIR/surface.pvd (the displaced surface when the case has [spikes]) 
 drawn shaded instead, as a dark glossy liquid (--color surface, the default then) or coloured
 by |H| (--color H); --particles adds the particles. Seeds (seeds.pvd) are small red spheres,
 field lines (fieldlines.pvd) tubes coloured by |H| on a log scale, the container a grey
-outline with its floor. The camera frames the container, the liquid and the field lines, or is
-the case's [view] (run.json "view"). Writes DIR/frame_NNNN.png (default RUN_DIR/render/).
+outline with its floor, the magnet bodies (magnets.pvd) steel grey with the north face red and
+the south face blue. The camera frames the container, the liquid and the magnets, or is the
+case's [view] (run.json "view"). Writes DIR/frame_NNNN.png (default RUN_DIR/render/).
 """
 
 import argparse
+import math
 import os
 import shutil
 import subprocess
@@ -100,12 +102,17 @@ def main():
         shaded.FeatureAngle = 60
         sd = pv.Show(shaded, view)
         sd.Interpolation = "Gouraud"
-        sd.Specular = 0.35
-        sd.SpecularPower = 25
         if args.color in ("surface", "particles"):
+            # Ferrofluid is black and wet: almost no diffuse light, a bright tight highlight.
             sd.ColorArrayName = ["POINTS", ""]
-            sd.DiffuseColor = sd.AmbientColor = [0.22, 0.24, 0.30]
+            sd.DiffuseColor = [0.05, 0.05, 0.06]
+            sd.AmbientColor = [0.0, 0.0, 0.0]
+            sd.Specular = 0.8
+            sd.SpecularPower = 40
+            sd.SpecularColor = [1.0, 1.0, 1.0]
         else:
+            sd.Specular = 0.35
+            sd.SpecularPower = 25
             pv.ColorBy(sd, ("POINTS", "|H|"))
             sl = pv.GetColorTransferFunction("|H|")
             sl.ApplyPreset("Inferno (matplotlib)", True)
@@ -155,7 +162,15 @@ def view_of(run):
 
 
 def container_bounds(pv, run):
-    """The container's box: the wall particles' bounds (boundary.vtu); None without them."""
+    """The container's interior box (run.json "domain"; for older runs the wall particles'
+    bounds, which also hold any magnet body's particles); None without either."""
+    import json
+    try:
+        d = json.load(open(os.path.join(run, "run.json")))["domain"]
+        lo, hi = d["min_m"], d["max_m"]
+        return [lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]]
+    except (OSError, ValueError, KeyError, TypeError, IndexError):
+        pass
     for name in ("boundary.vtu", "boundary.vtp"):
         path = os.path.join(run, name)
         if os.path.isfile(path):
@@ -166,19 +181,57 @@ def container_bounds(pv, run):
     return None
 
 
+def bounds_over_time(src, times):
+    """The bounds of a series over its frames (the magnets move); None without it."""
+    if src is None:
+        return None
+    out = None
+    for t in (times[0], times[len(times) // 2], times[-1]):
+        src.UpdatePipeline(t)
+        b = list(src.GetDataInformation().GetBounds())
+        if b[1] < b[0]:
+            continue
+        out = b if out is None else [min(out[0], b[0]), max(out[1], b[1]), min(out[2], b[2]),
+                                     max(out[3], b[3]), min(out[4], b[4]), max(out[5], b[5])]
+    return out
+
+
 def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surface):
     box = container_bounds(pv, run)
     if box is not None:
         # The container: a grey outline, and its floor as a light plane the liquid stands on.
-        walls = pv.OpenDataFile(os.path.join(run, "boundary.vtu" if os.path.isfile(
-            os.path.join(run, "boundary.vtu")) else "boundary.vtp"))
-        wd = pv.Show(pv.Outline(Input=walls), view)
+        wd = pv.Show(pv.Box(XLength=box[1] - box[0], YLength=box[3] - box[2],
+                            ZLength=box[5] - box[4], Center=[(box[0] + box[1]) / 2,
+                                                             (box[2] + box[3]) / 2,
+                                                             (box[4] + box[5]) / 2]), view)
+        wd.SetRepresentationType("Outline")
+        wd.ColorArrayName = ["POINTS", ""]
         wd.DiffuseColor = wd.AmbientColor = [0.55, 0.55, 0.55]
         floor = pv.Plane(Origin=[box[0], box[2], box[4]], Point1=[box[1], box[2], box[4]],
                          Point2=[box[0], box[3], box[4]])
         fd = pv.Show(floor, view)
         fd.ColorArrayName = ["POINTS", ""]
         fd.DiffuseColor = fd.AmbientColor = [0.78, 0.78, 0.76]
+
+    # The magnet bodies (magnets.pvd): steel grey, the north face red and the south face blue.
+    mags = None
+    mags_pvd = os.path.join(run, "magnets.pvd")
+    if os.path.isfile(mags_pvd):
+        mags = pv.PVDReader(FileName=mags_pvd)
+        md = pv.Show(mags, view)
+        md.Interpolation = "Flat"
+        md.Specular = 0.5
+        md.SpecularPower = 40
+        pv.ColorBy(md, ("POINTS", "pole"))
+        pl = pv.GetColorTransferFunction("pole")
+        pl.RGBPoints = [-1.0, 0.16, 0.30, 0.72, -0.5, 0.45, 0.46, 0.50, 0.5, 0.45, 0.46, 0.50,
+                        1.0, 0.78, 0.14, 0.12]
+        pl.RescaleTransferFunction(-1.0, 1.0)
+        try:
+            pl.AutomaticRescaleRangeMode = "Never"
+        except AttributeError:
+            pass
+        md.SetScalarBarVisibility(view, False)
 
     # Field lines (fieldlines.pvd) as tubes coloured by |H| on a log scale.
     lines_pvd = os.path.join(run, "fieldlines.pvd")
@@ -206,36 +259,47 @@ def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surfa
         hb.Position = [0.02, 0.1]
         td.SetScalarBarVisibility(view, True)
 
-    # z is up in ferro (gravity -z): look from the front-left, slightly above (steeper at a
-    # surface, so the spikes show).
-    parts.UpdatePipeline(times[0])
-    b = parts.GetDataInformation().GetBounds()
-    for name in ("boundary.vtu", "boundary.vtp"):
-        path = os.path.join(run, name)
-        if os.path.isfile(path):
-            b = pv.OpenDataFile(path).GetDataInformation().GetBounds()
-    c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
-    size = max(b[1] - b[0], b[3] - b[2], b[5] - b[4])
-    if surface is not None:  # frame the liquid, not the container and magnet bodies
+    # Frame the scene at its last frame: the container (or the particles without one), the
+    # liquid's surface and the magnet bodies, not the field lines, which reach far. z is up in
+    # ferro (gravity -z): look from the front-left, above, so the surface and its spikes show.
+    def union(a, e):
+        if e is None:
+            return a
+        if a is None:
+            return list(e)
+        return [min(a[0], e[0]), max(a[1], e[1]), min(a[2], e[2]), max(a[3], e[3]),
+                min(a[4], e[4]), max(a[5], e[5])]
+
+    b = box
+    if b is None:
+        parts.UpdatePipeline(times[-1])
+        b = list(parts.GetDataInformation().GetBounds())
+    if surface is not None:
         surface.UpdatePipeline(times[-1])
-        b = surface.GetDataInformation().GetBounds()
-        c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
-        size = max(b[1] - b[0], b[3] - b[2], b[5] - b[4])
+        sb = list(surface.GetDataInformation().GetBounds())
+        b = union(b, sb if sb[1] >= sb[0] else None)
+    b = union(b, bounds_over_time(mags, [times[-1]]))
+    c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
+    r = 0.5 * math.sqrt((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2)
+    look = [-0.7, -2.0, 1.5]
+    n = math.sqrt(sum(v * v for v in look))
+    # Far enough that the box's bounding sphere fits the vertical view angle (30 degrees).
+    dist = 0.95 * r / math.sin(math.radians(15.0))
     view.CameraFocalPoint = c
-    up = 0.8 if surface is not None else 0.9
-    view.CameraPosition = [c[0] - 0.5 * size, c[1] + 1.8 * size, c[2] + up * size]
+    view.CameraPosition = [c[k] + dist * look[k] / n for k in range(3)]
     view.CameraViewUp = [0, 0, 1]
-    if surface is None:
-        view.ResetCamera()
-        view.GetActiveCamera().Zoom(1.25)
-    else:  # field lines reach far: frame the liquid and its container
-        if box is not None:
-            b = [min(b[0], box[0]), max(b[1], box[1]), min(b[2], box[2]), max(b[3], box[3]),
-                 min(b[4], box[4]), max(b[5], box[5])]
-            c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
-            size = max(b[1] - b[0], b[3] - b[2], b[5] - b[4])
-        view.CameraFocalPoint = c
-        view.CameraPosition = [c[0] - 0.7 * size, c[1] - 2.0 * size, c[2] + 1.5 * size]
+    view.CameraViewAngle = 30
+    # A key light behind and above the scene, where a level surface mirrors it into the
+    # camera: the wet sheen of a ferrofluid (the camera's headlight stays on as fill).
+    try:
+        key = pv.AddLight(view=view)
+        key.Coords = "Scene"
+        key.Position = [c[0] + 3 * r * 0.7 / n * 2, c[1] + 3 * r * 2.0 / n * 2,
+                        c[2] + 3 * r * 1.5 / n * 2]
+        key.FocalPoint = c
+        key.Intensity = 0.7
+    except AttributeError:
+        pass
     camera = view_of(run)
     if camera:  # the case's [view]
         view.CameraPosition = camera["position"]

@@ -486,3 +486,75 @@ TEST(MagneticForce, HeldTractionFollowsARampedField) {
               unscaled);
   EXPECT_LT(rel, 0.1 * unscaled);
 }
+
+// The bodies drawn in magnets.pvd: a tilted bar's box and a dipole's sphere must enclose the
+// right volume with outward triangles (the divergence theorem, sum p0 . (p1 x p2) / 6 over the
+// triangles, is the box's a b c exactly and the inscribed sphere's a little under 4/3 pi r^3),
+// and the "pole" array is +1 on the face the magnetization leaves by.
+TEST(MagnetBodies, BoxAndSphereEncloseTheirVolumeWithNorthMarked) {
+  MagnetSpec bar;
+  bar.kind = MagnetSpec::Kind::Bar;
+  bar.position = {0.01, -0.02, 0.03};
+  bar.size = {0.012, 0.02, 0.03};
+  bar.axis = {0.3, 0.2, 1.0};  // tilted, so the local frame is not the world's
+  bar.magnetization = {0.3e5, 0.2e5, 1e5};
+  MagnetSpec dip;
+  dip.kind = MagnetSpec::Kind::Dipole;
+  dip.position = {0, 0, -0.05};
+  dip.moment = {1, 0, 0};
+  dip.radius = 0.01;
+  MagnetSpec field;
+  field.kind = MagnetSpec::Kind::Uniform;
+  field.field = {0, 0, 1e4};
+  const MagnetSet s = MagnetSystem({bar, dip, field}).at(0.0);
+  const PointCloud pc = magnet_body_cloud(s);
+  ASSERT_EQ(pc.arrays.size(), 2u);
+  const std::vector<int32_t>& index = pc.arrays[0].i32;
+  const std::vector<float>& pole = pc.arrays[1].f32;
+  ASSERT_EQ(index.size(), pc.size());
+  double vol[3] = {0, 0, 0};
+  for (size_t t = 0; t < pc.triangles.size() / 3; ++t) {
+    double p[3][3];
+    for (int c = 0; c < 3; ++c)
+      for (int a = 0; a < 3; ++a) p[c][a] = pc.xyz[3 * pc.triangles[3 * t + c] + a];
+    const double cx = p[1][1] * p[2][2] - p[1][2] * p[2][1];
+    const double cy = p[1][2] * p[2][0] - p[1][0] * p[2][2];
+    const double cz = p[1][0] * p[2][1] - p[1][1] * p[2][0];
+    const int k = index[pc.triangles[3 * t]];
+    ASSERT_TRUE(k == 0 || k == 1) << "the uniform field has no body";
+    vol[k] += (p[0][0] * cx + p[0][1] * cy + p[0][2] * cz) / 6.0;
+  }
+  EXPECT_NEAR(vol[0], 0.012 * 0.02 * 0.03, 1e-3 * 0.012 * 0.02 * 0.03);
+  const double sphere = 4.0 / 3.0 * M_PI * 1e-6;
+  EXPECT_LT(vol[1], sphere);
+  EXPECT_GT(vol[1], 0.97 * sphere);
+  // North and south: the bar's faces with pole +-1 are its end faces, half its length (along
+  // the magnetization, here its axis) from the centre; the sphere's pole is cos(angle to x).
+  const Vec3 mdir = (1.0f / norm(s.m[0].bar.magnetization)) * s.m[0].bar.magnetization;
+  int north = 0, south = 0;
+  for (size_t i = 0; i < pc.size(); ++i) {
+    const Vec3 p{pc.xyz[3 * i], pc.xyz[3 * i + 1], pc.xyz[3 * i + 2]};
+    if (index[i] == 0) {
+      const float along = dot(p - s.m[0].bar.center, mdir);
+      if (pole[i] > 0.5f) {
+        ++north;
+        EXPECT_NEAR(pole[i], 1.0f, 1e-5f);
+        EXPECT_NEAR(along, 0.015f, 1e-6f);
+      }
+      if (pole[i] < -0.5f) {
+        ++south;
+        EXPECT_NEAR(along, -0.015f, 1e-6f);
+      }
+      if (std::fabs(pole[i]) <= 0.5f) {
+        EXPECT_NEAR(pole[i], 0.0f, 1e-5f);
+      }
+    } else {
+      EXPECT_NEAR(pole[i], (p.x - s.m[1].dipole.position.x) / 0.01f, 1e-3f);
+    }
+  }
+  EXPECT_EQ(north, 4);
+  EXPECT_EQ(south, 4);
+  // A point dipole and a uniform field alone draw nothing.
+  dip.radius = 0;
+  EXPECT_EQ(magnet_body_cloud(MagnetSystem({dip, field}).at(0.0)).size(), 0u);
+}

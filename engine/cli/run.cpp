@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "engine/fieldlines.h"
+#include "engine/magnets.h"
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
 #include "engine/stages/spikes.h"
@@ -88,9 +89,13 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     j.set("quality", q);
   }
   j.set("output_dir", out_dir);
+  const auto arr = [](const Vec3d& a) { return Json::array({a[0], a[1], a[2]}); };
+  Json dom = Json::object();  // the container's interior (scripts/render.py draws it)
+  dom.set("min_m", arr(c.domain.min));
+  dom.set("max_m", arr(c.domain.max));
+  j.set("domain", dom);
   if (c.view.enabled) {  // [view]: scripts/render.py's camera
     Json v = Json::object();
-    const auto arr = [](const Vec3d& a) { return Json::array({a[0], a[1], a[2]}); };
     v.set("position", arr(c.view.position));
     v.set("focal_point", arr(c.view.focal_point));
     v.set("up", arr(c.view.up));
@@ -408,6 +413,7 @@ class Session {
     sim_->record_spike_pattern(wall_before_ + wall());
     write_lines();
     write_surface();
+    write_magnets();
     next_ckpt_ = 0;
     checkpoint_if_due(true);
   }
@@ -426,6 +432,7 @@ class Session {
     if (mesh_) mesh_->truncate(int(d.scalar_or("particles_frames", 0)));
     if (seeds_) seeds_->truncate(int(d.scalar_or("particles_frames", 0)));
     if (flat_) flat_->truncate(int(d.scalar_or("particles_frames", 0)));
+    if (magnets_) magnets_->truncate(int(d.scalar_or("particles_frames", 0)));
     if (grid_) grid_->truncate(int(d.scalar_or("grid_frames", 0)));
     last_ = d;
     have_last_ = true;
@@ -449,6 +456,7 @@ class Session {
           sim_->record_spike_pattern(wall_before_ + wall());
           write_lines();
           write_surface();
+          write_magnets();
           ++frame_;
           checkpoint_if_due(false);
           write_json("running");
@@ -569,6 +577,10 @@ class Session {
     if (sim_->seeds()) seeds_ = open("seeds", "vtp");
     if (sim_->seeds() && c_.surface.enabled && c_.spikes.undisplaced)
       flat_ = open("surface_undisplaced", "vtp");
+    if (magnets_have_bodies(c_)) {  // the bodies, moving with their keys, to draw
+      bodies_ = std::make_unique<MagnetSystem>(c_.magnets);
+      magnets_ = open("magnets", "vtp");
+    }
     if (!c_.fieldlines.enabled || !sim_->magnetics()) return;
     // Bounds from the magnets at t = 0, so a resumed or retried run traces the same box.
     tracer_ = std::make_unique<FieldLineTracer>(c_, sim_->magnetics()->system.at(0.0));
@@ -590,6 +602,11 @@ class Session {
     surface_->add(sim_->time(), pc);
     if (mesh_) mesh_->add(sim_->time(), pc);
     if (flat_) flat_->add(sim_->time(), flat);
+  }
+
+  // The magnet bodies with every particle frame.
+  void write_magnets() {
+    if (magnets_) magnets_->add(sim_->time(), magnet_body_cloud(bodies_->at(sim_->time())));
   }
 
   // Field lines (and the sampled field grid) at their own rate, by default every frame.
@@ -679,8 +696,9 @@ class Session {
   RunOptions opt_;
   Backend backend_;
   std::unique_ptr<Simulation> sim_;
-  std::unique_ptr<PvdSeries> series_, lines_, grid_, surface_, seeds_, flat_;
-  std::unique_ptr<MeshSeries> mesh_;  // [output] mesh: the surface for Blender and Houdini
+  std::unique_ptr<PvdSeries> series_, lines_, grid_, surface_, seeds_, flat_, magnets_;
+  std::unique_ptr<MagnetSystem> bodies_;  // the magnets, for their bodies in magnets.pvd
+  std::unique_ptr<MeshSeries> mesh_;      // [output] mesh: the surface for Blender and Houdini
   std::unique_ptr<FieldLineTracer> tracer_;
   std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
   int frame_ = 1;
