@@ -216,7 +216,9 @@ double uniform_field_eps(const Case& c, const Simulation& s, double t) {
   return r * r - 1;
 }
 
-RunState simulate(const Case& c, Backend b, double T) {
+// `spikes`: also measure the spikes at the end (the spikes grid; a surface and the tip finder
+// per row cost more than some of the runs they would describe).
+RunState simulate(const Case& c, Backend b, double T, bool spikes) {
   RunState r;
   r.sim = std::make_unique<Simulation>(c, b);
   Simulation& s = *r.sim;
@@ -235,7 +237,7 @@ RunState simulate(const Case& c, Backend b, double T) {
   if (const MagneticsState* g = s.magnetics()) r.H = by_id(g->H.to_host(), s.fluid().id.to_host());
   if (const SeedState* k = s.seeds()) r.seeds = seeds_to_host(*k).x;
   r.stages = s.timings();
-  measure_spikes(r, c);
+  if (spikes) measure_spikes(r, c);
   return r;
 }
 
@@ -355,6 +357,7 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
   // them together (some need each other: the physical mode needs the traction), else each one
   // that it accepts. The spikes grid's reference must be accepted whole.
   std::vector<std::string> ref_sets = base_sets;
+  bool whole = false;  // every applicable reference override accepted at once
   if (o.grid == "spikes" && !base.spikes.enabled) {
     std::cerr << "ferro: bench accuracy --grid spikes: " << case_path
               << " has no [spikes] section: there are no spikes to compare\n";
@@ -375,10 +378,13 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
       }
       all.clear();
     }
-    if (!all.empty()) ref_sets = all;
+    if (!all.empty()) {
+      ref_sets = all;
+      whole = true;
+    }
   }
   for (const std::string& s : grid.reference) {
-    if (ref_sets.size() > base_sets.size()) break;  // taken whole
+    if (whole) break;
     const std::string na = not_applicable(base, {s});
     if (!na.empty()) continue;
     std::vector<std::string> trial = ref_sets;
@@ -398,7 +404,7 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
       join(std::vector<std::string>(ref_sets.begin() + long(base_sets.size()), ref_sets.end()),
            " ") +
       ")");
-  RunState ref = simulate(ref_case, backend, T);
+  RunState ref = simulate(ref_case, backend, T, o.grid == "spikes");
   if (!ref.ok) {
     std::cerr << "ferro: bench accuracy: the reference run failed: " << ref.why << "\n";
     return kExitNumerical;
@@ -680,7 +686,7 @@ int run_bench_accuracy(const std::string& case_path, const AccuracyOptions& o) {
       say(label + ": running");
       RunState s;
       try {
-        s = simulate(c, backend, T);
+        s = simulate(c, backend, T, o.grid == "spikes");
       } catch (const std::exception& e) {  // e.g. gauss-seidel on the CUDA backend
         notes.push_back(label + ": skipped (" + e.what() + ")");
         continue;
