@@ -66,10 +66,12 @@ add_library(ferro_options INTERFACE)
 target_include_directories(ferro_options INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 # -fno-math-errno: nothing reads errno, and without it sqrtf must be able to set errno, which
 # keeps GCC from vectorizing any loop that takes a square root (the CPU tree sweep runs 4x
-# slower without it); IEEE results are unchanged.
+# slower without it). -fno-trapping-math: nothing enables floating-point traps, and while they
+# are possible GCC will not compute both sides of a select (the surface splat's cubic-spline row
+# loop stays scalar). IEEE results are unchanged by either.
 target_compile_options(ferro_options INTERFACE
-  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -fno-math-errno>
-  $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda --expt-relaxed-constexpr -Xcompiler=-Wall,-Wextra,-fopenmp,-fno-math-errno
+  $<$<COMPILE_LANGUAGE:CXX>:-Wall -Wextra -fno-math-errno -fno-trapping-math>
+  $<$<COMPILE_LANGUAGE:CUDA>:--extended-lambda --expt-relaxed-constexpr -Xcompiler=-Wall,-Wextra,-fopenmp,-fno-math-errno,-fno-trapping-math
   -diag-suppress=20012>)
 target_link_libraries(ferro_options INTERFACE OpenMP::OpenMP_CXX Eigen3::Eigen)
 if(FERRO_HAVE_CUDA AND FERRO_CUDA_FAST_MATH)

@@ -69,10 +69,10 @@ void surface_colour_nodes(const Exec& ex, GridView g, const float* rho, float ma
 
 // Per particle (sorted order of g): the smoothed centre xbar = x + lambda (x^w - x) (x^w the
 // weighted mean of the neighbours within r_a), G as its diagonal and off-diagonal (xy, xz,
-// yz), and the weight (m / rho) det(G).
+// yz), the weight (m / rho) det(G) and the ellipsoid's largest semi-axis (units of H).
 void surface_anisotropy(const Exec& ex, GridView g, const Vec3* x, const float* rho, int n,
                         float mass, AnisotropyParams P, Vec3* xbar, Vec3* gdiag, Vec3* goff,
-                        float* w) {
+                        float* w, float* largest) {
   GridView wide = g;  // cells of H / reach: twice the reach covers r_a = 2H
   wide.g.reach *= 2;
   const float ra2 = P.radius * P.radius, inv_ra = 1.0f / P.radius;
@@ -85,7 +85,7 @@ void surface_anisotropy(const Exec& ex, GridView g, const Vec3* x, const float* 
     Vec3 mean;
     Sym3 C, G;
     s.finish(mean, C);
-    const float det = anisotropy_matrix(C, s.count, P, G);
+    const float det = anisotropy_matrix(C, s.count, P, G, largest + i);
     xbar[i] = xi + P.lambda * mean;
     gdiag[i] = Vec3{G.xx, G.yy, G.zz};
     goff[i] = Vec3{G.xy, G.xz, G.yz};
@@ -93,14 +93,16 @@ void surface_anisotropy(const Exec& ex, GridView g, const Vec3* x, const float* 
   });
 }
 
-// Per node: sum_j w_j W(|G_j (p - xbar_j)|) over the particles of gs (sorted smoothed centres).
+// Per node: sum_j w_j W(|G_j (p - xbar_j)|) over the particles of gs (sorted smoothed centres)
+// within `reach` (m: H times the largest semi-axis of any of them; W is 0 outside each one's own
+// ellipsoid).
 void surface_aniso_nodes(const Exec& ex, GridView gs, const Vec3* gdiag, const Vec3* goff,
-                         const float* w, SphKernel K, NodeGrid ng, float* f) {
+                         const float* w, SphKernel K, float reach, NodeGrid ng, float* f) {
   parallel_for(ex, "surface_aniso_field", ng.nodes(), [=] FERRO_HD(int t) {
     const int i = t % ng.nx, j = (t / ng.nx) % ng.ny, k = t / (ng.nx * ng.ny);
     const Vec3 p = ng.pos(i, j, k);
     float c = 0.0f;
-    for_each_neighbor(gs, p, K.H * K.H, [&](int jj, Vec3 d, float) {
+    for_each_neighbor(gs, p, reach * reach, [&](int jj, Vec3 d, float) {
       const Vec3 a = ldg(gdiag + jj), o = ldg(goff + jj);
       const Sym3 G{a.x, a.y, a.z, o.x, o.y, o.z};
       c += ldg(w + jj) * K.W(norm(sym_mul(G, d)));
@@ -109,17 +111,36 @@ void surface_aniso_nodes(const Exec& ex, GridView gs, const Vec3* gdiag, const V
   });
 }
 
-// CPU path: each particle adds its kernel to the nodes within its support (5x fewer
-// distance tests than the per-node gather, which visits 27 cells of candidates per node;
-// measured in docs/benchmarks.md). Slabs of 2H in z (whole cell layers of the sorted grid)
-// are done in two phases, even then odd: slabs of one phase touch disjoint nodes, and every
-// node receives its terms in a fixed order, so the sum is the same for any thread count.
-// G = nullptr: isotropic, w_j = m / rho_j; else w_j is the particle's weight and G_j its
-// ellipsoid (diagonal gdiag, off-diagonal goff).
-// One particle's kernel added to the nodes within H: rows of nodes clipped to the sphere.
-template <bool kAniso>
+// The isotropic kernel added along one row of nodes: W(|d|) with d = (x0 + i cube, dy, dz), the
+// same operations in the same order as K.W(norm(d)), so the sums are bit for bit those of the
+// per-node form; but the kernel's type is tested once a row and its pieces are chosen by
+// select, so the loop vectorizes (with -fno-math-errno and -fno-trapping-math: CMakeLists.txt).
+// t = max(1 - q, 0) gives 0 beyond the support, where rounding can put a clipped row's end.
+FERRO_HD inline void splat_row(const SphKernel& K, float lo, float xp, float cube, float dyy,
+                               float dzz, float wp, float* row, int i0, int i1) {
+  const float ih = K.inv_H, sg = K.sigma;
+  if (K.type == KernelType::Cubic) {
+    for (int i = i0; i <= i1; ++i) {
+      const float dx = lo + i * cube - xp;
+      const float q = sqrtf(dx * dx + dyy + dzz) * ih;
+      const float u = 1.0f - q, t = u > 0.0f ? u : 0.0f;
+      const float inner = sg * (6.0f * q * q * (q - 1.0f) + 1.0f), outer = sg * 2.0f * t * t * t;
+      row[i] += wp * (q <= 0.5f ? inner : outer);
+    }
+  } else {
+    for (int i = i0; i <= i1; ++i) {
+      const float dx = lo + i * cube - xp;
+      const float q = sqrtf(dx * dx + dyy + dzz) * ih;
+      const float u = 1.0f - q, t = u > 0.0f ? u : 0.0f;
+      row[i] += wp * (sg * t * t * t * t * (1.0f + 4.0f * q));
+    }
+  }
+}
+
+// One particle's isotropic kernel added to the nodes within H: rows of nodes clipped to the
+// sphere.
 FERRO_HD inline void splat_particle(const NodeGrid& ng, const SphKernel& K, Vec3 xp, float wp,
-                                    const Sym3& G, float* f) {
+                                    float* f) {
   const float ic = 1.0f / ng.cube, H2 = K.H * K.H;
   const int j0 = clampi(int(ceilf((xp.y - K.H - ng.lo.y) * ic)), 0, ng.ny - 1);
   const int j1 = clampi(int(floorf((xp.y + K.H - ng.lo.y) * ic)), 0, ng.ny - 1);
@@ -133,13 +154,60 @@ FERRO_HD inline void splat_particle(const NodeGrid& ng, const SphKernel& K, Vec3
       const float hw = sqrtf(q2);
       const int i0 = clampi(int(ceilf((xp.x - hw - ng.lo.x) * ic)), 0, ng.nx - 1);
       const int i1 = clampi(int(floorf((xp.x + hw - ng.lo.x) * ic)), 0, ng.nx - 1);
+      splat_row(K, ng.lo.x, xp.x, ng.cube, dy * dy, dz * dz, wp, f + ng.id(0, j, l), i0, i1);
+    }
+  }
+}
+
+// One particle's ellipsoidal kernel W(|G d|) added to the nodes inside its ellipsoid
+// |G d| <= H: its bounding box in y and z, each row clipped to the ellipsoid by the roots of
+// d^T Q d = H^2 (Q = G^2). A flattened surface kernel covers a fraction of the sphere's nodes.
+FERRO_HD inline void splat_particle_aniso(const NodeGrid& ng, const SphKernel& K, Vec3 xp, float wp,
+                                          const Sym3& G, float* f) {
+  const float ic = 1.0f / ng.cube, H2 = K.H * K.H;
+  const EllipsoidExtent e = ellipsoid_extent(G, K.H);
+  const Sym3& Q = e.Q;
+  const int j0 = clampi(int(ceilf((xp.y - e.half.y - ng.lo.y) * ic)), 0, ng.ny - 1);
+  const int j1 = clampi(int(floorf((xp.y + e.half.y - ng.lo.y) * ic)), 0, ng.ny - 1);
+  const int l0 = clampi(int(ceilf((xp.z - e.half.z - ng.lo.z) * ic)), 0, ng.nz - 1);
+  const int l1 = clampi(int(floorf((xp.z + e.half.z - ng.lo.z) * ic)), 0, ng.nz - 1);
+  const float ih = K.inv_H, sg = K.sigma;
+  for (int l = l0; l <= l1; ++l) {
+    const float dz = ng.lo.z + l * ng.cube - xp.z;
+    for (int j = j0; j <= j1; ++j) {
+      const float dy = ng.lo.y + j * ng.cube - xp.y;
+      // Q_xx dx^2 + 2 b dx + c <= 0 on the row.
+      const float b = Q.xy * dy + Q.xz * dz;
+      const float c = Q.yy * dy * dy + 2.0f * Q.yz * dy * dz + Q.zz * dz * dz - H2;
+      const float disc = b * b - Q.xx * c;
+      if (disc <= 0) continue;
+      const float hw = sqrtf(disc), iq = 1.0f / Q.xx;
+      const int i0 = clampi(int(ceilf((xp.x + (-b - hw) * iq - ng.lo.x) * ic)), 0, ng.nx - 1);
+      const int i1 = clampi(int(floorf((xp.x + (-b + hw) * iq - ng.lo.x) * ic)), 0, ng.nx - 1);
       float* row = f + ng.id(0, j, l);
-      for (int i = i0; i <= i1; ++i) {
-        const Vec3 d{ng.lo.x + i * ng.cube - xp.x, dy, dz};
-        if (kAniso)
-          row[i] += wp * K.W(norm(sym_mul(G, d)));
-        else
-          row[i] += wp * K.W(norm(d));
+      // G d = dx (G e_x) + G (0, dy, dz): a row of the same kernel loops as splat_row (the
+      // values in locals: row[i] may alias nothing they are read from).
+      const float ax = G.xy * dy + G.xz * dz, ay = G.yy * dy + G.yz * dz,
+                  az = G.yz * dy + G.zz * dz;
+      const float gx = G.xx, gy = G.xy, gz = G.xz, x0 = ng.lo.x, cube = ng.cube, px = xp.x;
+      if (K.type == KernelType::Cubic) {
+        for (int i = i0; i <= i1; ++i) {
+          const float dx = x0 + i * cube - px;
+          const float ux = ax + dx * gx, uy = ay + dx * gy, uz = az + dx * gz;
+          const float q = sqrtf(ux * ux + uy * uy + uz * uz) * ih;
+          const float u = 1.0f - q, t = u > 0.0f ? u : 0.0f;
+          const float inner = sg * (6.0f * q * q * (q - 1.0f) + 1.0f),
+                      outer = sg * 2.0f * t * t * t;
+          row[i] += wp * (q <= 0.5f ? inner : outer);
+        }
+      } else {
+        for (int i = i0; i <= i1; ++i) {
+          const float dx = x0 + i * cube - px;
+          const float ux = ax + dx * gx, uy = ay + dx * gy, uz = az + dx * gz;
+          const float q = sqrtf(ux * ux + uy * uy + uz * uz) * ih;
+          const float u = 1.0f - q, t = u > 0.0f ? u : 0.0f;
+          row[i] += wp * (sg * t * t * t * t * (1.0f + 4.0f * q));
+        }
       }
     }
   }
@@ -147,11 +215,11 @@ FERRO_HD inline void splat_particle(const NodeGrid& ng, const SphKernel& K, Vec3
 
 // CPU path: each particle adds its kernel to the nodes within its support (about 270 node
 // visits per particle instead of the per-node gather's 27 cells of candidates per node;
-// measured in docs/benchmarks.md). Slabs of 2H in z (whole cell layers of the sorted grid)
-// are done in two phases, even then odd: slabs of one phase touch disjoint nodes, and every
-// node receives its terms in a fixed order, so the sum is the same for any thread count.
-// gdiag = nullptr: isotropic, w_j = m / rho_j; else w_j is the particle's weight and G_j its
-// ellipsoid (diagonal gdiag, off-diagonal goff).
+// measured in docs/benchmarks.md). Slabs of 2 reach cells in z (whole cell layers of the sorted
+// grid, whose cells are at least as wide as any kernel's reach) are done in two phases, even then
+// odd: slabs of one phase touch disjoint nodes, and every node receives its terms in a fixed order,
+// so the sum is the same for any thread count. gdiag = nullptr: isotropic, w_j = m / rho_j; else
+// w_j is the particle's weight and G_j its ellipsoid (diagonal gdiag, off-diagonal goff).
 void surface_splat_nodes(const Exec& ex, GridView g, const float* rho, float mass, const float* w,
                          const Vec3* gdiag, const Vec3* goff, SphKernel K, NodeGrid ng, float* f) {
   const int layers = 2 * g.g.reach, plane = g.g.nx * g.g.ny;
@@ -164,9 +232,9 @@ void surface_splat_nodes(const Exec& ex, GridView g, const float* rho, float mas
       for (uint32_t p = b; p < e; ++p) {
         if (gdiag) {
           const Sym3 G{gdiag[p].x, gdiag[p].y, gdiag[p].z, goff[p].x, goff[p].y, goff[p].z};
-          splat_particle<true>(ng, K, g.x[p], w[p], G, f);
+          splat_particle_aniso(ng, K, g.x[p], w[p], G, f);
         } else {
-          splat_particle<false>(ng, K, g.x[p], mass / rho[p], Sym3{}, f);
+          splat_particle(ng, K, g.x[p], mass / rho[p], f);
         }
       }
     });
@@ -185,31 +253,57 @@ void fill_colour_field(const Exec& ex, const GridView& g, const float* rho, floa
   }
 }
 
-void fill_aniso_field(const Exec& ex, const GridView& g, const Vec3* x, const float* rho, int n,
-                      float mass, const SphKernel& K, float smoothing, const NodeGrid& ng,
+// The anisotropic kernels of n particles: smoothed centres, G (diagonal and off-diagonal) and
+// weights, and their reach (m): H times the largest semi-axis of any of them.
+struct AnisoKernels {
+  int n = 0;
+  Buffer<Vec3> xbar, gd, go;
+  Buffer<float> w;
+  float reach = 0;
+};
+
+AnisoKernels aniso_kernels(const Exec& ex, const GridView& g, const Vec3* x, const float* rho,
+                           int n, float mass, const SphKernel& K, float smoothing) {
+  const Backend b = ex.backend;
+  AnisoKernels k;
+  k.n = n;
+  if (n <= 0) return k;
+  k.xbar.reset(b, n);
+  k.gd.reset(b, n);
+  k.go.reset(b, n);
+  k.w.reset(b, n);
+  Buffer<float> largest(b, n);
+  surface_anisotropy(ex, g, x, rho, n, mass, AnisotropyParams::make(K.H, smoothing), k.xbar.data(),
+                     k.gd.data(), k.go.data(), k.w.data(), largest.data());
+  k.reach = K.H * reduce_max(ex, largest.data(), n);
+  return k;
+}
+
+void fill_aniso_field(const Exec& ex, const AnisoKernels& k, const SphKernel& K, const NodeGrid& ng,
                       Buffer<float>& f) {
   const Backend b = ex.backend;
+  const int n = k.n;
   f.reset(b, ng.nodes());
   if (n <= 0) {
     f.zero();
     return;
   }
-  Buffer<Vec3> xbar(b, n), gd(b, n), go(b, n), xs(b, n), gds(b, n), gos(b, n);
-  Buffer<float> w(b, n), ws(b, n);
-  surface_anisotropy(ex, g, x, rho, n, mass, AnisotropyParams::make(K.H, smoothing), xbar.data(),
-                     gd.data(), go.data(), w.data());
-  // The smoothed centres sorted into a grid of cells H over the node grid (they stay inside
-  // the particles' bounds: each is a convex combination of particle positions).
+  Buffer<Vec3> xs(b, n), gds(b, n), gos(b, n);
+  Buffer<float> ws(b, n);
+  // The smoothed centres sorted into a grid of cells as wide as the widest kernel's reach over
+  // the node grid (they stay inside the particles' bounds: each is a convex combination of
+  // particle positions).
   SortedGrid sg;
   const Vec3 hi = ng.pos(ng.nx - 1, ng.ny - 1, ng.nz - 1);
-  sg.params = make_grid(ng.lo, hi, K.H, 1);
-  sort_by_cell(ex, sg, xbar.data(), n);
-  gather(ex, sg.perm.data(), xbar.data(), xs.data(), n);
-  gather(ex, sg.perm.data(), gd.data(), gds.data(), n);
-  gather(ex, sg.perm.data(), go.data(), gos.data(), n);
-  gather(ex, sg.perm.data(), w.data(), ws.data(), n);
+  sg.params = make_grid(ng.lo, hi, k.reach, 1);
+  sort_by_cell(ex, sg, k.xbar.data(), n);
+  gather(ex, sg.perm.data(), k.xbar.data(), xs.data(), n);
+  gather(ex, sg.perm.data(), k.gd.data(), gds.data(), n);
+  gather(ex, sg.perm.data(), k.go.data(), gos.data(), n);
+  gather(ex, sg.perm.data(), k.w.data(), ws.data(), n);
   if (ex.cuda()) {
-    surface_aniso_nodes(ex, sg.view(xs.data()), gds.data(), gos.data(), ws.data(), K, ng, f.data());
+    surface_aniso_nodes(ex, sg.view(xs.data()), gds.data(), gos.data(), ws.data(), K, k.reach, ng,
+                        f.data());
   } else {
     f.zero();
     surface_splat_nodes(ex, sg.view(xs.data()), nullptr, 0.0f, ws.data(), gds.data(), gos.data(), K,
@@ -230,7 +324,8 @@ std::vector<float> anisotropic_colour_field(const Exec& ex, const GridView& g, c
                                             float smoothing, Vec3 lo, float cube,
                                             const int dims[3]) {
   Buffer<float> f;
-  fill_aniso_field(ex, g, x, rho, n, mass, K, smoothing, node_grid(lo, cube, dims), f);
+  fill_aniso_field(ex, aniso_kernels(ex, g, x, rho, n, mass, K, smoothing), K,
+                   node_grid(lo, cube, dims), f);
   return f.to_host();
 }
 
@@ -335,7 +430,11 @@ SurfaceMesh reconstruct_surface(const Exec& ex, const GridView& g, const Vec3* x
   surface_bounds_prepare(ex, x, n, s.data());
   float r[6];
   for (int c = 0; c < 6; ++c) r[c] = reduce_max(ex, s.data() + size_t(c) * n, n);
-  const float pad = K.H + o.cube;  // the field is zero on the border: a closed surface
+  // The kernels first: an anisotropic one may reach beyond H (thin sheets and threads).
+  const bool aniso = o.mode == SurfaceMode::Anisotropic;
+  const AnisoKernels k =
+      aniso ? aniso_kernels(ex, g, x, rho, n, mass, K, o.smoothing) : AnisoKernels{};
+  const float pad = (aniso ? k.reach : K.H) + o.cube;  // the field is zero on the border: closed
   const Vec3 lo{-r[3] - pad, -r[4] - pad, -r[5] - pad}, hi{r[0] + pad, r[1] + pad, r[2] + pad};
   const int dims[3] = {int(std::ceil((hi.x - lo.x) / o.cube)) + 1,
                        int(std::ceil((hi.y - lo.y) / o.cube)) + 1,
@@ -343,8 +442,8 @@ SurfaceMesh reconstruct_surface(const Exec& ex, const GridView& g, const Vec3* x
   const NodeGrid ng = node_grid(lo, o.cube, dims);
   Buffer<float> f;
   float offset = 0;
-  if (o.mode == SurfaceMode::Anisotropic) {
-    fill_aniso_field(ex, g, x, rho, n, mass, K, o.smoothing, ng, f);
+  if (aniso) {
+    fill_aniso_field(ex, k, K, ng, f);
     offset = AnisotropyParams::make(K.H, o.smoothing).surface_shift();
   } else {
     fill_colour_field(ex, g, rho, mass, K, ng, f);

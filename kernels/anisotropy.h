@@ -96,20 +96,28 @@ FERRO_HD inline float aniso_weight(float r2, float inv_ra) {
 
 // G (dimensionless, symmetric) of a particle from the weighted covariance C (m^2) of its
 // neighbourhood and its neighbour count (besides itself); returns det(G). Axis lengths
-// s_k = k_s sigma_k (sigma_1 the largest), the largest clamped to [k_n, 1] so that no ellipsoid
-// reaches beyond the isotropic support H (the node gather then needs radius H only), the others
-// to [s_1/k_r, s_1]. Few neighbours: G = I / k_n.
+// s_k = k_s sigma_k (sigma_1 the largest), the largest clamped to [k_n, 1], the others to
+// [s_1/k_r, s_1]. Few neighbours: G = I / k_n. `largest` (optional): s_1, in units of H; the
+// field's gather and splat take the largest over all particles as their reach.
+// The upper clamp is not in the paper, and it is not there for the gather radius (the reach
+// would serve any axis): k_s is the continuum's 1 / sigma_iso, but a lattice neighbourhood's
+// largest eigenvalue comes out above it (1.0-1.2 sigma_iso on the jittered slabs of
+// tests/test_surface_aniso.cpp, 98% of the particles above 1), so without the clamp the
+// interior kernels are no longer the isotropic one and the slab's top face is twice as rough
+// (RMS 0.045 -> 0.094 spacing at 0.25 spacing jitter). The clamp keeps them isotropic.
 FERRO_HD inline float anisotropy_matrix(const Sym3& C, int neighbours, const AnisotropyParams& p,
-                                        Sym3& G) {
+                                        Sym3& G, float* largest = nullptr) {
   if (neighbours < p.n_eps) {
     const float g = 1.0f / p.k_n;
     G = Sym3{g, g, g, 0, 0, 0};
+    if (largest) *largest = p.k_n;
     return g * g * g;
   }
   float w[3], V[3][3];
   jacobi_eigen3(C, w, V);
   const float wmax = fmaxf(w[0], fmaxf(w[1], w[2]));
   const float s1 = fminf(fmaxf(p.k_s * wmax, p.k_n), 1.0f);
+  if (largest) *largest = s1;
   float inv[3];
   for (int k = 0; k < 3; ++k) {
     const float sk = fminf(fmaxf(p.k_s * w[k], s1 / p.k_r), s1);
@@ -122,6 +130,33 @@ FERRO_HD inline float anisotropy_matrix(const Sym3& C, int neighbours, const Ani
   G.xz = inv[0] * V[0][0] * V[2][0] + inv[1] * V[0][1] * V[2][1] + inv[2] * V[0][2] * V[2][2];
   G.yz = inv[0] * V[1][0] * V[2][0] + inv[1] * V[1][1] * V[2][1] + inv[2] * V[1][2] * V[2][2];
   return inv[0] * inv[1] * inv[2];
+}
+
+// The ellipsoid |G d| <= H of a kernel: its half-extents along x, y, z (m), H sqrt((G^-2)_aa),
+// and Q = G^2, whose quadratic form d^T Q d = |G d|^2 clips a row of nodes to it.
+struct EllipsoidExtent {
+  Vec3 half;
+  Sym3 Q;
+};
+FERRO_HD inline EllipsoidExtent ellipsoid_extent(const Sym3& G, float H) {
+  EllipsoidExtent e;
+  // G^-1 by the adjugate (G is symmetric positive definite: det > 0).
+  const float cxx = G.yy * G.zz - G.yz * G.yz, cxy = G.xz * G.yz - G.xy * G.zz,
+              cxz = G.xy * G.yz - G.xz * G.yy, cyy = G.xx * G.zz - G.xz * G.xz,
+              cyz = G.xy * G.xz - G.xx * G.yz, czz = G.xx * G.yy - G.xy * G.xy;
+  const float id = 1.0f / (G.xx * cxx + G.xy * cxy + G.xz * cxz);
+  const float ixx = cxx * id, ixy = cxy * id, ixz = cxz * id, iyy = cyy * id, iyz = cyz * id,
+              izz = czz * id;
+  e.half = {H * sqrtf(ixx * ixx + ixy * ixy + ixz * ixz),
+            H * sqrtf(ixy * ixy + iyy * iyy + iyz * iyz),
+            H * sqrtf(ixz * ixz + iyz * iyz + izz * izz)};
+  e.Q.xx = G.xx * G.xx + G.xy * G.xy + G.xz * G.xz;
+  e.Q.yy = G.xy * G.xy + G.yy * G.yy + G.yz * G.yz;
+  e.Q.zz = G.xz * G.xz + G.yz * G.yz + G.zz * G.zz;
+  e.Q.xy = G.xx * G.xy + G.xy * G.yy + G.xz * G.yz;
+  e.Q.xz = G.xx * G.xz + G.xy * G.yz + G.xz * G.zz;
+  e.Q.yz = G.xy * G.xz + G.yy * G.yz + G.yz * G.zz;
+  return e;
 }
 
 // Accumulates the paper's weighted mean and covariance over a neighbourhood in offsets

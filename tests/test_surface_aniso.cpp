@@ -233,3 +233,59 @@ TEST(SurfaceAniso, JitteredSphereKeepsItsSizeAndIsClosed) {
     EXPECT_NEAR(m.area() / Aa, 1.0, mode == SurfaceMode::Isotropic ? 0.06 : 0.22);
   }
 }
+
+// The CPU splat's clipping (kernels/anisotropy.h ellipsoid_extent): for ellipsoids G = R
+// diag(1/s) R^T with random rotations and axes s in [0.25, 1] (units of H), the half-extents
+// are the largest |d_a| over the ellipsoid's boundary d = H R diag(s) u (|u| = 1, sampled), and
+// Q = G^2 gives |G d|^2 = d^T Q d on and off the boundary. A wrong cofactor or a missing
+// square leaves nodes of the kernel unsplatted.
+TEST(SurfaceAniso, EllipsoidExtentBoundsItsKernel) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  const float H = 2e-3f;
+  for (int trial = 0; trial < 50; ++trial) {
+    // A random rotation from a random unit quaternion; axes in [0.25, 1].
+    float q[4], qn = 0;
+    for (float& c : q) {
+      c = 2 * u01(rng) - 1;
+      qn += c * c;
+    }
+    for (float& c : q) c /= std::sqrt(qn);
+    const float w = q[0], x = q[1], y = q[2], z = q[3];
+    const float R[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
+                           {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)},
+                           {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}};
+    const float s[3] = {0.25f + 0.75f * u01(rng), 0.25f + 0.75f * u01(rng),
+                        0.25f + 0.75f * u01(rng)};
+    float Gm[3][3];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        Gm[r][c] = 0;
+        for (int k = 0; k < 3; ++k) Gm[r][c] += R[r][k] * R[c][k] / s[k];
+      }
+    const Sym3 G{Gm[0][0], Gm[1][1], Gm[2][2], Gm[0][1], Gm[0][2], Gm[1][2]};
+    const EllipsoidExtent e = ellipsoid_extent(G, H);
+    float reach[3] = {0, 0, 0};
+    for (int k = 0; k < 4000; ++k) {
+      const float th = std::acos(2 * u01(rng) - 1), ph = 2 * float(kPi) * u01(rng);
+      const float uu[3] = {std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th)};
+      Vec3 d{0, 0, 0};
+      for (int a = 0; a < 3; ++a) {
+        (&d.x)[a] = 0;
+        for (int c = 0; c < 3; ++c) (&d.x)[a] += H * R[a][c] * s[c] * uu[c];
+      }
+      ASSERT_NEAR(norm(sym_mul(G, d)), H, 1e-4f * H);  // on the boundary
+      const float quad = e.Q.xx * d.x * d.x + e.Q.yy * d.y * d.y + e.Q.zz * d.z * d.z +
+                         2 * (e.Q.xy * d.x * d.y + e.Q.xz * d.x * d.z + e.Q.yz * d.y * d.z);
+      ASSERT_NEAR(quad, H * H, 1e-4f * H * H);
+      reach[0] = std::max(reach[0], std::fabs(d.x));
+      reach[1] = std::max(reach[1], std::fabs(d.y));
+      reach[2] = std::max(reach[2], std::fabs(d.z));
+    }
+    const float half[3] = {e.half.x, e.half.y, e.half.z};
+    for (int a = 0; a < 3; ++a) {
+      EXPECT_LE(reach[a], half[a] * (1 + 1e-5f)) << "trial " << trial << " axis " << a;
+      EXPECT_GT(reach[a], 0.99f * half[a]) << "trial " << trial << " axis " << a;
+    }
+  }
+}
