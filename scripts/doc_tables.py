@@ -212,6 +212,21 @@ def flat_surface(data):
     return out
 
 
+def surface_peer(data):
+    """docs/benchmarks.md: scripts/bench_surface_peer.py, ferro's surface beside pysplashsurf on
+    the same particles (one row per code and size, the files in the order given)."""
+    out = []
+    for path in data.split(","):
+        for r in rows(path):
+            n = r["particles"]
+            for f in r["ferro"]:
+                out.append(f"| {f['commit']} | ferro {f['mode']} | {n:,} | {f['ms_per_frame_median']:.1f} | "
+                           f"{f['triangles']:,} | {f['peak_bytes_per_particle']:.0f} |")
+            out.append(f"| - | pysplashsurf | {n:,} | **{r['pysplashsurf_ms_median']:.1f}** | "
+                       f"{r['pysplashsurf_triangles']:,} | - |")
+    return out
+
+
 def tree_error(data):
     """cases/README.md: the tree's error per theta (tests/test_tree.cpp's JSON lines)."""
     by = {(r["cloud"], round(r["theta"], 2)): r for r in rows(data)}
@@ -296,6 +311,9 @@ TABLES = [
     ("docs/accuracy.md", "| mode | s/sim s | steps | mean dt (us) | seeds | tips (interior) |",
      "docs/data/accuracy_spikes_magnet_below_2mm_cpu_6e9084dcb059.jsonl", accuracy_spikes,
      "### magnet_below at 2 mm on the CPU"),
+    ("docs/benchmarks.md", "| commit | code | particles | ms/frame | triangles | bytes/particle |",
+     "docs/data/surface_peer_cpu_e2b38e061370.jsonl,docs/data/surface_peer_cpu_cd76ea61b3fa.jsonl",
+     surface_peer),
     ("cases/README.md", "| theta | fluid layer under a magnet | random cloud | force (layer) |",
      "docs/data/tree_error_cpu_6979e69f1f52.jsonl", tree_error),
 ]
