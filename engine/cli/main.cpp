@@ -58,6 +58,8 @@ int main(int argc, char** argv) {
                   "continue the run in DIR from its newest valid checkpoint");
   run->add_option("--stop-after-steps", ro.stop_after_steps,
                   "testing: stop abruptly after N steps, as a killed run would");
+  run->add_flag("--sync-output", ro.sync_output,
+                "write the frames between steps instead of on a writer thread (to compare)");
 
   CLI::App* stages = app.add_subcommand(
       "stages",

@@ -20,6 +20,7 @@
 #include "engine/stages/spikes.h"
 #include "git_rev.h"  // FERRO_GIT_REV, written at build time
 #include "io/checkpoint.h"
+#include "io/frame_writer.h"
 #include "io/mesh_writer.h"
 #include "io/run_json.h"
 #include "io/vtk_writer.h"
@@ -341,7 +342,11 @@ double estimated_backend_bytes(const Case& c, Backend b, double* per_fluid) {
 class Session {
  public:
   Session(const Case& c, const fs::path& dir, const RunOptions& opt, Backend backend)
-      : c_(c), dir_(dir), opt_(opt), backend_(backend) {}
+      : c_(c),
+        dir_(dir),
+        opt_(opt),
+        backend_(backend),
+        writer_(std::make_unique<FrameWriter>(!opt.sync_output)) {}
 
   // Builds the simulation; nullptr + exit code on failure.
   int create() {
@@ -409,7 +414,7 @@ class Session {
     write_points((dir_ / ("boundary." + fmt)).string(), sim_->boundary_cloud(), fmt);
     series_ = std::make_unique<PvdSeries>(dir_.string(), "particles", fmt);
     open_extra_series(false);
-    series_->add(0.0, sim_->fluid_cloud(c_.output.fields));
+    post(series_.get(), 0.0, sim_->fluid_cloud(c_.output.fields));
     sim_->record_spike_pattern(wall_before_ + wall());
     write_lines();
     write_surface();
@@ -421,6 +426,7 @@ class Session {
   // Continues from a checkpoint: the series are cut back to its frame.
   // `resuming`: a new session (--resume) rather than a retry within this one.
   void start_from(const CheckpointData& d, bool resuming = true) {
+    writer_->flush();  // the frames posted before go to disk before the series are cut back
     sim_->restore(d);
     apply_run_state(d, resuming);
     const std::string fmt = c_.output.format;
@@ -452,7 +458,7 @@ class Session {
         const double t_frame = std::min(c_.time.end, frame_ * frame_dt);
         sim_->step(t_frame);
         if (sim_->time() >= t_frame) {
-          series_->add(sim_->time(), sim_->fluid_cloud(c_.output.fields));
+          post(series_.get(), sim_->time(), sim_->fluid_cloud(c_.output.fields));
           sim_->record_spike_pattern(wall_before_ + wall());
           write_lines();
           write_surface();
@@ -529,6 +535,15 @@ class Session {
     }
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
+    try {  // the frames still on the writer thread; a failure there is the run's outcome
+      writer_->flush();
+    } catch (const ResourceExhausted& e) {
+      std::cerr << (tty ? "\n" : "") << "ferro: " << e.what() << "\n";
+      if (code == kExitOk) status = std::string("failed: ") + e.what(), code = kExitResource;
+    } catch (const std::exception& e) {
+      std::cerr << (tty ? "\n" : "") << "ferro: error: " << e.what() << "\n";
+      if (code == kExitOk) status = std::string("failed: ") + e.what(), code = kExitError;
+    }
     if (!opt_.quiet && tty) std::cerr << "\n";
     try {
       write_json(status);
@@ -562,6 +577,10 @@ class Session {
     ck.set("retries", static_cast<long long>(retries_));
     ck.set("resumed_from_t_s", resumed_from_);
     j.set("checkpoints", ck);
+    Json ow = Json::object();  // the frames' writer thread (--sync-output: none)
+    ow.set("thread", !opt_.sync_output);
+    ow.set("waited_s", writer_->waited_s());
+    j.set("frame_writer", ow);
     write_json_file((dir_ / "run.json").string(), j);
   }
 
@@ -591,7 +610,7 @@ class Session {
 
   // The reconstructed free surface with every particle frame.
   void write_surface() {
-    if (seeds_) seeds_->add(sim_->time(), seed_cloud(*sim_));
+    if (seeds_) post(seeds_.get(), sim_->time(), seed_cloud(*sim_));
     if (!surface_) return;
     const float cube = float(c_.surface.cube * c_.fluid.spacing);
     PointCloud flat;
@@ -599,14 +618,17 @@ class Session {
                                                          flat_ ? &flat : nullptr)
                                   : sim_->surface_cloud(cube, float(c_.surface.iso));
     if (mesh_) add_surface_attributes(*sim_, pc);  // velocity and |H| for Blender and Houdini
-    surface_->add(sim_->time(), pc);
-    if (mesh_) mesh_->add(sim_->time(), pc);
-    if (flat_) flat_->add(sim_->time(), flat);
+    const double t = sim_->time();
+    writer_->post([s = surface_.get(), m = mesh_.get(), t, pc = std::move(pc)] {
+      s->add(t, pc);
+      if (m) m->add(t, pc);
+    });
+    if (flat_) post(flat_.get(), t, std::move(flat));
   }
 
   // The magnet bodies with every particle frame.
   void write_magnets() {
-    if (magnets_) magnets_->add(sim_->time(), magnet_body_cloud(bodies_->at(sim_->time())));
+    if (magnets_) post(magnets_.get(), sim_->time(), magnet_body_cloud(bodies_->at(sim_->time())));
   }
 
   // Field lines (and the sampled field grid) at their own rate, by default every frame.
@@ -615,14 +637,22 @@ class Session {
     const MagneticsState& g = *sim_->magnetics();
     // One view of the fluid for both (with the tree it is built here, once a frame).
     const FluidDipoles fluid = sim_->fluid_dipoles();
-    lines_->add(sim_->time(), fieldline_cloud(tracer_->trace(sim_->exec(), g.now, fluid)));
-    if (grid_)
-      grid_->add(sim_->time(), sample_field_grid(sim_->exec(), g.now, fluid, tracer_->params().lo,
-                                                 tracer_->params().hi, c_.fieldlines.grid));
+    post(lines_.get(), sim_->time(), fieldline_cloud(tracer_->trace(sim_->exec(), g.now, fluid)));
+    if (grid_) {
+      ImageGrid img = sample_field_grid(sim_->exec(), g.now, fluid, tracer_->params().lo,
+                                        tracer_->params().hi, c_.fieldlines.grid);
+      writer_->post([s = grid_.get(), t = sim_->time(), img = std::move(img)] { s->add(t, img); });
+    }
     next_lines_ += lines_dt_;
   }
 
+  // A frame to the writer thread, its data moved into the job.
+  void post(PvdSeries* s, double t, PointCloud pc) {
+    writer_->post([s, t, pc = std::move(pc)] { s->add(t, pc); });
+  }
+
   CheckpointData snapshot() const {
+    writer_->flush();  // the frame counts below are the files on disk
     CheckpointData d = sim_->checkpoint();
     d.scalars["frame"] = frame_;
     d.scalars["particles_frames"] = series_->frames();
@@ -700,6 +730,8 @@ class Session {
   std::unique_ptr<MagnetSystem> bodies_;  // the magnets, for their bodies in magnets.pvd
   std::unique_ptr<MeshSeries> mesh_;      // [output] mesh: the surface for Blender and Houdini
   std::unique_ptr<FieldLineTracer> tracer_;
+  // After the series: destroyed first, so its last jobs still find them.
+  std::unique_ptr<FrameWriter> writer_;
   std::chrono::steady_clock::time_point wall0_ = std::chrono::steady_clock::now();
   int frame_ = 1;
   double lines_dt_ = 0, next_lines_ = 0;

@@ -13,6 +13,7 @@ struct RunOptions {
   bool overwrite = false;
   bool quiet = false;
   long long stop_after_steps = 0;  // testing: stop abruptly after this many steps (0 = never)
+  bool sync_output = false;        // write frames in the step's thread (default: a writer thread)
 };
 
 // Exit codes of the CLI.
