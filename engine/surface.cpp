@@ -111,30 +111,21 @@ void surface_aniso_nodes(const Exec& ex, GridView gs, const Vec3* gdiag, const V
   });
 }
 
-// The isotropic kernel added along one row of nodes: W(|d|) with d = (x0 + i cube, dy, dz), the
-// same operations in the same order as K.W(norm(d)), so the sums are bit for bit those of the
-// per-node form; but the kernel's type is tested once a row and its pieces are chosen by
-// select, so the loop vectorizes (with -fno-math-errno and -fno-trapping-math: CMakeLists.txt).
-// t = max(1 - q, 0) gives 0 beyond the support, where rounding can put a clipped row's end.
-FERRO_HD inline void splat_row(const SphKernel& K, float lo, float xp, float cube, float dyy,
-                               float dzz, float wp, float* row, int i0, int i1) {
-  const float ih = K.inv_H, sg = K.sigma;
-  if (K.type == KernelType::Cubic) {
-    for (int i = i0; i <= i1; ++i) {
-      const float dx = lo + i * cube - xp;
-      const float q = sqrtf(dx * dx + dyy + dzz) * ih;
-      const float u = 1.0f - q, t = u > 0.0f ? u : 0.0f;
-      const float inner = sg * (6.0f * q * q * (q - 1.0f) + 1.0f), outer = sg * 2.0f * t * t * t;
-      row[i] += wp * (q <= 0.5f ? inner : outer);
-    }
-  } else {
-    for (int i = i0; i <= i1; ++i) {
-      const float dx = lo + i * cube - xp;
-      const float q = sqrtf(dx * dx + dyy + dzz) * ih;
-      const float u = 1.0f - q, t = u > 0.0f ? u : 0.0f;
-      row[i] += wp * (sg * t * t * t * t * (1.0f + 4.0f * q));
-    }
-  }
+// A kernel added along one row of nodes i0..i1: row[i] += wp W(sqrt(r2(i))), r2(i) the squared
+// (scaled) distance of node i. The kernel's type is tested once a row and K.W_q evaluates it
+// without branches, so the loop vectorizes (with -fno-math-errno and -fno-trapping-math:
+// CMakeLists.txt); r2 captures its values by copy, so row[i] aliases nothing it reads.
+template <KernelType T, class R2>
+FERRO_HD inline void splat_row(const SphKernel& K, R2 r2, float wp, float* row, int i0, int i1) {
+  const SphKernel k = K;
+  for (int i = i0; i <= i1; ++i) row[i] += wp * k.W_q<T>(sqrtf(r2(i)) * k.inv_H);
+}
+template <class R2>
+FERRO_HD inline void splat_row(const SphKernel& K, R2 r2, float wp, float* row, int i0, int i1) {
+  if (K.type == KernelType::Cubic)
+    splat_row<KernelType::Cubic>(K, r2, wp, row, i0, i1);
+  else
+    splat_row<KernelType::Wendland>(K, r2, wp, row, i0, i1);
 }
 
 // One particle's isotropic kernel added to the nodes within H: rows of nodes clipped to the
@@ -154,7 +145,15 @@ FERRO_HD inline void splat_particle(const NodeGrid& ng, const SphKernel& K, Vec3
       const float hw = sqrtf(q2);
       const int i0 = clampi(int(ceilf((xp.x - hw - ng.lo.x) * ic)), 0, ng.nx - 1);
       const int i1 = clampi(int(floorf((xp.x + hw - ng.lo.x) * ic)), 0, ng.nx - 1);
-      splat_row(K, ng.lo.x, xp.x, ng.cube, dy * dy, dz * dz, wp, f + ng.id(0, j, l), i0, i1);
+      // d = (x_i - x, dy, dz), |d|^2 in K.W(norm(d))'s order: the same field bit for bit.
+      const float x0 = ng.lo.x, cube = ng.cube, px = xp.x, dyy = dy * dy, dzz = dz * dz;
+      splat_row(
+          K,
+          [=](int i) {
+            const float dx = x0 + i * cube - px;
+            return dx * dx + dyy + dzz;
+          },
+          wp, f + ng.id(0, j, l), i0, i1);
     }
   }
 }
@@ -171,7 +170,6 @@ FERRO_HD inline void splat_particle_aniso(const NodeGrid& ng, const SphKernel& K
   const int j1 = clampi(int(floorf((xp.y + e.half.y - ng.lo.y) * ic)), 0, ng.ny - 1);
   const int l0 = clampi(int(ceilf((xp.z - e.half.z - ng.lo.z) * ic)), 0, ng.nz - 1);
   const int l1 = clampi(int(floorf((xp.z + e.half.z - ng.lo.z) * ic)), 0, ng.nz - 1);
-  const float ih = K.inv_H, sg = K.sigma;
   for (int l = l0; l <= l1; ++l) {
     const float dz = ng.lo.z + l * ng.cube - xp.z;
     for (int j = j0; j <= j1; ++j) {
@@ -184,31 +182,18 @@ FERRO_HD inline void splat_particle_aniso(const NodeGrid& ng, const SphKernel& K
       const float hw = sqrtf(disc), iq = 1.0f / Q.xx;
       const int i0 = clampi(int(ceilf((xp.x + (-b - hw) * iq - ng.lo.x) * ic)), 0, ng.nx - 1);
       const int i1 = clampi(int(floorf((xp.x + (-b + hw) * iq - ng.lo.x) * ic)), 0, ng.nx - 1);
-      float* row = f + ng.id(0, j, l);
-      // G d = dx (G e_x) + G (0, dy, dz): a row of the same kernel loops as splat_row (the
-      // values in locals: row[i] may alias nothing they are read from).
+      // G d = dx (G e_x) + G (0, dy, dz).
       const float ax = G.xy * dy + G.xz * dz, ay = G.yy * dy + G.yz * dz,
                   az = G.yz * dy + G.zz * dz;
       const float gx = G.xx, gy = G.xy, gz = G.xz, x0 = ng.lo.x, cube = ng.cube, px = xp.x;
-      if (K.type == KernelType::Cubic) {
-        for (int i = i0; i <= i1; ++i) {
-          const float dx = x0 + i * cube - px;
-          const float ux = ax + dx * gx, uy = ay + dx * gy, uz = az + dx * gz;
-          const float q = sqrtf(ux * ux + uy * uy + uz * uz) * ih;
-          const float u = 1.0f - q, t = u > 0.0f ? u : 0.0f;
-          const float inner = sg * (6.0f * q * q * (q - 1.0f) + 1.0f),
-                      outer = sg * 2.0f * t * t * t;
-          row[i] += wp * (q <= 0.5f ? inner : outer);
-        }
-      } else {
-        for (int i = i0; i <= i1; ++i) {
-          const float dx = x0 + i * cube - px;
-          const float ux = ax + dx * gx, uy = ay + dx * gy, uz = az + dx * gz;
-          const float q = sqrtf(ux * ux + uy * uy + uz * uz) * ih;
-          const float u = 1.0f - q, t = u > 0.0f ? u : 0.0f;
-          row[i] += wp * (sg * t * t * t * t * (1.0f + 4.0f * q));
-        }
-      }
+      splat_row(
+          K,
+          [=](int i) {
+            const float dx = x0 + i * cube - px;
+            const float ux = ax + dx * gx, uy = ay + dx * gy, uz = az + dx * gz;
+            return ux * ux + uy * uy + uz * uz;
+          },
+          wp, f + ng.id(0, j, l), i0, i1);
     }
   }
 }

@@ -43,6 +43,22 @@ struct SphKernel {
     return sigma * t * t * t * t * (1.0f + 4.0f * q);
   }
 
+  // W at q = r / H of a kernel of type T, for row loops that must vectorize (the surface splat,
+  // engine/surface.cpp): no branch on q (the cubic's pieces by select, t = max(1 - q, 0) so it
+  // is 0 at q >= 1) and the type fixed at compile time. The same operations in the same order
+  // as W, so the same values for q < 1 (tests/test_kernels.cpp checks it bit for bit); W keeps
+  // its branches for the per-neighbour loops.
+  template <KernelType T>
+  FERRO_HD float W_q(float q) const {
+    const float u = 1.0f - q, t = u > 0.0f ? u : 0.0f;
+    if (T == KernelType::Cubic) {
+      const float inner = sigma * (6.0f * q * q * (q - 1.0f) + 1.0f);
+      const float outer = sigma * 2.0f * t * t * t;
+      return q <= 0.5f ? inner : outer;
+    }
+    return sigma * t * t * t * t * (1.0f + 4.0f * q);
+  }
+
   // dW/dr divided by r (so grad W = d * dWdr_over_r), 1/m^5. Finite at r -> 0.
   FERRO_HD float dWdr_over_r(float r) const {
     const float q = r * inv_H;

@@ -44,6 +44,22 @@ TEST_P(KernelTest, LatticeSumApproximatesOne) {
   EXPECT_NEAR(sum * s * s * s, 1.0, 0.06);
 }
 
+// W_q (the surface splat's branch-free form) is W bit for bit: the reference is W itself, the
+// form every other stage uses, at 100,001 radii r in [0, 1.2 H] (0 beyond the support). W_q is
+// given W's own q = r (1/H).
+TEST_P(KernelTest, BranchFreeFormIsWBitForBit) {
+  const float H = 0.0123f;
+  const SphKernel K = SphKernel::make(GetParam(), H);
+  int differ = 0;
+  for (int k = 0; k <= 100000; ++k) {
+    const float r = 1.2f * H * k / 100000, q = r * K.inv_H;
+    const float wq =
+        K.type == KernelType::Cubic ? K.W_q<KernelType::Cubic>(q) : K.W_q<KernelType::Wendland>(q);
+    if (wq != K.W(r)) ++differ;
+  }
+  EXPECT_EQ(differ, 0);
+}
+
 TEST_P(KernelTest, CompactSupportAndPositive) {
   const SphKernel K = SphKernel::make(GetParam(), 2.0f);
   EXPECT_EQ(K.W(2.0f), 0.0f);
