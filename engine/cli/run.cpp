@@ -431,14 +431,13 @@ class Session {
     apply_run_state(d, resuming);
     const std::string fmt = c_.output.format;
     series_ = std::make_unique<PvdSeries>(PvdSeries::resume(dir_.string(), "particles", fmt));
-    series_->truncate(int(d.scalar_or("particles_frames", 0)));
+    const int frames = int(d.scalar_or("particles_frames", 0));  // the series of every frame
+    series_->truncate(frames);
     open_extra_series(true);
+    for (PvdSeries* s : {surface_.get(), seeds_.get(), flat_.get(), magnets_.get()})
+      if (s) s->truncate(frames);
+    if (mesh_) mesh_->truncate(frames);
     if (lines_) lines_->truncate(int(d.scalar_or("lines_frames", 0)));
-    if (surface_) surface_->truncate(int(d.scalar_or("particles_frames", 0)));
-    if (mesh_) mesh_->truncate(int(d.scalar_or("particles_frames", 0)));
-    if (seeds_) seeds_->truncate(int(d.scalar_or("particles_frames", 0)));
-    if (flat_) flat_->truncate(int(d.scalar_or("particles_frames", 0)));
-    if (magnets_) magnets_->truncate(int(d.scalar_or("particles_frames", 0)));
     if (grid_) grid_->truncate(int(d.scalar_or("grid_frames", 0)));
     last_ = d;
     have_last_ = true;
@@ -454,6 +453,7 @@ class Session {
     std::signal(SIGINT, ferro_on_signal);
     std::signal(SIGTERM, ferro_on_signal);
     while (sim_->time() < c_.time.end) {
+      int sig = 0;  // a SIGINT or SIGTERM seen at the end of the step
       try {
         const double t_frame = std::min(c_.time.end, frame_ * frame_dt);
         sim_->step(t_frame);
@@ -468,6 +468,10 @@ class Session {
           write_json("running");
         }
         retries_in_a_row_ = sim_->time() > failed_at_ ? 0 : retries_in_a_row_;
+        // At the end, and before an interrupt's checkpoint, the waiting frames go to disk here,
+        // so that a write error on the writer thread meets the handlers below.
+        sig = g_signal.load();
+        if (sig || sim_->time() >= c_.time.end) writer_->flush();
       } catch (const NumericalError& e) {
         std::cerr << (tty ? "\n" : "") << "ferro: numerical blow-up: " << e.what() << "\n";
         if (c_.solver.on_instability == "retry" && have_last_ &&
@@ -506,7 +510,7 @@ class Session {
         // Testing aid: stop abruptly, as a killed process would (no checkpoint, no status).
         return kExitError;
       }
-      if (const int sig = g_signal.load()) {
+      if (sig) {
         const bool saved = checkpoint_now();
         status = "interrupted";
         code = kExitInterrupted;
@@ -535,15 +539,6 @@ class Session {
     }
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
-    try {  // the frames still on the writer thread; a failure there is the run's outcome
-      writer_->flush();
-    } catch (const ResourceExhausted& e) {
-      std::cerr << (tty ? "\n" : "") << "ferro: " << e.what() << "\n";
-      if (code == kExitOk) status = std::string("failed: ") + e.what(), code = kExitResource;
-    } catch (const std::exception& e) {
-      std::cerr << (tty ? "\n" : "") << "ferro: error: " << e.what() << "\n";
-      if (code == kExitOk) status = std::string("failed: ") + e.what(), code = kExitError;
-    }
     if (!opt_.quiet && tty) std::cerr << "\n";
     try {
       write_json(status);
@@ -639,16 +634,17 @@ class Session {
     const FluidDipoles fluid = sim_->fluid_dipoles();
     post(lines_.get(), sim_->time(), fieldline_cloud(tracer_->trace(sim_->exec(), g.now, fluid)));
     if (grid_) {
-      ImageGrid img = sample_field_grid(sim_->exec(), g.now, fluid, tracer_->params().lo,
-                                        tracer_->params().hi, c_.fieldlines.grid);
-      writer_->post([s = grid_.get(), t = sim_->time(), img = std::move(img)] { s->add(t, img); });
+      post(grid_.get(), sim_->time(),
+           sample_field_grid(sim_->exec(), g.now, fluid, tracer_->params().lo, tracer_->params().hi,
+                             c_.fieldlines.grid));
     }
     next_lines_ += lines_dt_;
   }
 
-  // A frame to the writer thread, its data moved into the job.
-  void post(PvdSeries* s, double t, PointCloud pc) {
-    writer_->post([s, t, pc = std::move(pc)] { s->add(t, pc); });
+  // A frame (PointCloud or ImageGrid) to the writer thread, its data moved into the job.
+  template <class Frame>
+  void post(PvdSeries* s, double t, Frame frame) {
+    writer_->post([s, t, frame = std::move(frame)] { s->add(t, frame); });
   }
 
   CheckpointData snapshot() const {
