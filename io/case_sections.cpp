@@ -290,12 +290,10 @@ void Loader::read_view(const toml::table& t, Case& c) {
   v.focal_point = vec3(*fp, p + ".focal_point");
   const toml::node* up = opt_vec3(&t, "up", p, v.up);
   const toml::node* an = opt_number(&t, "view_angle", p, v.view_angle);
-  const Vec3d d{v.focal_point[0] - v.position[0], v.focal_point[1] - v.position[1],
-                v.focal_point[2] - v.position[2]};
-  const double dn = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+  const Vec3 d = to_eigen(v.focal_point) - to_eigen(v.position), u = to_eigen(v.up);
+  const double dn = d.norm(), un = u.norm();
   FERRO_CHECK(dn > 0, fp, p + ".focal_point", "must differ from view.position");
-  const double un = std::sqrt(v.up[0] * v.up[0] + v.up[1] * v.up[1] + v.up[2] * v.up[2]);
-  const double along = un > 0 ? (d[0] * v.up[0] + d[1] * v.up[1] + d[2] * v.up[2]) / (dn * un) : 1;
+  const double along = un > 0 ? d.dot(u) / (dn * un) : 1;
   FERRO_CHECK(un > 0 && std::abs(along) < 0.999, up ? up : fp, up ? p + ".up" : p + ".focal_point",
               "the up direction must not be zero or along the line of sight (position to "
               "focal_point)");

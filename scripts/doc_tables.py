@@ -200,15 +200,20 @@ def accuracy_spikes(data):
     return out
 
 
+def rows_of(data):
+    """The rows of one results file or of several, comma-separated, in that order."""
+    for path in data.split(","):
+        yield from rows(path)
+
+
 def flat_surface(data):
     """docs/physics.md: scripts/flat_surface_rms.py's resting layer against its plane."""
     out = []
-    for path in data.split(","):
-        for r in rows(path):
-            a, b = r["start"], r["settled"]
-            out.append(f"| {r['solver']} | {r['mode']} | {a['rms_spacings']:.4f} | "
-                       f"{b['rms_spacings']:.4f} | {b['max_spacings']:.3f} | "
-                       f"{b['mean_height_spacings']:.2f} |")
+    for r in rows_of(data):
+        a, b = r["start"], r["settled"]
+        out.append(f"| {r['solver']} | {r['mode']} | {a['rms_spacings']:.4f} | "
+                   f"{b['rms_spacings']:.4f} | {b['max_spacings']:.3f} | "
+                   f"{b['mean_height_spacings']:.2f} |")
     return out
 
 
@@ -216,14 +221,13 @@ def surface_peer(data):
     """docs/benchmarks.md: scripts/bench_surface_peer.py, ferro's surface beside pysplashsurf on
     the same particles (one row per code and size, the files in the order given)."""
     out = []
-    for path in data.split(","):
-        for r in rows(path):
-            n = r["particles"]
-            for f in r["ferro"]:
-                out.append(f"| {f['commit']} | ferro {f['mode']} | {n:,} | {f['ms_per_frame_median']:.1f} | "
-                           f"{f['triangles']:,} | {f['peak_bytes_per_particle']:.0f} |")
-            out.append(f"| - | pysplashsurf | {n:,} | **{r['pysplashsurf_ms_median']:.1f}** | "
-                       f"{r['pysplashsurf_triangles']:,} | - |")
+    for r in rows_of(data):
+        n = r["particles"]
+        for f in r["ferro"]:
+            out.append(f"| {f['commit']} | ferro {f['mode']} | {n:,} | {f['ms_per_frame_median']:.1f} | "
+                       f"{f['triangles']:,} | {f['peak_bytes_per_particle']:.0f} |")
+        out.append(f"| - | pysplashsurf | {n:,} | **{r['pysplashsurf_ms_median']:.1f}** | "
+                   f"{r['pysplashsurf_triangles']:,} | - |")
     return out
 
 

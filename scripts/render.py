@@ -152,24 +152,23 @@ def main():
     render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surface)
 
 
-def view_of(run):
-    """The case's [view] as run.json records it, or None."""
+def run_record(run):
+    """The run's run.json as a dict ({} if it cannot be read)."""
     import json
     try:
-        return json.load(open(os.path.join(run, "run.json"))).get("view")
+        return json.load(open(os.path.join(run, "run.json")))
     except (OSError, ValueError):
-        return None
+        return {}
 
 
-def container_bounds(pv, run):
+def container_bounds(pv, run, record):
     """The container's interior box (run.json "domain"; for older runs the wall particles'
     bounds, which also hold any magnet body's particles); None without either."""
-    import json
     try:
-        d = json.load(open(os.path.join(run, "run.json")))["domain"]
+        d = record["domain"]
         lo, hi = d["min_m"], d["max_m"]
         return [lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]]
-    except (OSError, ValueError, KeyError, TypeError, IndexError):
+    except (KeyError, TypeError, IndexError):
         pass
     for name in ("boundary.vtu", "boundary.vtp"):
         path = os.path.join(run, name)
@@ -181,23 +180,26 @@ def container_bounds(pv, run):
     return None
 
 
-def bounds_over_time(src, times):
-    """The bounds of a series over its frames (the magnets move); None without it."""
+def bounds_at(src, t):
+    """A source's bounds at time t; None without the source or when it is empty."""
     if src is None:
         return None
-    out = None
-    for t in (times[0], times[len(times) // 2], times[-1]):
-        src.UpdatePipeline(t)
-        b = list(src.GetDataInformation().GetBounds())
-        if b[1] < b[0]:
-            continue
-        out = b if out is None else [min(out[0], b[0]), max(out[1], b[1]), min(out[2], b[2]),
-                                     max(out[3], b[3]), min(out[4], b[4]), max(out[5], b[5])]
-    return out
+    src.UpdatePipeline(t)
+    b = list(src.GetDataInformation().GetBounds())
+    return b if b[1] >= b[0] else None
+
+
+def union(a, e):
+    """The box around two boxes [x0, x1, y0, y1, z0, z1], either of them None."""
+    if e is None or a is None:
+        return a if e is None else list(e)
+    return [min(a[0], e[0]), max(a[1], e[1]), min(a[2], e[2]), max(a[3], e[3]),
+            min(a[4], e[4]), max(a[5], e[5])]
 
 
 def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surface):
-    box = container_bounds(pv, run)
+    record = run_record(run)
+    box = container_bounds(pv, run, record)
     if box is not None:
         # The container: a grey outline, and its floor as a light plane the liquid stands on.
         wd = pv.Show(pv.Box(XLength=box[1] - box[0], YLength=box[3] - box[2],
@@ -262,23 +264,8 @@ def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surfa
     # Frame the scene at its last frame: the container (or the particles without one), the
     # liquid's surface and the magnet bodies, not the field lines, which reach far. z is up in
     # ferro (gravity -z): look from the front-left, above, so the surface and its spikes show.
-    def union(a, e):
-        if e is None:
-            return a
-        if a is None:
-            return list(e)
-        return [min(a[0], e[0]), max(a[1], e[1]), min(a[2], e[2]), max(a[3], e[3]),
-                min(a[4], e[4]), max(a[5], e[5])]
-
-    b = box
-    if b is None:
-        parts.UpdatePipeline(times[-1])
-        b = list(parts.GetDataInformation().GetBounds())
-    if surface is not None:
-        surface.UpdatePipeline(times[-1])
-        sb = list(surface.GetDataInformation().GetBounds())
-        b = union(b, sb if sb[1] >= sb[0] else None)
-    b = union(b, bounds_over_time(mags, [times[-1]]))
+    b = union(box or bounds_at(parts, times[-1]), bounds_at(surface, times[-1]))
+    b = union(b, bounds_at(mags, times[-1]))
     c = [(b[0] + b[1]) / 2, (b[2] + b[3]) / 2, (b[4] + b[5]) / 2]
     r = 0.5 * math.sqrt((b[1] - b[0]) ** 2 + (b[3] - b[2]) ** 2 + (b[5] - b[4]) ** 2)
     look = [-0.7, -2.0, 1.5]
@@ -294,13 +281,13 @@ def render_frames(pv, view, run, out, parts, times, args, w, h, disp, lut, surfa
     try:
         key = pv.AddLight(view=view)
         key.Coords = "Scene"
-        key.Position = [c[0] + 3 * r * 0.7 / n * 2, c[1] + 3 * r * 2.0 / n * 2,
-                        c[2] + 3 * r * 1.5 / n * 2]
+        mirror = [-look[0], -look[1], look[2]]  # the view direction mirrored in a level surface
+        key.Position = [c[k] + 6 * r * mirror[k] / n for k in range(3)]
         key.FocalPoint = c
         key.Intensity = 0.7
     except AttributeError:
         pass
-    camera = view_of(run)
+    camera = record.get("view")
     if camera:  # the case's [view]
         view.CameraPosition = camera["position"]
         view.CameraFocalPoint = camera["focal_point"]
