@@ -34,10 +34,18 @@ CheckpointData Simulation::checkpoint() const {
   d.scalars["dt_scale"] = dt_scale_;
   for (int b = 0; b < kDtBounds; ++b)
     d.scalars[std::string("dt_bound_steps_") + dt_bound_name(b)] = double(bound_steps_[b]);
-  d.scalars["fluid_n"] = fluid_.n;
-  d.f32["x"] = flat(fluid_.x.to_host());
-  d.f32["v"] = flat(fluid_.v.to_host());
-  d.i32["id"] = fluid_.id.to_host();
+  d.scalars["fluid_n"] = double(n_global_);
+  if (distributed()) {  // the whole fluid in id order, as one rank would store it
+    d.f32["x"] = flat(positions());
+    d.f32["v"] = flat(velocities());
+    std::vector<int32_t> id(static_cast<size_t>(n_global_));
+    for (size_t i = 0; i < id.size(); ++i) id[i] = int32_t(i);
+    d.i32["id"] = id;
+  } else {
+    d.f32["x"] = flat(fluid_.x.to_host());
+    d.f32["v"] = flat(fluid_.v.to_host());
+    d.i32["id"] = fluid_.id.to_host();
+  }
   std::vector<double> secs, calls;
   for (const StageTiming& s : timing_) secs.push_back(s.seconds), calls.push_back(double(s.calls));
   d.f64["stage_seconds"] = secs;
@@ -120,16 +128,20 @@ CheckpointData Simulation::checkpoint() const {
 
 void Simulation::restore(const CheckpointData& d) {
   const Backend b = exec_.backend;
-  if (int(d.scalar("fluid_n")) != fluid_.n)
+  if (static_cast<long long>(d.scalar("fluid_n")) != n_global_)
     throw CheckpointError("checkpoint holds " + std::to_string(int(d.scalar("fluid_n"))) +
-                          " fluid particles, the case creates " + std::to_string(fluid_.n));
-  const size_t n3 = 3 * size_t(fluid_.n);
-  fluid_.x.from_host(b, unflat(need(d, "x", n3)));
-  fluid_.v.from_host(b, unflat(need(d, "v", n3)));
+                          " fluid particles, the case creates " + std::to_string(n_global_));
+  const size_t n3 = 3 * size_t(n_global_);
   auto id = d.i32.find("id");
-  if (id == d.i32.end() || id->second.size() != size_t(fluid_.n))
+  if (id == d.i32.end() || id->second.size() != size_t(n_global_))
     throw CheckpointError("checkpoint array 'id' is missing or has the wrong size");
-  fluid_.id.from_host(b, id->second);
+  if (distributed()) {  // any rank count's checkpoint: each rank keeps its cells' particles
+    keep_own(unflat(need(d, "x", n3)), unflat(need(d, "v", n3)), id->second);
+  } else {
+    fluid_.x.from_host(b, unflat(need(d, "x", n3)));
+    fluid_.v.from_host(b, unflat(need(d, "v", n3)));
+    fluid_.id.from_host(b, id->second);
+  }
   t_ = d.scalar("t");
   dt_ = d.scalar("dt");
   steps_ = static_cast<long long>(d.scalar("steps"));

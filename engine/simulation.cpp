@@ -331,12 +331,13 @@ SimParams derive_params(const Case& c, const std::vector<Vec3>* fluid_x) {
   return P;
 }
 
-Simulation::Simulation(const Case& c, Backend backend) {
+Simulation::Simulation(const Case& c, Backend backend, const Comm& comm) : comm_(&comm) {
   exec_.backend = backend;
   if (backend == Backend::Cuda && !cuda_available())
     throw std::runtime_error("backend cuda requested but no CUDA device is available");
   const FluidSample fs = sample_fluid(c);  // once: the parameters and the particles need it
   params_ = derive_params(c, &fs.x);
+  params_.ranks = comm.size();
   surface_.mode =
       c.surface.mode == "anisotropic" ? SurfaceMode::Anisotropic : SurfaceMode::Isotropic;
   surface_.smoothing = float(c.surface.smoothing);
@@ -366,6 +367,15 @@ Simulation::Simulation(const Case& c, Backend backend) {
   }
   for (const StageEntry* s : stages_) timing_.push_back({s->name, 0.0, 0});
   init_particles(c, fs);
+  if (distributed()) {
+    const std::string no = distributed_unsupported(c);
+    if (!no.empty())
+      throw std::runtime_error(no +
+                               " does not run across MPI ranks yet (issue 19); run it on one "
+                               "rank");
+    init_split();
+    keep_own(fluid_.x.to_host(), fluid_.v.to_host(), fluid_.id.to_host());
+  }
   // The registry's start-up stages once before the first frame, so frame 0 (and its surface)
   // shows the real state: sorted particles, densities (DFSPH's p stays 0 until the first
   // density solve), and the solved H and M. The first step's own sort of sorted particles
@@ -400,6 +410,7 @@ PointCloud Simulation::surface_cloud(float cube, float iso) const {
 }
 
 SurfaceMesh Simulation::surface_mesh(float cube, float iso) const {
+  if (distributed()) return distributed_surface_mesh(cube, iso);
   const GridView g = fluid_.grid.view(fluid_.x.data());
   SurfaceOptions o = surface_;
   o.cube = cube;
@@ -445,6 +456,7 @@ void Simulation::init_particles(const Case& c, const FluidSample& fs) {
 
   fluid_.n = static_cast<int>(fs.x.size());
   const int n = fluid_.n;
+  n_global_ = n_owned_ = n;
   fluid_.x.from_host(b, fs.x);
   fluid_.v.from_host(b, fs.v);
   std::vector<int32_t> ids(n);
@@ -593,6 +605,7 @@ std::vector<std::string> Simulation::stage_names() const {
 
 template <class T>
 std::vector<T> Simulation::by_id(const Buffer<T>& b) const {
+  if (distributed()) return gathered_by_id(b);
   const std::vector<T> h = b.to_host();
   const std::vector<int32_t> id = fluid_.id.to_host();
   std::vector<T> out(h.size());

@@ -2,8 +2,10 @@
 #pragma once
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "engine/domain.h"
 #include "engine/magnetics.h"
 #include "engine/scene.h"
 #include "engine/spike_pattern.h"
@@ -68,6 +70,7 @@ struct SimParams {
   float spike_aspect = 0.8f;         // tip height cap / spacing
   float seed_update_interval = 0;    // s
   int seed_max = 0, seed_count = 0;  // cap; method "fixed": count (0 = the rule at t = 0)
+  int ranks = 1;                     // MPI ranks sharing the fluid (engine/distributed.cpp)
 };
 
 // fluid_x: the case's initial fluid positions if already sampled (magnet cases need them).
@@ -111,7 +114,8 @@ struct StageTiming {
 
 class Simulation {
  public:
-  Simulation(const Case& c, Backend backend);
+  // comm: the ranks that share the fluid (engine/domain.h); Comm::self() keeps it on this one.
+  Simulation(const Case& c, Backend backend, const Comm& comm = Comm::world());
   ~Simulation();
 
   // Advances one adaptive step, never past t_limit (so frames land on exact times).
@@ -120,7 +124,7 @@ class Simulation {
   double time() const { return t_; }
   long long steps() const { return steps_; }
   double last_dt() const { return dt_; }
-  int fluid_count() const { return fluid_.n; }
+  int fluid_count() const { return int(n_global_); }  // on every rank together
   int boundary_count() const { return boundary_.n; }
   const SimParams& params() const { return params_; }
   const Exec& exec() const { return exec_; }
@@ -128,7 +132,8 @@ class Simulation {
   const std::vector<StageTiming>& timings() const { return timing_; }
   std::vector<std::string> stage_names() const;
 
-  // Host copies in creation order (by particle id), for output and tests.
+  // Host copies in creation order (by particle id) of the whole fluid (gathered from every
+  // rank: a collective), for output and tests.
   std::vector<Vec3> positions() const;
   std::vector<Vec3> velocities() const;
   std::vector<float> densities() const;
@@ -138,6 +143,26 @@ class Simulation {
   double kinetic_energy() const;  // J
   // Device bytes held by this simulation (buffers in the backend's space).
   size_t device_bytes() const;
+
+  // Across ranks (engine/distributed.cpp; all of it collective). The local fluid is the owned
+  // particles and their ghosts; owned_mask: 1 owned, 0 ghost per local slot (null on one rank).
+  const Comm& comm() const { return *comm_; }
+  bool distributed() const { return comm_->distributed(); }
+  const float* owned_mask() const { return distributed() ? owned_.data() : nullptr; }
+  int owned_count() const { return n_owned_; }
+  void exchange_particles();           // the DomainExchange stage: migrate, rebalance, send ghosts
+  void remap_halo();                   // after the neighbour sort (stage_sort)
+  void sync_ghosts(Buffer<float>& b);  // ghosts take their owners' values
+  void sync_ghosts(Buffer<Vec3>& b);
+  // The largest value over the ranks and the particle id that came with it.
+  std::pair<double, int> global_worst(double value, int id) const;
+  // What the split did over the run (run.json "ranks").
+  long long exchanges() const { return exchanges_; }
+  long long rebalances() const { return rebalances_; }
+  long long migrated() const { return migrated_; }
+  double mean_ghosts() const { return exchanges_ ? double(ghosts_sum_) / exchanges_ : 0; }
+  // Float scratch of the local fluid's size (masked reductions).
+  Buffer<float>& scratch3() { return scratch3_; }
 
   // State access for stages.
   FluidState& fluid() { return fluid_; }
@@ -198,6 +223,27 @@ class Simulation {
   void init_particles(const Case& c, const FluidSample& fs);
   template <class T>
   std::vector<T> by_id(const Buffer<T>& b) const;
+  template <class T>
+  std::vector<T> gathered_by_id(const Buffer<T>& b) const;
+  template <class T>
+  void sync_ghosts_impl(Buffer<T>& b);
+  // The first setting this build cannot yet split across ranks ("" if none).
+  std::string distributed_unsupported(const Case& c) const;
+  void init_split();
+  void keep_own(std::vector<Vec3> x, std::vector<Vec3> v, std::vector<int32_t> id);
+  void set_local(const std::vector<Vec3>& x, const std::vector<Vec3>& v,
+                 const std::vector<int32_t>& id, int owned);
+  SurfaceMesh distributed_surface_mesh(float cube, float iso) const;
+
+  const Comm* comm_ = nullptr;
+  SfcPartition part_;
+  int n_owned_ = 0;
+  long long n_global_ = 0;
+  Buffer<float> owned_, scratch3_;
+  std::vector<std::vector<int>> send_old_, send_slot_, recv_slot_;
+  std::vector<int> recv_first_;
+  long long exchanges_ = 0, rebalances_ = 0, migrated_ = 0, ghosts_sum_ = 0;
+  long long balanced_fullest_ = 0;  // the fullest rank's particles after the last balance
 
   Exec exec_;
   SimParams params_;

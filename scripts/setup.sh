@@ -29,10 +29,10 @@ cd "$(dirname "${BASH_SOURCE[0]}")/.."
 # (paraview-dev's VTK CMake config and pvbatch pull in several of them). python3-paraview
 # (pvbatch's Python), mpi-default-bin (pvbatch is an MPI program) and xauth (xvfb-run) are
 # named anyway. python3-matplotlib: scripts/accuracy_plot.py (`ferro bench accuracy`'s plot);
-# ffmpeg: scripts/render.py --movie.
+# ffmpeg: scripts/render.py --movie; mpi-default-dev: `mpirun -np N ferro run` (Open MPI).
 packages=(build-essential cmake libeigen3-dev libhdf5-dev libtomlplusplus-dev libcli11-dev
-  libgtest-dev paraview paraview-dev python3-paraview python3-matplotlib mpi-default-bin xvfb
-  xauth git ffmpeg)
+  libgtest-dev paraview paraview-dev python3-paraview python3-matplotlib mpi-default-bin
+  mpi-default-dev xvfb xauth git ffmpeg)
 missing=()
 for p in "${packages[@]}"; do
   if ! dpkg -s "$p" 2>/dev/null | grep -q '^Status: install ok installed'; then

@@ -22,6 +22,25 @@ ferro_test_exe(ferro_gpu_tests "gpu" gpu_*.cpp)
 ferro_test_exe(ferro_slow_tests "slow" slow_*.cpp)
 ferro_test_exe(ferro_stability_tests "stability" stability_*.cpp)
 
+# One scene across MPI ranks (tests/mpi_split.cpp): the same program under 2 and 3 ranks (3:
+# an uneven split). Oversubscribed (CI has 2 cores), one OpenMP thread a rank, and allowed to
+# run as root (CI's containers), through Open MPI's environment (MPICH ignores it).
+if(FERRO_MPI)
+  add_executable(ferro_mpi_tests mpi_split.cpp)
+  target_link_libraries(ferro_mpi_tests PRIVATE ferro_engine ferro_io ferro_kernels GTest::gtest)
+  target_compile_definitions(ferro_mpi_tests PRIVATE FERRO_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+  foreach(np 2 3)
+    add_test(NAME MpiSplit.ranks${np} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np}
+      ${MPIEXEC_PREFLAGS} $<TARGET_FILE:ferro_mpi_tests> ${MPIEXEC_POSTFLAGS})
+    set_tests_properties(MpiSplit.ranks${np} PROPERTIES LABELS "unit;mpi" TIMEOUT 600
+      PROCESSORS ${np} ENVIRONMENT
+      "OMP_NUM_THREADS=1;OMPI_MCA_rmaps_base_oversubscribe=1;OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1")
+  endforeach()
+  # One rank, no launcher: the split's own unit test runs, the rest skip.
+  add_test(NAME MpiSplit.one_process COMMAND ferro_mpi_tests)
+  set_tests_properties(MpiSplit.one_process PROPERTIES LABELS "unit" ENVIRONMENT OMP_NUM_THREADS=1)
+endif()
+
 # The droplet-oscillation sweep program (scripts/droplet_sweep.sh): a measurement, not a test.
 add_executable(ferro_droplet_sweep droplet_sweep.cpp)
 target_link_libraries(ferro_droplet_sweep PRIVATE ferro_engine ferro_io ferro_kernels)

@@ -4,10 +4,12 @@
 #include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <iostream>
+#include <streambuf>
 #include <string>
 
 #include "engine/cli/bench.h"
 #include "engine/cli/run.h"
+#include "engine/domain.h"
 #include "engine/stages/registry.h"
 #include "io/case.h"
 
@@ -22,18 +24,38 @@ Case load(const std::string& path, const std::vector<std::string>& sets) {
   }
   return load_case(path, sets);
 }
+int ferro_main(int argc, char** argv);
+struct NullBuf : std::streambuf {  // what the ranks other than 0 would have printed
+  int overflow(int c) override { return c; }
+};
 }  // namespace
 
+// Under mpirun every rank runs the same command (engine/domain.h); rank 0 alone speaks, and a
+// rank that must stop the job alone writes to stderr itself before it ends every rank.
 int main(int argc, char** argv) {
   // `ferro run` on a machine with other work: OpenMP's default wait policy spins at every
   // barrier, and beside one busy process a run took 3.3x its unloaded time; sleeping threads
   // (OMP_WAIT_POLICY=PASSIVE) take 1.8x, for 8% more unloaded (docs/benchmarks.md, "Threads on
   // a shared machine"). The runtime reads the variable once, when it loads, so ferro sets it and
-  // runs itself again; a value the user set wins, and `ferro bench` keeps the default.
+  // runs itself again (before MPI starts); a value the user set wins, and `ferro bench` keeps
+  // the default.
   if (argc > 1 && std::string(argv[1]) == "run" && !std::getenv("OMP_WAIT_POLICY")) {
     setenv("OMP_WAIT_POLICY", "PASSIVE", 1);
     execv("/proc/self/exe", argv);  // on failure, go on with the default policy
   }
+  comm_init(&argc, &argv);
+  NullBuf quiet;
+  if (!Comm::world().root()) {
+    std::cout.rdbuf(&quiet);
+    std::cerr.rdbuf(&quiet);
+  }
+  const int rc = ferro_main(argc, argv);
+  comm_finalize();
+  return rc;
+}
+
+namespace {
+int ferro_main(int argc, char** argv) {
   CLI::App app{"ferro: SPH ferrofluid simulation with ParaView output"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "ferro 0.1.0");
@@ -136,6 +158,11 @@ int main(int argc, char** argv) {
       }
       return run_case(load(case_path, sets), ro);
     }
+    if (Comm::world().distributed()) {
+      std::cerr << "ferro: only `ferro run` runs across MPI ranks; start this command without "
+                   "mpirun\n";
+      return kExitBadInput;
+    }
     if (*accuracy) {
       ao.sets = sets;
       ao.plot = !no_plot;
@@ -155,3 +182,4 @@ int main(int argc, char** argv) {
   }
   return kExitOk;
 }
+}  // namespace

@@ -105,6 +105,16 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
   }
   j.set("backend", backend_name(sim.backend()));
   j.set("device", device_name(sim.backend()));
+  {  // mpirun -np N (engine/distributed.cpp); the split's counters are rank 0's
+    Json r = Json::object();
+    r.set("count", sim.comm().size());
+    r.set("exchanges", sim.exchanges());
+    r.set("rebalances", sim.rebalances());
+    r.set("migrated", sim.migrated());
+    r.set("mean_ghosts", sim.mean_ghosts());
+    r.set("owned", sim.owned_count());
+    j.set("ranks", r);
+  }
   Json counts = Json::object();
   counts.set("fluid", sim.fluid_count());
   counts.set("boundary", sim.boundary_count());
@@ -408,10 +418,12 @@ class Session {
   }
 
   void start_fresh() {
-    fs::create_directories(dir_);
     const std::string fmt = c_.output.format;
-    write_json("running");
-    write_points((dir_ / ("boundary." + fmt)).string(), sim_->boundary_cloud(), fmt);
+    if (root_) {
+      fs::create_directories(dir_);
+      write_json("running");
+      write_points((dir_ / ("boundary." + fmt)).string(), sim_->boundary_cloud(), fmt);
+    }
     series_ = std::make_unique<PvdSeries>(dir_.string(), "particles", fmt);
     open_extra_series(false);
     post(series_.get(), 0.0, sim_->fluid_cloud(c_.output.fields));
@@ -432,13 +444,15 @@ class Session {
     const std::string fmt = c_.output.format;
     series_ = std::make_unique<PvdSeries>(PvdSeries::resume(dir_.string(), "particles", fmt));
     const int frames = int(d.scalar_or("particles_frames", 0));  // the series of every frame
-    series_->truncate(frames);
     open_extra_series(true);
-    for (PvdSeries* s : {surface_.get(), seeds_.get(), flat_.get(), magnets_.get()})
-      if (s) s->truncate(frames);
-    if (mesh_) mesh_->truncate(frames);
-    if (lines_) lines_->truncate(int(d.scalar_or("lines_frames", 0)));
-    if (grid_) grid_->truncate(int(d.scalar_or("grid_frames", 0)));
+    if (root_) {
+      series_->truncate(frames);
+      for (PvdSeries* s : {surface_.get(), seeds_.get(), flat_.get(), magnets_.get()})
+        if (s) s->truncate(frames);
+      if (mesh_) mesh_->truncate(frames);
+      if (lines_) lines_->truncate(int(d.scalar_or("lines_frames", 0)));
+      if (grid_) grid_->truncate(int(d.scalar_or("grid_frames", 0)));
+    }
     last_ = d;
     have_last_ = true;
     write_json("running");
@@ -470,7 +484,7 @@ class Session {
         retries_in_a_row_ = sim_->time() > failed_at_ ? 0 : retries_in_a_row_;
         // At the end, and before an interrupt's checkpoint, the waiting frames go to disk here,
         // so that a write error on the writer thread meets the handlers below.
-        sig = g_signal.load();
+        sig = comm_.max(int(g_signal.load()));  // every rank stops at the same step
         if (sig || sim_->time() >= c_.time.end) writer_->flush();
       } catch (const NumericalError& e) {
         std::cerr << (tty ? "\n" : "") << "ferro: numerical blow-up: " << e.what() << "\n";
@@ -494,16 +508,19 @@ class Session {
         std::cerr << (tty ? "\n" : "") << "ferro: " << e.what() << "\n";
         status = std::string("failed: ") + e.what();
         code = kExitResource;
+        end_every_rank(code, status);
         break;
       } catch (const std::bad_alloc&) {
         std::cerr << (tty ? "\n" : "") << "ferro: out of host memory\n";
         status = "failed: out of host memory";
         code = kExitResource;
+        end_every_rank(code, status);
         break;
       } catch (const std::exception& e) {  // a write failure, a device error: say so in run.json
         std::cerr << (tty ? "\n" : "") << "ferro: error: " << e.what() << "\n";
         status = std::string("failed: ") + e.what();
         code = kExitError;
+        end_every_rank(code, status);
         break;
       }
       if (opt_.stop_after_steps > 0 && steps_here() >= opt_.stop_after_steps) {
@@ -558,12 +575,23 @@ class Session {
   }
 
  private:
+  // A failure on one rank alone (a write, memory) cannot wait for the others, which are in the
+  // next collective: it ends the job (the checkpoints on disk stay; run.json keeps its last
+  // status). One rank: nothing to do here.
+  void end_every_rank(int code, const std::string& why) const {
+    if (!comm_.distributed()) return;
+    std::fprintf(stderr, "ferro: rank %d of %d: %s; ending every rank\n", comm_.rank(),
+                 comm_.size(), why.c_str());
+    std::fflush(stderr);
+    comm_.abort(code);
+  }
   double wall() const {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0_).count();
   }
   long long steps_here() const { return sim_->steps() - steps_start_; }
 
   void write_json(const std::string& status) {
+    if (!root_) return;
     Json j =
         run_record(c_, *sim_, status, wall_before_ + wall(), steps_here(), wall(), dir_.string());
     Json ck = Json::object();
@@ -614,6 +642,7 @@ class Session {
                                   : sim_->surface_cloud(cube, float(c_.surface.iso));
     if (mesh_) add_surface_attributes(*sim_, pc);  // velocity and |H| for Blender and Houdini
     const double t = sim_->time();
+    if (!root_) return;
     writer_->post([s = surface_.get(), m = mesh_.get(), t, pc = std::move(pc)] {
       s->add(t, pc);
       if (m) m->add(t, pc);
@@ -644,6 +673,7 @@ class Session {
   // A frame (PointCloud or ImageGrid) to the writer thread, its data moved into the job.
   template <class Frame>
   void post(PvdSeries* s, double t, Frame frame) {
+    if (!root_) return;
     writer_->post([s, t, frame = std::move(frame)] { s->add(t, frame); });
   }
 
@@ -696,6 +726,10 @@ class Session {
     last_ = snapshot();
     have_last_ = true;
     if (!checkpoints_available()) return false;
+    if (!root_) {  // rank 0 writes the whole fluid's checkpoint (gathered in snapshot())
+      ++ckpt_index_;
+      return true;
+    }
     const fs::path d = dir_ / "checkpoints";
     fs::create_directories(d);
     char name[64];
@@ -718,6 +752,9 @@ class Session {
   }
 
   const Case& c_;
+  // Under mpirun (engine/domain.h) every rank runs this session in step; rank 0 alone writes.
+  const Comm& comm_ = Comm::world();
+  const bool root_ = comm_.root();
   fs::path dir_;
   RunOptions opt_;
   Backend backend_;
@@ -753,21 +790,25 @@ int run_case(const Case& c, const RunOptions& opt) {
   const fs::path dir = !opt.out_dir.empty()    ? fs::path(opt.out_dir)
                        : !c.output.dir.empty() ? fs::path(c.output.dir)
                                                : fs::path("runs") / c.name;
-  try {
-    prepare_output_dir(dir, opt.overwrite);
-  } catch (const std::invalid_argument& e) {
-    std::cerr << "ferro: " << e.what() << "\n";
-    return kExitBadInput;
-  }
+  int prepared = kExitOk;  // rank 0 prepares the directory; every rank learns the outcome
+  if (Comm::world().root()) try {
+      prepare_output_dir(dir, opt.overwrite);
+    } catch (const std::invalid_argument& e) {
+      std::cerr << "ferro: " << e.what() << "\n";
+      prepared = kExitBadInput;
+    }
+  if (const int rc = Comm::world().max(prepared)) return rc;
   Session s(c, dir, opt, backend);
   if (const int rc = s.create()) return rc;
   try {  // frame 0, the first checkpoint
     s.start_fresh();
   } catch (const ResourceExhausted& e) {
     std::cerr << "ferro: " << e.what() << " while writing the first frame\n";
+    if (Comm::world().distributed()) Comm::world().abort(kExitResource);
     return kExitResource;
   } catch (const std::bad_alloc&) {
     std::cerr << "ferro: out of host memory while writing the first frame\n";
+    if (Comm::world().distributed()) Comm::world().abort(kExitResource);
     return kExitResource;
   }
   return s.loop();

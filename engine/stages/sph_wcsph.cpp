@@ -27,7 +27,10 @@ void stage_sort(Simulation& sim) {
   const Exec& ex = sim.exec();
   FluidState& f = sim.fluid();
   const int n = f.n;
-  if (n == 0) return;
+  if (n == 0) {
+    if (sim.distributed()) sim.remap_halo();  // no ghosts to send or take
+    return;
+  }
   sort_by_cell(ex, f.grid, f.x.data(), n);
   const uint32_t* perm = f.grid.perm.data();
   gather(ex, perm, f.x.data(), f.tmp3.data(), n);
@@ -36,6 +39,7 @@ void stage_sort(Simulation& sim) {
   f.v.swap(f.tmp3);
   gather(ex, perm, f.id.data(), f.tmpi.data(), n);
   f.id.swap(f.tmpi);
+  if (sim.distributed()) sim.remap_halo();
   if (MagneticsState* g = sim.magnetics()) {  // the warm start and field follow their particles
     gather(ex, perm, g->m.data(), f.tmp3.data(), n);
     g->m.swap(f.tmp3);
@@ -195,8 +199,12 @@ void stage_ambient_pressure(Simulation& sim) {
 }
 
 void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, float* sv, float* sa,
-                         double& vmax, double& amax) {
+                         double& vmax, double& amax, const float* mask) {
   parallel_for(ex, "timestep_norms", n, [=] FERRO_HD(int i) {
+    if (mask && mask[i] == 0.0f) {
+      sv[i] = sa[i] = 0.0f;
+      return;
+    }
     const float s = norm(v[i]), t = norm(a[i]);
     // NaN compares false in max(): map non-finite values to +inf so the guard sees them.
     sv[i] = is_finite(s) ? s : INFINITY;
@@ -219,39 +227,66 @@ void timestep_kernel(Simulation& sim, bool acoustic) {
     if (d < dt) dt = d, bound = b;
   };
   if (const SeedState* seeds = sim.seeds()) bound_by(seeds->dt_bound, Simulation::kSeeds);
-  if (f.n > 0) {
+  // Across ranks (engine/distributed.cpp) the maxima are over every rank's owned particles,
+  // so that every rank takes the same step and the same decision on a blow-up.
+  const Comm& comm = sim.comm();
+  const float* mask = sim.owned_mask();
+  if (f.n > 0 || comm.distributed()) {
     double vmax = 0, amax = 0;
-    max_speed_and_accel(sim.exec(), f.v.data(), f.a.data(), f.n, f.scratch1.data(),
-                        f.scratch2.data(), vmax, amax);
+    if (f.n > 0)
+      max_speed_and_accel(sim.exec(), f.v.data(), f.a.data(), f.n, f.scratch1.data(),
+                          f.scratch2.data(), vmax, amax, mask);
+    vmax = comm.max(vmax);
+    amax = comm.max(amax);
     if (!std::isfinite(vmax) || !std::isfinite(amax)) {
       const std::vector<float> hv = f.scratch1.to_host(), ha = f.scratch2.to_host();
       const std::vector<int32_t> id = f.id.to_host();
-      for (int i = 0; i < f.n; ++i)
-        if (!std::isfinite(hv[i]) || !std::isfinite(ha[i]))
-          throw NumericalError(sim.steps(), sim.time(), id[i],
-                               std::isfinite(hv[i]) ? "acceleration" : "velocity",
-                               "non-finite value");
+      int bad = -1;  // the first non-finite particle here (ghosts are at rest: 0)
+      for (int i = 0; i < f.n && bad < 0; ++i)
+        if (!std::isfinite(hv[i]) || !std::isfinite(ha[i])) bad = i;
+      // The same particle on every rank: the largest of (its id, velocity first) wins.
+      const double key = bad < 0 ? -1.0 : 2.0 * id[bad] + (std::isfinite(hv[bad]) ? 0 : 1);
+      const auto [k, worst_id] = sim.global_worst(key, bad < 0 ? -1 : id[bad]);
+      throw NumericalError(sim.steps(), sim.time(), worst_id,
+                           (long long)k % 2 ? "velocity" : "acceleration", "non-finite value");
     }
     // Blow-up guard: a particle faster than max_speed (a multiple of c: WCSPH assumes speeds
     // far below c) or compressed past max_compression has left the model's validity.
-    const double rmax = reduce_max(sim.exec(), f.rho.data(), f.n);
+    double rmax = 0;
+    if (f.n > 0) {
+      const float* rho = f.rho.data();
+      if (mask) {  // ghosts' densities are their owners' (already counted there)
+        float* r = sim.scratch3().data();
+        parallel_for(sim.exec(), "owned_density", f.n,
+                     [=] FERRO_HD(int i) { r[i] = mask[i] * rho[i]; });
+        rho = r;
+      }
+      rmax = reduce_max(sim.exec(), rho, f.n);
+    }
+    rmax = comm.max(rmax);
     if (vmax > P.max_speed || rmax > P.rho0 * (1.0 + P.max_compression)) {
       const bool speed = vmax > P.max_speed;
       const std::vector<float> hv = f.scratch1.to_host(), hr = f.rho.to_host();
       const std::vector<int32_t> id = f.id.to_host();
-      int worst = 0;
-      for (int i = 1; i < f.n; ++i)
-        if (speed ? hv[i] > hv[worst] : hr[i] > hr[worst]) worst = i;
+      const std::vector<float> own = mask ? sim.scratch3().to_host() : std::vector<float>{};
+      int worst = -1;
+      for (int i = 0; i < f.n; ++i) {
+        const float r = mask ? own[i] : hr[i];
+        if (worst < 0 || (speed ? hv[i] > hv[worst] : r > (mask ? own[worst] : hr[worst])))
+          worst = i;
+      }
+      const double mine = worst < 0 ? -1.0 : speed ? hv[worst] : (mask ? own[worst] : hr[worst]);
+      const auto [value, worst_id] = sim.global_worst(mine, worst < 0 ? -1 : id[worst]);
       char msg[200];
       if (speed)
         std::snprintf(msg, sizeof msg, "speed %.4g m/s exceeds solver.max_speed (%.4g m/s = %g c)",
-                      hv[worst], P.max_speed, P.max_speed / P.c);
+                      value, P.max_speed, P.max_speed / P.c);
       else
         std::snprintf(msg, sizeof msg,
                       "density %.6g kg/m^3 is %.3g%% above rho0, past solver.max_compression "
                       "(%g%%)",
-                      hr[worst], 100.0 * (hr[worst] / P.rho0 - 1.0), 100.0 * P.max_compression);
-      throw NumericalError(sim.steps(), sim.time(), id[worst], speed ? "velocity" : "density", msg);
+                      value, 100.0 * (value / P.rho0 - 1.0), 100.0 * P.max_compression);
+      throw NumericalError(sim.steps(), sim.time(), worst_id, speed ? "velocity" : "density", msg);
     }
     const double h = 0.5 * P.kernel.H;  // smoothing length
     if (acoustic)

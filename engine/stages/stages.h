@@ -10,6 +10,10 @@ class Simulation;
 struct Exec;
 struct Vec3;
 
+// distributed.cpp: built only when MPI ranks share the fluid (SimParams::ranks > 1).
+void stage_domain_exchange(Simulation& sim);  // migrate, rebalance, send the ghosts
+void stage_halo_density(Simulation& sim);     // ghosts' rho and p from their owners
+
 // sph_wcsph.cpp: stages both solvers build (the neighbour sort; Akinci normals and surface
 // tension; gravity, wall contact and viscosity without pressure, DFSPH's non-pressure
 // accelerations; the CFL step on velocity alone, DFSPH's) and WCSPH's own.
@@ -26,9 +30,10 @@ void stage_timestep(Simulation& sim);
 void stage_timestep_velocity(Simulation& sim);
 void stage_integrate(Simulation& sim);
 // Largest |v| and |a| of n particles (+inf if any is not finite); sv, sa: n floats of scratch
-// that then hold each particle's |v| and |a|.
+// that then hold each particle's |v| and |a|. mask (optional): particles with 0 count as at
+// rest (a distributed run's ghosts).
 void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, float* sv, float* sa,
-                         double& vmax, double& amax);
+                         double& vmax, double& amax, const float* mask = nullptr);
 
 // sph_dfsph.cpp: density and alpha; the divergence solve (corrects v, records its iterations in
 // sim.dfsph()); the density solve; the split integrator.

@@ -1,0 +1,237 @@
+// One scene across MPI ranks (issue 19, engine/distributed.cpp), run by CTest under
+// `mpiexec -n 2` and `-n 3` (tests/CMakeLists.txt). Every rank runs every test; the
+// reference is the same case on one rank (Comm::self()), stepped on every rank. What differs
+// between the two is the order of the floating-point sums (the neighbours come in another
+// order), so the runs agree to rounding that the flow then amplifies: the tolerances below are
+// measured margins, stated per test. Tests that need several ranks skip on one.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "engine/domain.h"
+#include "engine/numerical_error.h"
+#include "engine/simulation.h"
+#include "io/case.h"
+
+using namespace ferro;
+
+namespace {
+
+Case dam_break(double end) {
+  Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/dam_break.toml",
+                     {"time.end=" + std::to_string(end)});
+  return c;
+}
+
+// The droplet with surface tension (Akinci normals through the halo) and the ambient pressure
+// (the wall samples' wetness, two supports out), in a box whose floor it reaches.
+Case droplet() {
+  return load_case(std::string(FERRO_SOURCE_DIR) + "/cases/droplet.toml",
+                   {"fluid.ambient_pressure=200", "gravity=[0, 0, -9.81]"});
+}
+
+void run_to(Simulation& s, double t) {
+  while (s.time() < t) s.step(t);
+}
+
+double max_distance(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  double d = 0;
+  for (size_t i = 0; i < a.size(); ++i) d = std::max(d, double(norm(a[i] - b[i])));
+  return d;
+}
+
+#define NEED_RANKS() \
+  if (!Comm::world().distributed()) GTEST_SKIP() << "needs mpiexec -n 2 or more"
+
+}  // namespace
+
+// Completeness: every particle within two supports of a rank's owned particle (the halo's
+// promise) is on that rank, counted against the gathered whole fluid by brute force; and every
+// particle is owned by exactly one rank.
+TEST(MpiSplit, HaloHoldsEveryNeighbourAndEachParticleOnce) {
+  NEED_RANKS();
+  Simulation s(dam_break(0.3), Backend::Cpu);
+  run_to(s, 0.25);  // the surge has crossed the split: owned sets changed and ghosts with them
+  // The halo's promise holds when the ghosts are sent, at a step's start (the step then moves
+  // every particle by at most a fraction of a support): the exchange that starts the next.
+  s.exchange_particles();
+  const std::vector<Vec3> all = s.positions();
+  ASSERT_EQ(long(all.size()), long(s.fluid_count()));
+  const FluidState& f = s.fluid();
+  const std::vector<Vec3> x = f.x.to_host();
+  const std::vector<int32_t> id = f.id.to_host();
+  const float* own = s.owned_mask();  // the CPU backend: host memory
+  const float halo = 2.0f * s.params().kernel.H;
+  long long missing = 0, owned = 0;
+  std::vector<int32_t> owned_ids;
+  for (int i = 0; i < f.n; ++i) {
+    if (own[i] == 0.0f) continue;
+    ++owned;
+    owned_ids.push_back(id[i]);
+    int global = 0, local = 0;
+    for (const Vec3& y : all) global += norm(y - x[i]) <= halo;
+    for (int j = 0; j < f.n; ++j) local += norm(x[j] - x[i]) <= halo;
+    missing += global - local;
+  }
+  EXPECT_EQ(missing, 0) << "neighbours within the halo absent on rank " << Comm::world().rank();
+  EXPECT_GT(owned, 0) << "rank " << Comm::world().rank() << " owns nothing";
+  const std::vector<char> bytes =
+      Comm::world().allgatherv(owned_ids.data(), owned_ids.size() * sizeof(int32_t));
+  std::vector<int32_t> ids(bytes.size() / sizeof(int32_t));
+  std::copy(bytes.begin(), bytes.end(), reinterpret_cast<char*>(ids.data()));
+  std::sort(ids.begin(), ids.end());
+  ASSERT_EQ(long(ids.size()), long(s.fluid_count()));
+  for (size_t k = 0; k < ids.size(); ++k) ASSERT_EQ(ids[k], int32_t(k)) << "owned twice or never";
+  EXPECT_GT(Comm::world().sum(s.migrated()), 0) << "no particle crossed a rank border";
+}
+
+// The dam break (WCSPH, Wendland kernel, walls) against one rank: the same steps, the same
+// particles, positions within 1e-3 spacing at t = 0.1 s (measured on 2 and 3 ranks: 9e-7 m,
+// 7e-5 spacing) and within 0.05 spacing at 0.2 s, after the surge's impact on the far wall
+// has amplified the rounding (measured 1.4e-4 to 2.3e-4 m, 0.011-0.018 spacing).
+TEST(MpiDamBreak, MatchesOneRank) {
+  NEED_RANKS();
+  const Case c = dam_break(0.2);
+  Simulation many(c, Backend::Cpu), one(c, Backend::Cpu, Comm::self());
+  ASSERT_FALSE(one.distributed());
+  const double h = c.fluid.spacing;
+  run_to(many, 0.1);
+  run_to(one, 0.1);
+  EXPECT_EQ(many.steps(), one.steps());
+  EXPECT_LT(max_distance(many.positions(), one.positions()), 1e-3 * h);
+  run_to(many, 0.2);
+  run_to(one, 0.2);
+  EXPECT_EQ(many.fluid_count(), one.fluid_count());
+  EXPECT_LT(max_distance(many.positions(), one.positions()), 0.05 * h);
+  EXPECT_NEAR(many.kinetic_energy(), one.kinetic_energy(), 1e-3 * one.kinetic_energy());
+  EXPECT_EQ(Comm::world().sum((long long)many.owned_count()), one.fluid_count());
+}
+
+// Surface tension and the ambient pressure through the halo, and the free surface of the whole
+// fluid, on a falling drop: positions within 1e-3 spacing after 0.02 s (measured 1.8e-7 m on
+// 2 ranks, 3.5e-5 spacing), the surface's area and volume within 0.1%. Later the surface
+// particles' jitter amplifies the rounding about 20-fold per 0.01 s (8e-5 m at 0.05 s), so a
+// later comparison would test the flow's sensitivity, not the split.
+TEST(MpiDroplet, SurfaceTensionAmbientAndSurfaceMatchOneRank) {
+  NEED_RANKS();
+  const Case c = droplet();
+  Simulation many(c, Backend::Cpu), one(c, Backend::Cpu, Comm::self());
+  run_to(many, 0.02);
+  run_to(one, 0.02);
+  EXPECT_EQ(many.steps(), one.steps());
+  EXPECT_LT(max_distance(many.positions(), one.positions()), 1e-3 * c.fluid.spacing);
+  const float cube = float(0.5 * c.fluid.spacing), iso = 0.5f;
+  const SurfaceMesh a = many.surface_mesh(cube, iso);  // rank 0's: the gathered fluid's
+  if (Comm::world().root()) {
+    const SurfaceMesh b = one.surface_mesh(cube, iso);
+    ASSERT_GT(b.triangles(), 1000u);
+    EXPECT_NEAR(a.area(), b.area(), 1e-3 * b.area());
+    EXPECT_NEAR(a.volume(), b.volume(), 1e-3 * b.volume());
+  } else {
+    EXPECT_EQ(a.triangles(), 0u);  // only rank 0 reconstructs
+  }
+}
+
+// A checkpoint of the split fluid is the whole fluid in id order: one rank continues it as it
+// would its own, and the split run restores a one-rank checkpoint. Both continuations stay
+// within 1e-3 spacing of the uninterrupted one-rank run at t = 0.1 s.
+TEST(MpiCheckpoint, ResumesOnAnotherRankCount) {
+  NEED_RANKS();
+  const Case c = dam_break(0.1);
+  const double h = c.fluid.spacing;
+  Simulation many(c, Backend::Cpu), one(c, Backend::Cpu, Comm::self());
+  run_to(many, 0.05);
+  run_to(one, 0.05);
+  const CheckpointData from_many = many.checkpoint(), from_one = one.checkpoint();
+  Simulation one_from_many(c, Backend::Cpu, Comm::self()), many_from_one(c, Backend::Cpu);
+  one_from_many.restore(from_many);
+  many_from_one.restore(from_one);
+  EXPECT_EQ(many_from_one.steps(), one.steps());
+  for (Simulation* s : {&many, &one, &one_from_many, &many_from_one}) run_to(*s, 0.1);
+  const std::vector<Vec3> ref = one.positions();
+  EXPECT_LT(max_distance(one_from_many.positions(), ref), 1e-3 * h);
+  EXPECT_LT(max_distance(many_from_one.positions(), ref), 1e-3 * h);
+  EXPECT_LT(max_distance(many.positions(), ref), 1e-3 * h);
+}
+
+// A blow-up is decided on every rank alike: the same step, particle and value as one rank.
+TEST(MpiBlowUp, EveryRankReportsTheSameParticle) {
+  NEED_RANKS();
+  Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/dam_break.toml",
+                     {"time.end=0.2", "sph.speed_of_sound=0.5"});
+  auto blow_up = [&](const Comm& comm) {
+    Simulation s(c, Backend::Cpu, comm);
+    try {
+      run_to(s, 0.2);
+    } catch (const NumericalError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no blow-up");
+  };
+  const std::string one = blow_up(Comm::self()), many = blow_up(Comm::world());
+  EXPECT_NE(one.find("density"), std::string::npos) << one;
+  EXPECT_EQ(many, one);
+}
+
+// What cannot run split yet says so instead of computing a wrong field.
+TEST(MpiSplit, MagnetsAreRefusedClearly) {
+  NEED_RANKS();
+  const Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml");
+  try {
+    Simulation s(c, Backend::Cpu);
+    FAIL() << "a magnet case ran across ranks";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("does not run across MPI ranks yet"), std::string::npos)
+        << e.what();
+  }
+}
+
+// The Morton split itself: cells cover the box, each rank a run along the curve, and the
+// balance of a skewed load within one cell's count of the even share.
+TEST(MpiSplit, BalanceGivesEachRankItsShareAlongTheCurve) {
+  SfcPartition p;
+  p.init({0, 0, 0}, {1, 0.5f, 0.25f}, 0.05f, 3);
+  ASSERT_EQ(p.cells(), 20 * 10 * 5);
+  std::vector<long long> count(size_t(p.cells()), 0);
+  long long total = 0;
+  for (int c = 0; c < p.cells(); ++c) total += count[size_t(c)] = (c % 7 == 0) ? 9 : 1;
+  const long long fullest = p.balance(count, 3);
+  EXPECT_LE(fullest, total / 3 + 9);
+  int last = 0;  // ranks ascend along the curve
+  for (int c : p.cells_along_curve) {
+    EXPECT_GE(p.owner_of_cell[size_t(c)], last);
+    last = p.owner_of_cell[size_t(c)];
+  }
+  EXPECT_EQ(last, 2);
+  std::vector<int> r;
+  p.ghost_ranks({0.5f, 0.25f, 0.125f}, p.owner({0.5f, 0.25f, 0.125f}), r);
+  for (int q : r) EXPECT_NE(q, p.owner({0.5f, 0.25f, 0.125f}));
+}
+
+namespace {
+// Ranks other than 0 print their failures only (rank 0 prints the whole report).
+class RankFailures : public ::testing::EmptyTestEventListener {
+  void OnTestPartResult(const ::testing::TestPartResult& r) override {
+    if (r.failed())
+      std::fprintf(stderr, "rank %d: %s:%d: %s\n", Comm::world().rank(),
+                   r.file_name() ? r.file_name() : "?", r.line_number(), r.summary());
+  }
+};
+}  // namespace
+
+int main(int argc, char** argv) {
+  comm_init(&argc, &argv);
+  ::testing::InitGoogleTest(&argc, argv);
+  if (!Comm::world().root()) {
+    ::testing::TestEventListeners& l = ::testing::UnitTest::GetInstance()->listeners();
+    delete l.Release(l.default_result_printer());
+    l.Append(new RankFailures);
+  }
+  const int failed = RUN_ALL_TESTS();
+  const int any = Comm::world().max(failed);
+  comm_finalize();
+  return any;
+}
