@@ -50,10 +50,11 @@ CheckpointData Simulation::checkpoint() const {
   for (const StageTiming& s : timing_) secs.push_back(s.seconds), calls.push_back(double(s.calls));
   d.f64["stage_seconds"] = secs;
   d.f64["stage_calls"] = calls;
-  if (mag_) {
-    d.f32["mag_m"] = flat(mag_->m.to_host());
-    d.f32["mag_H"] = flat(mag_->H.to_host());
-    if (mag_->mutual.size() == size_t(fluid_.n)) d.f32["mag_mutual"] = flat(mag_->mutual.to_host());
+  if (mag_) {  // in the particles' order (split: by id, as x)
+    d.f32["mag_m"] = flat(distributed() ? by_id(mag_->m) : mag_->m.to_host());
+    d.f32["mag_H"] = flat(distributed() ? by_id(mag_->H) : mag_->H.to_host());
+    if (!distributed() && mag_->mutual.size() == size_t(fluid_.n))
+      d.f32["mag_mutual"] = flat(mag_->mutual.to_host());
     d.scalars["mag_solves"] = double(mag_->solves);
     d.scalars["mag_unconverged"] = double(mag_->unconverged);
     d.scalars["mag_total_iterations"] = double(mag_->total_iterations);
@@ -136,12 +137,18 @@ void Simulation::restore(const CheckpointData& d) {
   if (id == d.i32.end() || id->second.size() != size_t(n_global_))
     throw CheckpointError("checkpoint array 'id' is missing or has the wrong size");
   if (distributed()) {  // any rank count's checkpoint: each rank keeps its cells' particles
-    keep_own(unflat(need(d, "x", n3)), unflat(need(d, "v", n3)), id->second);
+    std::vector<std::vector<Vec3>> vec{unflat(need(d, "x", n3)), unflat(need(d, "v", n3))};
+    if (mag_) {
+      vec.push_back(unflat(need(d, "mag_m", n3)));
+      vec.push_back(unflat(need(d, "mag_H", n3)));
+    }
+    keep_own(std::move(vec), id->second);
   } else {
     fluid_.x.from_host(b, unflat(need(d, "x", n3)));
     fluid_.v.from_host(b, unflat(need(d, "v", n3)));
     fluid_.id.from_host(b, id->second);
   }
+  whole_.step = -1;  // the gathered copy is of another state
   t_ = d.scalar("t");
   dt_ = d.scalar("dt");
   steps_ = static_cast<long long>(d.scalar("steps"));
@@ -156,9 +163,11 @@ void Simulation::restore(const CheckpointData& d) {
       timing_[k].calls = static_cast<long long>(calls->second[k]);
     }
   if (mag_) {
-    mag_->m.from_host(b, unflat(need(d, "mag_m", n3)));
-    mag_->H.from_host(b, unflat(need(d, "mag_H", n3)));
-    if (d.f32.count("mag_mutual"))
+    if (!distributed()) {  // split: keep_own placed them
+      mag_->m.from_host(b, unflat(need(d, "mag_m", n3)));
+      mag_->H.from_host(b, unflat(need(d, "mag_H", n3)));
+    }
+    if (d.f32.count("mag_mutual") && !distributed())
       mag_->mutual.from_host(b, unflat(need(d, "mag_mutual", n3)));
     else
       mag_->mutual.release();

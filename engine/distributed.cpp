@@ -26,28 +26,62 @@
 namespace ferro {
 
 namespace {
-struct Rec {  // a particle as it crosses to another rank
-  Vec3 x, v;
-  int32_t id;
-};
-template <class T>
-void append(std::vector<char>& out, const T& v) {
-  const char* p = reinterpret_cast<const char*>(&v);
-  out.insert(out.end(), p, p + sizeof(T));
-}
 template <class T>
 std::vector<T> unpack(const std::vector<char>& in) {
   std::vector<T> out(in.size() / sizeof(T));
   if (!out.empty()) std::memcpy(out.data(), in.data(), out.size() * sizeof(T));
   return out;
 }
+
+// Particles as they cross to another rank: id, then each carried Vec3 array's value (x, v,
+// and the magnetization's warm start m and field H when the case has magnets).
+struct Packed {
+  std::vector<int32_t> id;
+  std::vector<std::vector<Vec3>> vec;  // vec[a][i]: array a of particle i
+  explicit Packed(size_t arrays) : vec(arrays) {}
+  size_t size() const { return id.size(); }
+  size_t record() const { return sizeof(int32_t) + vec.size() * sizeof(Vec3); }
+  void push(const Packed& from, size_t i) {
+    id.push_back(from.id[i]);
+    for (size_t a = 0; a < vec.size(); ++a) vec[a].push_back(from.vec[a][i]);
+  }
+  void write(std::vector<char>& out, size_t i) const {
+    const size_t at = out.size();
+    out.resize(at + record());
+    char* p = out.data() + at;
+    std::memcpy(p, &id[i], sizeof(int32_t));
+    for (size_t a = 0; a < vec.size(); ++a)
+      std::memcpy(p + sizeof(int32_t) + a * sizeof(Vec3), &vec[a][i], sizeof(Vec3));
+  }
+  void read(const std::vector<char>& in) {
+    const size_t rec = record();
+    for (size_t at = 0; at + rec <= in.size(); at += rec) {
+      int32_t k;
+      std::memcpy(&k, in.data() + at, sizeof k);
+      id.push_back(k);
+      for (size_t a = 0; a < vec.size(); ++a) {
+        Vec3 v;
+        std::memcpy(&v, in.data() + at + sizeof(int32_t) + a * sizeof(Vec3), sizeof v);
+        vec[a].push_back(v);
+      }
+    }
+  }
+};
 }  // namespace
 
+std::vector<Buffer<Vec3>*> Simulation::carried() {
+  std::vector<Buffer<Vec3>*> c{&fluid_.x, &fluid_.v};
+  if (mag_) c.insert(c.end(), {&mag_->m, &mag_->H});
+  return c;
+}
+
 std::string Simulation::distributed_unsupported(const Case& c) const {
-  if (params_.magnetics) return "[[magnet]] (the magnetization solve and the Kelvin force)";
-  if (params_.spikes) return "[spikes]";
+  if (params_.magnetics && params_.mag.solver != MagSolver::None)
+    return "magnetics.solver = \"" + c.magnetics.solver +
+           "\" (the fluid's own field; \"none\" runs split)";
+  if (params_.traction) return "magnetics.force = \"traction\"";
+  if (params_.spikes && c.spikes.method == "physical") return "spikes.method = \"physical\"";
   if (dfsph_) return "sph.solver = \"dfsph\"";
-  if (c.surface.enabled && c.output.mesh != "none") return "output.mesh";
   return "";
 }
 
@@ -58,39 +92,37 @@ void Simulation::init_split() {
   part_.init(g.origin, hi, 2.0f * params_.kernel.H, comm_->size());
 }
 
-// Every rank has sampled the whole fluid (the same particles in the same order): each keeps
-// the particles of its cells after a balance on all of them (no messages needed).
-void Simulation::keep_own(std::vector<Vec3> x, std::vector<Vec3> v, std::vector<int32_t> id) {
+// Every rank has the whole fluid (the same particles in the same order: the case's sample or
+// a checkpoint): each keeps the particles of its cells after a balance on all of them (no
+// messages needed). vec: the carried arrays (carried()), id: the particles' ids.
+void Simulation::keep_own(std::vector<std::vector<Vec3>> vec, std::vector<int32_t> id) {
   std::vector<long long> count(size_t(part_.cells()), 0);
-  for (const Vec3& p : x) ++count[size_t(part_.cell_of(p))];
+  for (const Vec3& p : vec[0]) ++count[size_t(part_.cell_of(p))];
   balanced_fullest_ = part_.balance(count, comm_->size());
   ++rebalances_;
-  std::vector<Vec3> ox, ov;
-  std::vector<int32_t> oid;
-  for (size_t i = 0; i < x.size(); ++i)
-    if (part_.owner(x[i]) == comm_->rank()) {
-      ox.push_back(x[i]);
-      ov.push_back(v[i]);
-      oid.push_back(id[i]);
-    }
-  n_global_ = static_cast<long long>(x.size());
-  set_local(ox, ov, oid, int(ox.size()));
+  Packed all(vec.size()), mine(vec.size());
+  all.id = std::move(id);
+  all.vec = std::move(vec);
+  for (size_t i = 0; i < all.size(); ++i)
+    if (part_.owner(all.vec[0][i]) == comm_->rank()) mine.push(all, i);
+  n_global_ = static_cast<long long>(all.size());
+  set_local(mine.vec, mine.id, int(mine.size()));
   for (auto* s : {&send_old_, &send_slot_, &recv_slot_}) s->assign(size_t(comm_->size()), {});
   recv_first_.assign(size_t(comm_->size()), 0);
 }
 
-// The local arrays: x, v, id of `owned` owned particles followed by ghosts; the per-particle
-// buffers the stages fill are sized to match (their contents are rewritten every step).
-void Simulation::set_local(const std::vector<Vec3>& x, const std::vector<Vec3>& v,
+// The local arrays: the carried arrays and ids of `owned` owned particles followed by ghosts;
+// the per-particle buffers the stages fill are sized to match (rewritten every step).
+void Simulation::set_local(const std::vector<std::vector<Vec3>>& vec,
                            const std::vector<int32_t>& id, int owned) {
   const Backend b = exec_.backend;
   FluidState& f = fluid_;
-  f.n = int(x.size());
+  f.n = int(id.size());
   n_owned_ = owned;
-  f.x.from_host(b, x);
-  f.v.from_host(b, v);
+  const std::vector<Buffer<Vec3>*> c = carried();
+  for (size_t a = 0; a < c.size(); ++a) c[a]->from_host(b, vec[a]);
   f.id.from_host(b, id);
-  std::vector<float> mask(x.size(), 0.0f);
+  std::vector<float> mask(id.size(), 0.0f);
   std::fill(mask.begin(), mask.begin() + owned, 1.0f);
   owned_.from_host(b, mask);
   const size_t n = size_t(f.n);
@@ -99,14 +131,22 @@ void Simulation::set_local(const std::vector<Vec3>& x, const std::vector<Vec3>& 
   f.tmp3.reset(b, n);
   f.tmpi.reset(b, n);
   if (params_.surface_tension) f.normal.reset(b, n);
+  if (mag_) {
+    mag_->force.reset(b, n);
+    mag_->force.zero();
+    mag_->mutual.release();  // a held solve's part is rebuilt (held solves are not split yet)
+  }
 }
 
 void Simulation::exchange_particles() {
   const Comm& C = *comm_;
   const int R = C.size(), me = C.rank();
   FluidState& f = fluid_;
-  const std::vector<Vec3> x = f.x.to_host(), v = f.v.to_host();
-  const std::vector<int32_t> id = f.id.to_host();
+  const std::vector<Buffer<Vec3>*> c = carried();
+  Packed here(c.size());
+  here.id = f.id.to_host();
+  for (size_t a = 0; a < c.size(); ++a) here.vec[a] = c[a]->to_host();
+  const std::vector<Vec3>& x = here.vec[0];
   const std::vector<float> own = owned_.to_host();
   std::vector<int> mine;
   for (int i = 0; i < f.n; ++i)
@@ -123,42 +163,35 @@ void Simulation::exchange_particles() {
   }
   // Owned particles now in another rank's cells go there.
   std::vector<std::vector<char>> send(static_cast<size_t>(R));
-  std::vector<Rec> keep;
-  keep.reserve(mine.size());
+  Packed keep(c.size());
   for (int i : mine) {
-    const Rec r{x[i], v[i], id[i]};
     const int to = part_.owner(x[i]);
     if (to == me)
-      keep.push_back(r);
+      keep.push(here, size_t(i));
     else
-      append(send[size_t(to)], r), ++migrated_;
+      here.write(send[size_t(to)], size_t(i)), ++migrated_;
   }
-  for (const std::vector<char>& in : C.alltoallv(send))
-    for (const Rec& r : unpack<Rec>(in)) keep.push_back(r);
+  for (const std::vector<char>& in : C.alltoallv(send)) keep.read(in);
   // Ghosts: each owned particle to the other owners of the cells around it.
   std::vector<std::vector<char>> gsend(static_cast<size_t>(R));
   for (auto& s : send_old_) s.clear();
   std::vector<int> to;
   for (size_t k = 0; k < keep.size(); ++k) {
-    part_.ghost_ranks(keep[k].x, me, to);
+    part_.ghost_ranks(keep.vec[0][k], me, to);
     for (int r : to) {
-      append(gsend[size_t(r)], keep[k]);
+      keep.write(gsend[size_t(r)], k);
       send_old_[size_t(r)].push_back(int(k));
     }
   }
   const std::vector<std::vector<char>> grecv = C.alltoallv(gsend);
-  std::vector<Vec3> nx, nv;
-  std::vector<int32_t> nid;
-  for (const Rec& r : keep) nx.push_back(r.x), nv.push_back(r.v), nid.push_back(r.id);
-  long long ghosts = 0;
+  const int owned = int(keep.size());
   for (int r = 0; r < R; ++r) {
-    recv_first_[size_t(r)] = int(nx.size());
-    for (const Rec& g : unpack<Rec>(grecv[size_t(r)]))
-      nx.push_back(g.x), nv.push_back(g.v), nid.push_back(g.id), ++ghosts;
+    recv_first_[size_t(r)] = int(keep.size());
+    keep.read(grecv[size_t(r)]);
   }
-  ghosts_sum_ += ghosts;
+  ghosts_sum_ += static_cast<long long>(keep.size()) - owned;
   ++exchanges_;
-  set_local(nx, nv, nid, int(keep.size()));
+  set_local(keep.vec, keep.id, owned);
 }
 
 // After the neighbour sort moved every particle (old index perm[i] to i): where the ghosts
@@ -246,30 +279,46 @@ std::vector<T> Simulation::gathered_by_id(const Buffer<T>& b) const {
 template std::vector<Vec3> Simulation::gathered_by_id(const Buffer<Vec3>&) const;
 template std::vector<float> Simulation::gathered_by_id(const Buffer<float>&) const;
 
-// The free surface of the whole fluid: the gathered particles, sorted on this rank.
-SurfaceMesh Simulation::distributed_surface_mesh(float cube, float iso) const {
-  const std::vector<Vec3> x = gathered_by_id(fluid_.x);
+const Simulation::WholeFluid& Simulation::whole_fluid() const {
+  WholeFluid& w = whole_;
+  if (w.step == steps_ && w.t == t_) return w;
+  const std::vector<Vec3> x = gathered_by_id(fluid_.x), v = gathered_by_id(fluid_.v);
   const std::vector<float> rho = gathered_by_id(fluid_.rho);
-  if (!comm_->root()) return {};
+  const std::vector<Vec3> H = mag_ ? gathered_by_id(mag_->H) : std::vector<Vec3>{};
+  w.step = steps_;
+  w.t = t_;
+  w.n = comm_->root() ? int(x.size()) : 0;
+  if (!comm_->root()) return w;
   const Backend b = exec_.backend;
-  const int n = int(x.size());
-  Buffer<Vec3> raw, sx;
-  Buffer<float> raw_rho, srho;
+  const int n = w.n;
+  Buffer<Vec3> raw;
   raw.from_host(b, x);
-  raw_rho.from_host(b, rho);
-  sx.reset(b, size_t(n));
-  srho.reset(b, size_t(n));
-  SortedGrid g;
-  g.params = fluid_.grid.params;
-  sort_by_cell(exec_, g, raw.data(), n);
-  if (n > 0) {
-    gather(exec_, g.perm.data(), raw.data(), sx.data(), n);
-    gather(exec_, g.perm.data(), raw_rho.data(), srho.data(), n);
-  }
+  w.grid.params = fluid_.grid.params;
+  sort_by_cell(exec_, w.grid, raw.data(), n);
+  auto sorted = [&](Buffer<Vec3>& out, const std::vector<Vec3>& h) {
+    Buffer<Vec3> in;
+    in.from_host(b, h);
+    out.reset(b, size_t(n));
+    if (n > 0) gather(exec_, w.grid.perm.data(), in.data(), out.data(), n);
+  };
+  sorted(w.x, x);
+  sorted(w.v, v);
+  if (mag_) sorted(w.H, H);
+  Buffer<float> in_rho;
+  in_rho.from_host(b, rho);
+  w.rho.reset(b, size_t(n));
+  if (n > 0) gather(exec_, w.grid.perm.data(), in_rho.data(), w.rho.data(), n);
+  return w;
+}
+
+// The free surface of the whole fluid, reconstructed on rank 0.
+SurfaceMesh Simulation::distributed_surface_mesh(float cube, float iso) const {
+  const WholeFluid& w = whole_fluid();
+  if (!comm_->root()) return {};
   SurfaceOptions o = surface_;
   o.cube = cube;
   o.iso = iso;
-  return reconstruct_surface(exec_, g.view(sx.data()), sx.data(), srho.data(), n, params_.mass,
+  return reconstruct_surface(exec_, w.view(), w.x.data(), w.rho.data(), w.n, params_.mass,
                              params_.kernel, o);
 }
 

@@ -374,7 +374,9 @@ Simulation::Simulation(const Case& c, Backend backend, const Comm& comm) : comm_
                                " does not run across MPI ranks yet (issue 19); run it on one "
                                "rank");
     init_split();
-    keep_own(fluid_.x.to_host(), fluid_.v.to_host(), fluid_.id.to_host());
+    std::vector<std::vector<Vec3>> vec;
+    for (Buffer<Vec3>* b : carried()) vec.push_back(b->to_host());
+    keep_own(std::move(vec), fluid_.id.to_host());
   }
   // The registry's start-up stages once before the first frame, so frame 0 (and its surface)
   // shows the real state: sorted particles, densities (DFSPH's p stays 0 until the first

@@ -154,6 +154,8 @@ class Simulation {
   void remap_halo();                   // after the neighbour sort (stage_sort)
   void sync_ghosts(Buffer<float>& b);  // ghosts take their owners' values
   void sync_ghosts(Buffer<Vec3>& b);
+  // The rank owning the cell at x (0 on one rank).
+  int owner_of(Vec3 x) const { return distributed() ? part_.owner(x) : 0; }
   // The largest value over the ranks and the particle id that came with it.
   std::pair<double, int> global_worst(double value, int id) const;
   // What the split did over the run (run.json "ranks").
@@ -163,6 +165,19 @@ class Simulation {
   double mean_ghosts() const { return exchanges_ ? double(ghosts_sum_) / exchanges_ : 0; }
   // Float scratch of the local fluid's size (masked reductions).
   Buffer<float>& scratch3() { return scratch3_; }
+  // The whole fluid sorted on rank 0 (empty elsewhere): x, rho, v and, with magnets, H, for
+  // the surface and what is interpolated onto it. Gathered (a collective) at the first call of
+  // a step, then reused within the step: call it on every rank, first.
+  struct WholeFluid {
+    int n = 0;
+    Buffer<Vec3> x, v, H;
+    Buffer<float> rho;
+    SortedGrid grid;
+    long long step = -1;
+    double t = -1;
+    GridView view() const { return grid.view(x.data()); }
+  };
+  const WholeFluid& whole_fluid() const;
 
   // State access for stages.
   FluidState& fluid() { return fluid_; }
@@ -230,10 +245,12 @@ class Simulation {
   // The first setting this build cannot yet split across ranks ("" if none).
   std::string distributed_unsupported(const Case& c) const;
   void init_split();
-  void keep_own(std::vector<Vec3> x, std::vector<Vec3> v, std::vector<int32_t> id);
-  void set_local(const std::vector<Vec3>& x, const std::vector<Vec3>& v,
-                 const std::vector<int32_t>& id, int owned);
+  std::vector<Buffer<Vec3>*> carried();  // the arrays that travel with a particle
+  void keep_own(std::vector<std::vector<Vec3>> vec, std::vector<int32_t> id);
+  void set_local(const std::vector<std::vector<Vec3>>& vec, const std::vector<int32_t>& id,
+                 int owned);
   SurfaceMesh distributed_surface_mesh(float cube, float iso) const;
+  mutable WholeFluid whole_;
 
   const Comm* comm_ = nullptr;
   SfcPartition part_;

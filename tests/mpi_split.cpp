@@ -176,13 +176,42 @@ TEST(MpiBlowUp, EveryRankReportsTheSameParticle) {
   EXPECT_EQ(many, one);
 }
 
+// A magnet case with seeds (paper Fig. 6b's layer over a bar magnet, 2 mm spacing, the magnets'
+// field alone: magnetics.solver = "none"): the Kelvin force, the magnet body's contact, surface
+// tension, and the seeds, which every rank holds and the rank owning a seed's cell moves. The
+// flow is violent (the layer collapses onto the magnet), so rounding grows fast: a one-rank run
+// with its density changed by 1e-7 is 6.5e-7 m away after 5 ms and 7e-5 m after 10 ms, the
+// split runs 2.5e-8 m and 4.7e-6 m (measured, 2 ranks). Checked at 6 ms, after the seed count's
+// second update: the same seeds (count and ids), positions of particles and seeds within 1e-3
+// spacing.
+TEST(MpiMagnetSeeds, MatchOneRank) {
+  NEED_RANKS();
+  const Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml",
+                           {"fluid.spacing=0.002", "magnetics.solver=\"none\"", "time.end=0.006",
+                            "spikes.update_interval=0.005"});
+  Simulation many(c, Backend::Cpu), one(c, Backend::Cpu, Comm::self());
+  run_to(many, 0.006);
+  run_to(one, 0.006);
+  EXPECT_EQ(many.steps(), one.steps());
+  const double h = c.fluid.spacing;
+  EXPECT_LT(max_distance(many.positions(), one.positions()), 1e-3 * h);
+  const SeedHost a = seeds_to_host(*many.seeds()), b = seeds_to_host(*one.seeds());
+  ASSERT_GT(b.n(), 5);
+  ASSERT_EQ(a.n(), b.n());
+  ASSERT_EQ(many.seeds()->history.size(), 2u);
+  for (int k = 0; k < b.n(); ++k) {
+    EXPECT_EQ(a.id[size_t(k)], b.id[size_t(k)]);
+    EXPECT_LT(norm(a.x[size_t(k)] - b.x[size_t(k)]), 1e-3 * h) << "seed " << b.id[size_t(k)];
+  }
+}
+
 // What cannot run split yet says so instead of computing a wrong field.
-TEST(MpiSplit, MagnetsAreRefusedClearly) {
+TEST(MpiSplit, MutualMagnetizationIsRefusedClearly) {
   NEED_RANKS();
   const Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml");
   try {
     Simulation s(c, Backend::Cpu);
-    FAIL() << "a magnet case ran across ranks";
+    FAIL() << "the mutual magnetization solve ran across ranks";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("does not run across MPI ranks yet"), std::string::npos)
         << e.what();

@@ -12,10 +12,13 @@
 namespace ferro {
 namespace {
 
-std::vector<std::string> names(const Case& c) {
+// ranks: the MPI ranks sharing the fluid (engine/distributed.cpp builds its stages above 1).
+std::vector<std::string> names(const Case& c, int ranks = 1) {
   const std::vector<Vec3> x = sample_fluid(c).x;
+  SimParams P = derive_params(c, &x);
+  P.ranks = ranks;
   std::vector<std::string> v;
-  for (const StageEntry* e : build_step(c, derive_params(c, &x))) v.push_back(e->name);
+  for (const StageEntry* e : build_step(c, P)) v.push_back(e->name);
   return v;
 }
 
@@ -99,13 +102,14 @@ TEST(Registry, EveryRowIsReachableAndDescribed) {
   for (const char* solver : {"wcsph", "dfsph"})
     for (const char* mag : {"none", "jacobi", "cg", "gauss-seidel"})
       for (const char* method : {"dynamic", "fixed"})
-        for (const char* force : {"kelvin", "traction"}) {
-          Case c = everything(solver);
-          c.magnetics.solver = mag;
-          c.magnetics.force = force;
-          c.spikes.method = method;
-          for (const std::string& n : names(c)) seen.insert(n);
-        }
+        for (const char* force : {"kelvin", "traction"})
+          for (int ranks : {1, 2}) {
+            Case c = everything(solver);
+            c.magnetics.solver = mag;
+            c.magnetics.force = force;
+            c.spikes.method = method;
+            for (const std::string& n : names(c, ranks)) seen.insert(n);
+          }
   for (const StageEntry& e : stage_registry()) {
     EXPECT_TRUE(unique.insert(e.name).second) << "duplicate " << e.name;
     EXPECT_TRUE(seen.count(e.name)) << e.name << " is built by no case";

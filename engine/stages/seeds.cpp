@@ -15,7 +15,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
+#include <stdexcept>
 #include <string>
 
 #include "engine/numerical_error.h"
@@ -107,6 +109,20 @@ bool on_surface(const SurfaceProbe& p, int i, const SimParams& P) {
 
 float dist2(Vec3 a, Vec3 b) { return norm2(a - b); }
 
+// A free-surface particle that may grow a seed (plain data: it crosses between ranks).
+struct Candidate {
+  Vec3 x, v, normal;
+  float Mrel;
+  int32_t id;
+};
+
+std::vector<float> sim_owned_host(const Simulation& sim) {
+  const int n = const_cast<Simulation&>(sim).fluid().n;
+  std::vector<float> h(static_cast<size_t>(n));
+  mem::to_host(h.data(), sim.owned_mask(), h.size() * sizeof(float), sim.backend());
+  return h;
+}
+
 }  // namespace
 
 void stage_seed_count(Simulation& sim) {
@@ -117,7 +133,15 @@ void stage_seed_count(Simulation& sim) {
       (std::floor(sim.time() / P.seed_update_interval + 1e-9) + 1) * P.seed_update_interval;
   if (P.seed.fixed && S.placed) return;
   FluidState& f = sim.fluid();
-  const SurfaceProbe probe = probe_surface(sim);
+  SurfaceProbe probe = probe_surface(sim);
+  const float* mask = sim.owned_mask();  // across ranks: this rank's own particles
+  const std::vector<float> own = mask && f.n ? sim_owned_host(sim) : std::vector<float>{};
+  if (mask) {
+    probe.supercritical_area = 0;
+    for (int i = 0; i < f.n; ++i)
+      if (own[i] > 0.0f && probe.Mrel[i] >= 1.0f) probe.supercritical_area += probe.area[i];
+  }
+  probe.supercritical_area = sim.comm().sum(probe.supercritical_area);
   const double cell = 0.8660254 * double(P.seed.spacing) * P.seed.spacing;  // sqrt3/2 a^2
   const double target = probe.supercritical_area / cell;
   SeedHost h = seeds_to_host(S);
@@ -128,23 +152,36 @@ void stage_seed_count(Simulation& sim) {
   up.area = probe.supercritical_area;
 
   // Candidates: free-surface particles, strongest magnetization first (ties by index, which
-  // the sort makes deterministic).
-  std::vector<int> cand;
+  // the sort makes deterministic; across ranks every rank's, ties by particle id).
+  std::vector<Candidate> cand;
+  const std::vector<int32_t> fid = f.id.to_host();
   for (int i = 0; i < f.n; ++i)
-    if (on_surface(probe, i, P) && (P.seed.fixed || probe.Mrel[i] >= 1.0f)) cand.push_back(i);
-  std::stable_sort(cand.begin(), cand.end(),
-                   [&](int a, int b) { return probe.Mrel[a] > probe.Mrel[b]; });
+    if ((!mask || own[i] > 0.0f) && on_surface(probe, i, P) &&
+        (P.seed.fixed || probe.Mrel[i] >= 1.0f))
+      cand.push_back({fx[i], fv[i], probe.normal[i], probe.Mrel[i], fid[i]});
+  if (sim.distributed()) {
+    const std::vector<char> all =
+        sim.comm().allgatherv(cand.data(), cand.size() * sizeof(Candidate));
+    cand.resize(all.size() / sizeof(Candidate));
+    std::memcpy(cand.data(), all.data(), all.size());
+    std::sort(cand.begin(), cand.end(), [](const Candidate& a, const Candidate& b) {
+      return a.Mrel != b.Mrel ? a.Mrel > b.Mrel : a.id < b.id;
+    });
+  } else {
+    std::stable_sort(cand.begin(), cand.end(),
+                     [](const Candidate& a, const Candidate& b) { return a.Mrel > b.Mrel; });
+  }
   const float s = P.spacing;
-  auto spawn = [&](int i, Vec3 anchor) {
+  auto spawn = [&](const Candidate& c, Vec3 anchor) {
     if (h.n() >= P.seed_max) return false;
-    h.x.push_back(fx[i] + 0.5f * s * probe.normal[i]);
-    h.v.push_back(fv[i]);
+    h.x.push_back(c.x + 0.5f * s * c.normal);
+    h.v.push_back(c.v);
     h.H.push_back(Vec3{0, 0, 0});
-    h.normal.push_back(probe.normal[i]);
+    h.normal.push_back(c.normal);
     h.anchor.push_back(anchor);
     h.w.push_back(0.0f);
     h.rate.push_back(1.0f / P.seed.ramp_time);
-    h.Mrel.push_back(probe.Mrel[i]);
+    h.Mrel.push_back(c.Mrel);
     h.rho.push_back(P.rho0);
     h.id.push_back(S.next_id++);
     up.spawned++;
@@ -158,7 +195,7 @@ void stage_seed_count(Simulation& sim) {
     S.placed = true;
     if (count > 0 && !cand.empty()) {
       const Vec3 up_dir = P.seed.up;
-      const Vec3 c0 = fx[cand[0]];
+      const Vec3 c0 = cand[0].x;
       Vec3 e1 = std::abs(up_dir.x) < 0.9f ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
       e1 = e1 - dot(e1, up_dir) * up_dir;
       e1 = (1.0f / norm(e1)) * e1;
@@ -176,12 +213,12 @@ void stage_seed_count(Simulation& sim) {
         if (int(up.spawned) >= count) break;
         int best = -1;
         float bd = 0.25f * a * a;
-        for (int i : cand) {
-          const Vec3 r = fx[i] - L;
+        for (size_t q = 0; q < cand.size(); ++q) {
+          const Vec3 r = cand[q].x - L;
           const float lat = norm2(r - dot(r, up_dir) * up_dir);
-          if (lat < bd) bd = lat, best = i;
+          if (lat < bd) bd = lat, best = int(q);
         }
-        if (best >= 0) spawn(best, L);
+        if (best >= 0) spawn(cand[size_t(best)], L);
       }
     }
   } else {
@@ -214,11 +251,11 @@ void stage_seed_count(Simulation& sim) {
     // Spawn: strongest candidates away from every seed, retiring ones included (they still
     // push with their weight until it reaches 0).
     const float gap2 = 0.64f * P.seed.spacing * P.seed.spacing;
-    for (int i : cand) {
+    for (const Candidate& c : cand) {
       if (alive >= want) break;
       bool free = true;
-      for (int k = 0; k < h.n() && free; ++k) free = dist2(h.x[k], fx[i]) >= gap2;
-      if (free && spawn(i, fx[i])) ++alive;
+      for (int k = 0; k < h.n() && free; ++k) free = dist2(h.x[k], c.x) >= gap2;
+      if (free && spawn(c, c.x)) ++alive;
     }
   }
   // Drop fully retired seeds.
@@ -336,6 +373,47 @@ void seed_force_kernel(const Exec& ex, GridView fg, GridView bg, const float* ps
   });
 }
 
+namespace {
+// Each seed's force-stage results from the rank that owns its cell, onto every rank.
+void share_owned_seeds(Simulation& sim) {
+  SeedState& S = *sim.seeds();
+  struct Out {
+    int32_t k;
+    Vec3 a, H, normal;
+    float Mrel, rho;
+  };
+  const std::vector<Vec3> x = S.x.to_host(), a = S.a.to_host(), H = S.H.to_host(),
+                          nrm = S.normal.to_host();
+  const std::vector<float> Mrel = S.Mrel.to_host(), rho = S.rho.to_host();
+  std::vector<Out> mine;
+  for (int k = 0; k < S.n; ++k)
+    if (sim.owner_of(x[size_t(k)]) == sim.comm().rank())
+      mine.push_back(
+          {k, a[size_t(k)], H[size_t(k)], nrm[size_t(k)], Mrel[size_t(k)], rho[size_t(k)]});
+  const std::vector<char> bytes = sim.comm().allgatherv(mine.data(), mine.size() * sizeof(Out));
+  std::vector<Out> all(bytes.size() / sizeof(Out));
+  std::memcpy(all.data(), bytes.data(), bytes.size());
+  if (all.size() != size_t(S.n))
+    throw std::logic_error("seeds: " + std::to_string(all.size()) + " of " + std::to_string(S.n) +
+                           " seeds have an owning rank");
+  std::vector<Vec3> na(a.size()), nH(a.size()), nn(a.size());
+  std::vector<float> nM(a.size()), nr(a.size());
+  for (const Out& o : all) {
+    const size_t k = size_t(o.k);
+    na[k] = o.a, nH[k] = o.H, nn[k] = o.normal, nM[k] = o.Mrel, nr[k] = o.rho;
+  }
+  const Backend b = sim.backend();
+  const auto put = [&](auto& buf, const auto& h) {
+    mem::from_host(buf.data(), h.data(), h.size() * sizeof(h[0]), b);
+  };
+  put(S.a, na);
+  put(S.H, nH);
+  put(S.normal, nn);
+  put(S.Mrel, nM);
+  put(S.rho, nr);
+}
+}  // namespace
+
 void stage_seed_forces(Simulation& sim) {
   SeedState& S = *sim.seeds();
   S.dt_bound = std::numeric_limits<double>::infinity();
@@ -350,10 +428,15 @@ void stage_seed_forces(Simulation& sim) {
     dfsph_acceleration_with_pressure(sim, f.tmp3.data());
     fa = f.tmp3.data();
   }
+  // Across ranks every rank holds every seed, but only the rank owning a seed's cell has all
+  // the fluid around it (its ghosts reach two supports): that rank's result is everyone's. The
+  // fluid accelerations the seed reads are the owners' (a ghost's own sums may miss particles).
+  if (sim.distributed()) sim.sync_ghosts(f.a);
   seed_force_kernel(sim.exec(), f.grid.view(f.x.data()), b.grid.view(b.x.data()), b.psi.data(),
                     f.v.data(), f.rho.data(), fa, g.H.data(), g.m.data(), g.now, sim.params(), S.n,
                     S.x.data(), S.v.data(), S.w.data(), S.a.data(), S.H.data(), S.normal.data(),
                     S.Mrel.data(), S.rho.data());
+  if (sim.distributed()) share_owned_seeds(sim);
   // The seeds' own time-step bound, and the guard (as for the fluid, on the backend).
   double amax = 0, vmax = 0;
   max_speed_and_accel(sim.exec(), S.v.data(), S.a.data(), S.n, S.speed.data(), S.accel.data(), vmax,

@@ -338,27 +338,32 @@ void field_at_kernel(const Exec& ex, GridView fg, const float* rho, const Vec3* 
   });
 }
 
+// Across ranks the points are rank 0's (its surface) and the particles the whole fluid that
+// rank 0 holds for the surface (Simulation::whole_fluid, already gathered this step).
 std::vector<float> field_magnitude_at(const Simulation& sim, const std::vector<Vec3>& p) {
   const MagneticsState* g = sim.magnetics();
+  const Simulation::WholeFluid* w = sim.distributed() ? &sim.whole_fluid() : nullptr;
   if (!g || p.empty()) return std::vector<float>(p.size(), 0.0f);
   const FluidState& f = const_cast<Simulation&>(sim).fluid();
   Buffer<Vec3> pts;
   pts.from_host(sim.backend(), p);
   Buffer<float> out(sim.backend(), p.size());
-  field_at_kernel(sim.exec(), f.grid.view(f.x.data()), f.rho.data(), g->H.data(), sim.params(),
+  field_at_kernel(sim.exec(), w ? w->view() : f.grid.view(f.x.data()),
+                  w ? w->rho.data() : f.rho.data(), w ? w->H.data() : g->H.data(), sim.params(),
                   g->now, pts.data(), int(p.size()), out.data());
   return out.to_host();
 }
 
 std::vector<Vec3> velocity_at(const Simulation& sim, const std::vector<Vec3>& p) {
+  const Simulation::WholeFluid* w = sim.distributed() ? &sim.whole_fluid() : nullptr;
   if (p.empty()) return {};
   const FluidState& f = const_cast<Simulation&>(sim).fluid();
   Buffer<Vec3> pts;
   pts.from_host(sim.backend(), p);
   Buffer<Vec3> out(sim.backend(), p.size());
-  const GridView fg = f.grid.view(f.x.data());
-  const float* rho = f.rho.data();
-  const Vec3* v = f.v.data();
+  const GridView fg = w ? w->view() : f.grid.view(f.x.data());
+  const float* rho = w ? w->rho.data() : f.rho.data();
+  const Vec3* v = w ? w->v.data() : f.v.data();
   const Vec3* q = pts.data();
   Vec3* o = out.data();
   const SimParams P = sim.params();
