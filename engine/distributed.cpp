@@ -76,9 +76,11 @@ std::vector<Buffer<Vec3>*> Simulation::carried() {
 }
 
 std::string Simulation::distributed_unsupported(const Case& c) const {
-  if (params_.magnetics && params_.mag.solver != MagSolver::None)
-    return "magnetics.solver = \"" + c.magnetics.solver +
-           "\" (the fluid's own field; \"none\" runs split)";
+  if (params_.magnetics && params_.mag.solver == MagSolver::GaussSeidel)
+    return "magnetics.solver = \"gauss-seidel\" (a sequential sweep)";
+  if (params_.magnetics && c.magnetics.field_method == "tree")
+    return "magnetics.field_method = \"tree\" (across ranks the far field is summed directly; "
+           "\"auto\" or \"all_pairs\" runs split)";
   if (params_.traction) return "magnetics.force = \"traction\"";
   if (params_.spikes && c.spikes.method == "physical") return "spikes.method = \"physical\"";
   if (dfsph_) return "sph.solver = \"dfsph\"";
@@ -218,11 +220,15 @@ void Simulation::remap_halo() {
 }
 
 template <class T>
-void Simulation::sync_ghosts_impl(Buffer<T>& b) {
+void Simulation::sync_ghosts_impl(T* data) {
   const bool host = exec_.backend == Backend::Cpu;
+  const size_t n = size_t(fluid_.n);
   std::vector<T> copy;
-  if (!host) copy = b.to_host();
-  T* d = host ? b.data() : copy.data();
+  if (!host) {
+    copy.resize(n);
+    if (n) mem::to_host(copy.data(), data, n * sizeof(T), exec_.backend);
+  }
+  T* d = host ? data : copy.data();
   std::vector<std::vector<char>> send(send_slot_.size());
   for (size_t r = 0; r < send_slot_.size(); ++r) {
     send[r].resize(send_slot_[r].size() * sizeof(T));
@@ -236,11 +242,55 @@ void Simulation::sync_ghosts_impl(Buffer<T>& b) {
     const std::vector<T> in = unpack<T>(recv[r]);
     for (size_t k = 0; k < in.size(); ++k) d[recv_slot_[r][k]] = in[k];
   }
-  if (!host) b.from_host(exec_.backend, copy);
+  if (!host && n) mem::from_host(data, copy.data(), n * sizeof(T), exec_.backend);
 }
 
-void Simulation::sync_ghosts(Buffer<float>& b) { sync_ghosts_impl(b); }
-void Simulation::sync_ghosts(Buffer<Vec3>& b) { sync_ghosts_impl(b); }
+void Simulation::sync_ghosts(Buffer<float>& b) { sync_ghosts_impl(b.data()); }
+void Simulation::sync_ghosts(Buffer<Vec3>& b) { sync_ghosts_impl(b.data()); }
+
+// The far field (or force) at the n local particles from every rank's owned dipoles, by direct
+// summation (a locally essential tree is the scalable successor): each rank's owned (x, m)
+// gathered, every rank's local particles swept against all of them.
+void Simulation::far_dipoles(const Vec3* x, const Vec3* m, int n, Vec3* out, bool force) {
+  struct Dip {
+    Vec3 x, m;
+  };
+  const Backend b = exec_.backend;
+  const size_t count = static_cast<size_t>(n);
+  std::vector<Vec3> hx(count), hm(count);
+  std::vector<float> own(count);
+  if (n > 0) {
+    mem::to_host(hx.data(), x, hx.size() * sizeof(Vec3), b);
+    mem::to_host(hm.data(), m, hm.size() * sizeof(Vec3), b);
+    mem::to_host(own.data(), owned_.data(), own.size() * sizeof(float), b);
+  }
+  std::vector<Dip> mine;
+  for (int i = 0; i < n; ++i)
+    if (own[size_t(i)] > 0.5f) mine.push_back({hx[size_t(i)], hm[size_t(i)]});
+  const std::vector<Dip> all =
+      unpack<Dip>(comm_->allgatherv(mine.data(), mine.size() * sizeof(Dip)));
+  std::vector<Vec3> ax(all.size()), am(all.size());
+  for (size_t k = 0; k < all.size(); ++k) ax[k] = all[k].x, am[k] = all[k].m;
+  far_x_.from_host(b, ax);
+  far_m_.from_host(b, am);
+  if (n == 0) return;
+  if (force)
+    mag_force_from(exec_, x, m, n, far_x_.data(), far_m_.data(), int(all.size()), out);
+  else
+    mag_field_from(exec_, x, n, far_x_.data(), far_m_.data(), int(all.size()), out);
+}
+
+void Simulation::split_magnetics() {
+  MagnetizationSolver::Split sp;
+  sp.mask = [this] { return static_cast<const float*>(owned_.data()); };
+  sp.sum = [this](double v) { return comm_->sum(v); };
+  sp.max = [this](double v) { return comm_->max(v); };
+  sp.sync = [this](Vec3* d) { sync_ghosts_impl(d); };
+  sp.far = [this](const Vec3* x, const Vec3* m, int n, Vec3* out, bool force) {
+    far_dipoles(x, m, n, out, force);
+  };
+  mag_->solver.set_split(std::move(sp));
+}
 
 std::pair<double, int> Simulation::global_worst(double value, int id) const {
   struct Pick {
@@ -285,6 +335,7 @@ const Simulation::WholeFluid& Simulation::whole_fluid() const {
   const std::vector<Vec3> x = gathered_by_id(fluid_.x), v = gathered_by_id(fluid_.v);
   const std::vector<float> rho = gathered_by_id(fluid_.rho);
   const std::vector<Vec3> H = mag_ ? gathered_by_id(mag_->H) : std::vector<Vec3>{};
+  const std::vector<Vec3> m = mag_ ? gathered_by_id(mag_->m) : std::vector<Vec3>{};
   w.step = steps_;
   w.t = t_;
   w.n = comm_->root() ? int(x.size()) : 0;
@@ -303,7 +354,10 @@ const Simulation::WholeFluid& Simulation::whole_fluid() const {
   };
   sorted(w.x, x);
   sorted(w.v, v);
-  if (mag_) sorted(w.H, H);
+  if (mag_) {
+    sorted(w.H, H);
+    sorted(w.m, m);
+  }
   Buffer<float> in_rho;
   in_rho.from_host(b, rho);
   w.rho.reset(b, size_t(n));

@@ -44,9 +44,35 @@ std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name, fl
 
 // ---- Vector helpers (free functions: CUDA extended lambdas need a named enclosing) ----
 
-double mag_dot(const Exec& ex, const Vec3* a, const Vec3* b, int n, float* s) {
-  parallel_for(ex, "mag_dot", n, [=] FERRO_HD(int i) { s[i] = dot(a[i], b[i]); });
+double mag_dot(const Exec& ex, const Vec3* a, const Vec3* b, int n, float* s,
+               const float* mask = nullptr) {
+  parallel_for(ex, "mag_dot", n,
+               [=] FERRO_HD(int i) { s[i] = mask ? mask[i] * dot(a[i], b[i]) : dot(a[i], b[i]); });
   return reduce_sum(ex, s, n);
+}
+
+// Across ranks: the field and force of sources (xs, ms; every rank's dipoles) at nt local
+// targets, by direct summation. The target's own copy among the sources adds nothing (the
+// pairs' Safe form: a coincident pair is skipped).
+void mag_field_from(const Exec& ex, const Vec3* xt, int nt, const Vec3* xs, const Vec3* ms, int ns,
+                    Vec3* out) {
+  const FieldSweepOp t{xt, nullptr, out}, src{xs, ms, nullptr};
+  parallel_for(ex, "dipole_field_split", nt, [=] FERRO_HD(int i) {
+    const FieldSweepOp::Target tg = t.target(i);
+    FieldSweepOp::Acc a{};
+    for (int j = 0; j < ns; ++j) t.template pair<true>(tg, src.source(j), a);
+    t.finish(i, a);
+  });
+}
+void mag_force_from(const Exec& ex, const Vec3* xt, const Vec3* mt, int nt, const Vec3* xs,
+                    const Vec3* ms, int ns, Vec3* out) {
+  const ForceSweepOp t{xt, mt, out}, src{xs, ms, nullptr};
+  parallel_for(ex, "dipole_force_split", nt, [=] FERRO_HD(int i) {
+    const ForceSweepOp::Target tg = t.target(i);
+    ForceSweepOp::Acc a{};
+    for (int j = 0; j < ns; ++j) t.template pair<true>(tg, src.source(j), a);
+    t.finish(i, a);
+  });
 }
 
 // out[i] += near-field correction and self term: point dipoles -> smoothed dipoles.
@@ -159,23 +185,33 @@ void MagnetizationSolver::ensure(Backend b, int n) {
 
 void MagnetizationSolver::apply_K(const Exec& ex, const Vec3* x, const GridView& g, int n,
                                   const Vec3* m, Vec3* out) {
-  field_->field(ex, x, m, n, out);
+  if (split_.far)
+    split_.far(x, m, n, out, false);
+  else
+    field_->field(ex, x, m, n, out);
   mag_near_field(ex, g, P_.kernel, x, m, n, out);
+  if (split_.sync) split_.sync(out);
+}
+
+double MagnetizationSolver::dot(const Exec& ex, const Vec3* a, const Vec3* b, int n) {
+  const double local =
+      n > 0 ? mag_dot(ex, a, b, n, s1_.data(), split_.mask ? split_.mask() : nullptr) : 0.0;
+  return split_.sum ? split_.sum(local) : local;
 }
 
 double MagnetizationSolver::external_norm(const Exec& ex, const MagnetSet& mags, const Vec3* x,
                                           int n) {
-  if (n <= 0) return 0;
+  if (n <= 0 && !split_.sum) return 0;
   ensure(ex.backend, n);
   mag_external(ex, mags, x, n, h_.data());
-  return std::sqrt(std::max(0.0, mag_dot(ex, h_.data(), h_.data(), n, s1_.data())));
+  return std::sqrt(std::max(0.0, dot(ex, h_.data(), h_.data(), n)));
 }
 
 double MagnetizationSolver::residual(const Exec& ex, const Vec3* x, const GridView& g, int n,
                                      const Vec3* m, Vec3* H) {
   apply_K(ex, x, g, n, m, q_.data());
   mag_residual(ex, h_.data(), q_.data(), m, cv_.data(), n, r_.data(), H);
-  return std::sqrt(std::max(0.0, mag_dot(ex, r_.data(), r_.data(), n, s1_.data()))) / hnorm_;
+  return std::sqrt(std::max(0.0, dot(ex, r_.data(), r_.data(), n))) / hnorm_;
 }
 
 SolveResult MagnetizationSolver::linear_solve(const Exec& ex, const Vec3* x, const GridView& g,
@@ -231,21 +267,21 @@ SolveResult MagnetizationSolver::linear_solve(const Exec& ex, const Vec3* x, con
     while (res.residual > tol && res.iterations < P_.max_iterations) {
       mag_precondition(ex, r_.data(), cv_.data(), self, n, z_.data());
       mem::copy(p_.data(), z_.data(), sizeof(Vec3) * n, ex.backend);
-      double rz = mag_dot(ex, r_.data(), z_.data(), n, s1_.data());
+      double rz = dot(ex, r_.data(), z_.data(), n);
       double rr = res.residual;
       while (rr > tol && res.iterations < P_.max_iterations) {
         apply_K(ex, x, g, n, p_.data(), q_.data());
         mag_apply_A(ex, p_.data(), cv_.data(), n, q_.data());
         res.iterations++;
-        const double pq = mag_dot(ex, p_.data(), q_.data(), n, s1_.data());
+        const double pq = dot(ex, p_.data(), q_.data(), n);
         if (!(pq > 0)) break;  // lost positive definiteness to rounding: restart from the true r
         const double alpha = rz / pq;
         mag_axpy(ex, float(alpha), p_.data(), m, n);
         mag_axpy(ex, float(-alpha), q_.data(), r_.data(), n);
-        rr = std::sqrt(std::max(0.0, mag_dot(ex, r_.data(), r_.data(), n, s1_.data()))) / hnorm_;
+        rr = std::sqrt(std::max(0.0, dot(ex, r_.data(), r_.data(), n))) / hnorm_;
         if (rr <= tol || !(rr < 1e4 * res.residual)) break;
         mag_precondition(ex, r_.data(), cv_.data(), self, n, z_.data());
-        const double rz_new = mag_dot(ex, r_.data(), z_.data(), n, s1_.data());
+        const double rz_new = dot(ex, r_.data(), z_.data(), n);
         mag_xpby(ex, z_.data(), float(rz_new / rz), p_.data(), n);
         rz = rz_new;
       }
@@ -273,11 +309,11 @@ SolveResult MagnetizationSolver::linear_solve(const Exec& ex, const Vec3* x, con
 SolveResult MagnetizationSolver::solve(const Exec& ex, const Vec3* x, const GridView& g, int n,
                                        const MagnetSet& mags, Vec3* m, Vec3* H) {
   SolveResult res;
-  if (n <= 0) return res;
+  if (n <= 0 && !split_.sum) return res;  // across ranks an empty rank still takes part
   ensure(ex.backend, n);
   prepared_x_ = nullptr;  // set below once the field method is prepared for these positions
   mag_external(ex, mags, x, n, h_.data());
-  hnorm_ = std::sqrt(std::max(0.0, mag_dot(ex, h_.data(), h_.data(), n, s1_.data())));
+  hnorm_ = std::sqrt(std::max(0.0, dot(ex, h_.data(), h_.data(), n)));
   const bool langevin = P_.law.Ms > 0;
   if (P_.solver == MagSolver::None || hnorm_ == 0) {  // M = chi(H_ext) H_ext
     mag_secant_chi(ex, P_.law, P_.volume, h_.data(), n, cv_.data());
@@ -303,7 +339,8 @@ SolveResult MagnetizationSolver::solve(const Exec& ex, const Vec3* x, const Grid
     mem::copy(prev, cv_.data(), sizeof(float) * n, ex.backend);
     mag_secant_chi(ex, P_.law, P_.volume, H, n, cv_.data());
     mag_abs_diff(ex, cv_.data(), prev, n, s1_.data());
-    const double change = reduce_max(ex, s1_.data(), n) / (P_.law.chi * P_.volume);
+    double change = reduce_max(ex, s1_.data(), n) / (P_.law.chi * P_.volume);
+    if (split_.max) change = split_.max(change);
     res.chi_change = change;
     if (change <= P_.tolerance) break;
     res.converged = false;  // until the outer loop settles
@@ -318,7 +355,7 @@ void MagnetizationSolver::external_force(const Exec& ex, int n, const MagnetSet&
 
 void MagnetizationSolver::force(const Exec& ex, const Vec3* x, const GridView& g, int n,
                                 const MagnetSet& mags, const Vec3* m, Vec3* F, bool solved_here) {
-  if (n <= 0) return;
+  if (n <= 0 && !split_.far) return;
   ensure(ex.backend, n);
   if (P_.solver == MagSolver::None) {
     mag_external_force(ex, mags, x, m, n, F);
@@ -329,7 +366,10 @@ void MagnetizationSolver::force(const Exec& ex, const Vec3* x, const GridView& g
     prepared_x_ = x;
     prepared_n_ = n;
   }
-  field_->force(ex, x, m, n, F);
+  if (split_.far)
+    split_.far(x, m, n, F, true);
+  else
+    field_->force(ex, x, m, n, F);
   mag_near_force(ex, g, P_.kernel, x, m, n, F);
   mag_external_force(ex, mags, x, m, n, q_.data());
   mag_axpy(ex, 1.0f, q_.data(), F, n);

@@ -1,6 +1,7 @@
 // Induced magnetization (paper Eq. A4) and the magnetic force (Eq. A5) of the fluid
 // particles, on either backend. Physics: kernels/dipole_interaction.h.
 #pragma once
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -64,6 +65,13 @@ class DipoleField_AllPairs final : public DipoleFieldMethod {
   void force(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* F) override;
 };
 
+// Direct sums at nt targets xt (with moments mt for the force) from ns sources (xs, ms), the
+// target's own coincident copy among them adding nothing: the far field across MPI ranks.
+void mag_field_from(const Exec& ex, const Vec3* xt, int nt, const Vec3* xs, const Vec3* ms, int ns,
+                    Vec3* out);
+void mag_force_from(const Exec& ex, const Vec3* xt, const Vec3* mt, int nt, const Vec3* xs,
+                    const Vec3* ms, int ns, Vec3* out);
+
 // name: "all_pairs" or "tree" (theta: the tree's opening angle).
 std::unique_ptr<DipoleFieldMethod> make_field_method(const std::string& name, float theta = 0.3f);
 // field_method = "auto": the tree from this many fluid particles, all-pairs below, where the
@@ -82,6 +90,18 @@ std::string resolve_field_method(const std::string& name, int n, Backend b);
 class MagnetizationSolver {
  public:
   MagnetizationSolver(const MagneticsParams& P, const std::string& field_method);
+  // Across MPI ranks (engine/distributed.cpp): the n particles are a rank's owned ones and its
+  // ghosts. Sums run over the owned ones (mask) and every rank's (sum); the far field and
+  // force come from every rank's dipoles (far: out = field, or force when `force`, at the n
+  // local particles); after K m the ghosts take their owners' values (sync), so every vector
+  // of the solve agrees between a particle and its ghosts.
+  struct Split {
+    std::function<const float*()> mask;
+    std::function<double(double)> sum, max;
+    std::function<void(Vec3*)> sync;
+    std::function<void(const Vec3* x, const Vec3* m, int n, Vec3* out, bool force)> far;
+  };
+  void set_split(Split s) { split_ = std::move(s); }
   const MagneticsParams& params() const { return P_; }
   // m: in/out moments (warm start); H: out, total field at each particle (A/m).
   SolveResult solve(const Exec& ex, const Vec3* x, const GridView& g, int n, const MagnetSet& mags,
@@ -108,7 +128,9 @@ class MagnetizationSolver {
   SolveResult linear_solve(const Exec& ex, const Vec3* x, const GridView& g, int n, Vec3* m,
                            Vec3* H);
   double residual(const Exec& ex, const Vec3* x, const GridView& g, int n, const Vec3* m, Vec3* H);
+  double dot(const Exec& ex, const Vec3* a, const Vec3* b, int n);  // over every rank's owned
   MagneticsParams P_;
+  Split split_;
   std::unique_ptr<DipoleFieldMethod> field_;
   const Vec3* prepared_x_ = nullptr;  // positions the field method was last prepared for
   int prepared_n_ = -1;

@@ -345,7 +345,11 @@ Simulation::Simulation(const Case& c, Backend backend, const Comm& comm) : comm_
   if (params_.magnetics) {
     mag_ = std::make_unique<MagneticsState>(
         c.magnets, params_.mag,
-        resolve_field_method(c.magnetics.field_method, int(fs.x.size()), backend));
+        // Across ranks the far field is a direct sum over every rank's dipoles (the hooks of
+        // split_magnetics); the tree is not split yet.
+        comm.distributed()
+            ? std::string("all_pairs")
+            : resolve_field_method(c.magnetics.field_method, int(fs.x.size()), backend));
     mag_->now = mag_->system.at(0.0);
     if (params_.mag.solver == MagSolver::GaussSeidel && backend != Backend::Cpu)
       throw std::runtime_error(
@@ -374,6 +378,7 @@ Simulation::Simulation(const Case& c, Backend backend, const Comm& comm) : comm_
                                " does not run across MPI ranks yet (issue 19); run it on one "
                                "rank");
     init_split();
+    if (mag_ && params_.mag.solver != MagSolver::None) split_magnetics();
     std::vector<std::vector<Vec3>> vec;
     for (Buffer<Vec3>* b : carried()) vec.push_back(b->to_host());
     keep_own(std::move(vec), fluid_.id.to_host());
@@ -424,10 +429,17 @@ SurfaceMesh Simulation::surface_mesh(float cube, float iso) const {
 FluidDipoles Simulation::fluid_dipoles() const {
   FluidDipoles d;
   if (!mag_ || params_.mag.solver == MagSolver::None) return d;
+  d.k = params_.mag.kernel;
+  if (distributed()) {  // the whole fluid, on rank 0 (a collective at the step's first call)
+    const WholeFluid& w = whole_fluid();
+    d.x = w.x.data();
+    d.m = w.m.data();
+    d.n = w.n;
+    return d;
+  }
   d.x = fluid_.x.data();
   d.m = mag_->m.data();
   d.n = fluid_.n;
-  d.k = params_.mag.kernel;
   // The tree of the solve may predate this step's motion: a tree of the positions now.
   if (const auto* bh = dynamic_cast<const DipoleField_BarnesHut*>(&mag_->solver.field_method())) {
     if (!mag_->output_tree) mag_->output_tree = std::make_unique<DipoleTree>();

@@ -170,7 +170,7 @@ class Simulation {
   // a step, then reused within the step: call it on every rank, first.
   struct WholeFluid {
     int n = 0;
-    Buffer<Vec3> x, v, H;
+    Buffer<Vec3> x, v, H, m;
     Buffer<float> rho;
     SortedGrid grid;
     long long step = -1;
@@ -241,7 +241,10 @@ class Simulation {
   template <class T>
   std::vector<T> gathered_by_id(const Buffer<T>& b) const;
   template <class T>
-  void sync_ghosts_impl(Buffer<T>& b);
+  void sync_ghosts_impl(T* data);  // fluid_.n values in the backend's memory
+  void far_dipoles(const Vec3* x, const Vec3* m, int n, Vec3* out, bool force);
+  void split_magnetics();       // the magnetization solve's hooks across ranks
+  Buffer<Vec3> far_x_, far_m_;  // every rank's dipoles (far_dipoles)
   // The first setting this build cannot yet split across ranks ("" if none).
   std::string distributed_unsupported(const Case& c) const;
   void init_split();

@@ -205,16 +205,52 @@ TEST(MpiMagnetSeeds, MatchOneRank) {
   }
 }
 
-// What cannot run split yet says so instead of computing a wrong field.
-TEST(MpiSplit, MutualMagnetizationIsRefusedClearly) {
+// The paper's implicit magnetization (Eq. A4: Langevin law, CG on every rank's dipoles, the
+// far field summed directly over all ranks' particles) on the same layer: the field after the
+// first solve within 1e-5 of one rank's (measured 1.2e-6 max, 8e-8 mean: float rounding of
+// 1,800-term sums in another order), the same iterations, and the particles within 1e-3
+// spacing after 1 ms (measured 2e-7 m). Later the field's rounding grows with the flow (a one-
+// rank run differs as much from itself with a 1e-6 change of its field), so the check is early.
+TEST(MpiMagnetics, MutualSolveMatchesOneRank) {
   NEED_RANKS();
-  const Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml");
-  try {
-    Simulation s(c, Backend::Cpu);
-    FAIL() << "the mutual magnetization solve ran across ranks";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("does not run across MPI ranks yet"), std::string::npos)
-        << e.what();
+  const Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml",
+                           {"fluid.spacing=0.002", "time.end=0.001"});
+  Simulation many(c, Backend::Cpu), one(c, Backend::Cpu, Comm::self());
+  const auto field = [](const Simulation& s) {
+    const PointCloud pc = s.fluid_cloud({"H"});
+    for (const PointArray& a : pc.arrays)
+      if (a.name == "H") return a.f32;
+    return std::vector<float>{};
+  };
+  const std::vector<float> Ha = field(many), Hb = field(one);
+  ASSERT_EQ(Ha.size(), Hb.size());
+  ASSERT_GT(Hb.size(), 3000u);
+  double worst = 0;
+  for (size_t i = 0; i < Hb.size(); i += 3) {
+    const double d = std::hypot(Ha[i] - Hb[i], Ha[i + 1] - Hb[i + 1], Ha[i + 2] - Hb[i + 2]);
+    worst = std::max(worst, d / std::hypot(Hb[i], Hb[i + 1], Hb[i + 2]));
+  }
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_EQ(many.magnetics()->total_iterations, one.magnetics()->total_iterations);
+  run_to(many, 0.001);
+  run_to(one, 0.001);
+  EXPECT_EQ(many.steps(), one.steps());
+  EXPECT_LT(max_distance(many.positions(), one.positions()), 1e-3 * c.fluid.spacing);
+  EXPECT_EQ(seeds_to_host(*many.seeds()).n(), seeds_to_host(*one.seeds()).n());
+}
+
+// What cannot run split yet says so instead of computing something else.
+TEST(MpiSplit, TreeAndGaussSeidelAreRefusedClearly) {
+  NEED_RANKS();
+  for (const char* set : {"magnetics.field_method=\"tree\"", "magnetics.solver=\"gauss-seidel\""}) {
+    const Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml", {set});
+    try {
+      Simulation s(c, Backend::Cpu);
+      ADD_FAILURE() << set << " ran across ranks";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("does not run across MPI ranks yet"), std::string::npos)
+          << e.what();
+    }
   }
 }
 

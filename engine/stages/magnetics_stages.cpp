@@ -71,10 +71,12 @@ void stage_magnetic_force(Simulation& sim) {
   MagneticsState& g = *sim.magnetics();
   FluidState& f = sim.fluid();
   const int n = f.n;
-  if (n == 0) return;
+  if (n == 0 && !sim.distributed()) return;  // across ranks the force's sums are collective
   const MagneticsParams& P = g.solver.params();
   const bool held = P.update_every > 1 && P.solver != MagSolver::None;
-  if (!held || g.steps_since_solve == 0 || g.mutual.size() != size_t(n)) {
+  // Across ranks the held mutual part does not follow its particles (yet): every step's force
+  // is computed whole, from the moments of the last solve.
+  if (!held || sim.distributed() || g.steps_since_solve == 0 || g.mutual.size() != size_t(n)) {
     g.solver.force(sim.exec(), f.x.data(), f.grid.view(f.x.data()), n, g.now, g.m.data(),
                    g.force.data(), g.steps_since_solve == 0);
     if (held) {  // keep the mutual part until the next solve
