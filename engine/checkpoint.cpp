@@ -74,8 +74,8 @@ CheckpointData Simulation::checkpoint() const {
     d.f64["solve_converged"] = conv;
   }
   if (dfsph_) {  // the warm start (bit-exact restore) and the solves' statistics
-    d.f32["dfsph_kappa"] = dfsph_->kappa.to_host();
-    d.f32["dfsph_kappa_v"] = dfsph_->kappa_v.to_host();
+    d.f32["dfsph_kappa"] = distributed() ? by_id(dfsph_->kappa) : dfsph_->kappa.to_host();
+    d.f32["dfsph_kappa_v"] = distributed() ? by_id(dfsph_->kappa_v) : dfsph_->kappa_v.to_host();
     for (const auto& [name, st] :
          {std::pair<const char*, const PressureSolveStats*>{"dfsph_density", &dfsph_->density},
           {"dfsph_divergence", &dfsph_->divergence}}) {
@@ -137,12 +137,20 @@ void Simulation::restore(const CheckpointData& d) {
   if (id == d.i32.end() || id->second.size() != size_t(n_global_))
     throw CheckpointError("checkpoint array 'id' is missing or has the wrong size");
   if (distributed()) {  // any rank count's checkpoint: each rank keeps its cells' particles
-    std::vector<std::vector<Vec3>> vec{unflat(need(d, "x", n3)), unflat(need(d, "v", n3))};
+    Carried all;
+    all.id = id->second;
+    all.vec = {unflat(need(d, "x", n3)), unflat(need(d, "v", n3))};
     if (mag_) {
-      vec.push_back(unflat(need(d, "mag_m", n3)));
-      vec.push_back(unflat(need(d, "mag_H", n3)));
+      all.vec.push_back(unflat(need(d, "mag_m", n3)));
+      all.vec.push_back(unflat(need(d, "mag_H", n3)));
     }
-    keep_own(std::move(vec), id->second);
+    if (dfsph_) {  // a checkpoint of another solver: a cold start
+      const size_t n = size_t(n_global_);
+      const bool warm = d.f32.count("dfsph_kappa") > 0;
+      all.sca.push_back(warm ? need(d, "dfsph_kappa", n) : std::vector<float>(n, 0.0f));
+      all.sca.push_back(warm ? need(d, "dfsph_kappa_v", n) : std::vector<float>(n, 0.0f));
+    }
+    keep_own(std::move(all));
   } else {
     fluid_.x.from_host(b, unflat(need(d, "x", n3)));
     fluid_.v.from_host(b, unflat(need(d, "v", n3)));
@@ -190,7 +198,8 @@ void Simulation::restore(const CheckpointData& d) {
   }
   if (dfsph_) {  // a checkpoint of another solver restores with a cold start
     const size_t n = size_t(fluid_.n);
-    if (d.f32.count("dfsph_kappa")) {
+    if (distributed()) {  // keep_own placed them
+    } else if (d.f32.count("dfsph_kappa")) {
       dfsph_->kappa.from_host(b, need(d, "dfsph_kappa", n));
       dfsph_->kappa_v.from_host(b, need(d, "dfsph_kappa_v", n));
     } else {

@@ -9,9 +9,11 @@
 // ambient-pressure term). One quantity reads further: a ghost's Akinci normal sums its
 // neighbours' densities, up to three supports from the owned particle, beyond the 27 cells
 // where the particle sits near a face of its cell; with surface tension, the ghosts therefore
-// take their owners' densities before the normals (HaloRefresh_Density). On the dam break
-// and the droplet (tests/mpi_split.cpp) the refresh changes nothing measurable: the rare case
-// it closes did not occur there.
+// take their owners' densities before the normals (HaloRefresh_Density); likewise DFSPH's
+// ghosts take their owners' residuals and velocities in every solve iteration, and the
+// magnetization's ghosts their owners' K m. The scenes of tests/mpi_split.cpp span few cells,
+// so there nearly every particle is a ghost on every rank and these refreshes change nothing
+// measurable: they close the case of a wide scene, where the 27 cells end two supports out.
 // The exchange runs on the host (the particles' x, v and id cross the bus once a step on a
 // GPU); ghosts are refreshed through the host too. Output, checkpoints and the surface use the
 // whole fluid, gathered (Simulation::by_id), so the files are those of one rank.
@@ -34,35 +36,51 @@ std::vector<T> unpack(const std::vector<char>& in) {
 }
 
 // Particles as they cross to another rank: id, then each carried Vec3 array's value (x, v,
-// and the magnetization's warm start m and field H when the case has magnets).
-struct Packed {
-  std::vector<int32_t> id;
-  std::vector<std::vector<Vec3>> vec;  // vec[a][i]: array a of particle i
-  explicit Packed(size_t arrays) : vec(arrays) {}
+// and the magnetization's warm start m and field H with magnets), then each carried scalar's
+// (DFSPH's warm starts kappa and kappa_v).
+struct Packed : Simulation::Carried {
+  Packed(size_t nv, size_t ns) {
+    vec.resize(nv);
+    sca.resize(ns);
+  }
+  explicit Packed(Simulation::Carried c) : Simulation::Carried(std::move(c)) {}
   size_t size() const { return id.size(); }
-  size_t record() const { return sizeof(int32_t) + vec.size() * sizeof(Vec3); }
+  size_t record() const {
+    return sizeof(int32_t) + vec.size() * sizeof(Vec3) + sca.size() * sizeof(float);
+  }
   void push(const Packed& from, size_t i) {
     id.push_back(from.id[i]);
     for (size_t a = 0; a < vec.size(); ++a) vec[a].push_back(from.vec[a][i]);
+    for (size_t a = 0; a < sca.size(); ++a) sca[a].push_back(from.sca[a][i]);
   }
   void write(std::vector<char>& out, size_t i) const {
     const size_t at = out.size();
     out.resize(at + record());
     char* p = out.data() + at;
     std::memcpy(p, &id[i], sizeof(int32_t));
-    for (size_t a = 0; a < vec.size(); ++a)
-      std::memcpy(p + sizeof(int32_t) + a * sizeof(Vec3), &vec[a][i], sizeof(Vec3));
+    p += sizeof(int32_t);
+    for (size_t a = 0; a < vec.size(); ++a, p += sizeof(Vec3))
+      std::memcpy(p, &vec[a][i], sizeof(Vec3));
+    for (size_t a = 0; a < sca.size(); ++a, p += sizeof(float))
+      std::memcpy(p, &sca[a][i], sizeof(float));
   }
   void read(const std::vector<char>& in) {
     const size_t rec = record();
     for (size_t at = 0; at + rec <= in.size(); at += rec) {
+      const char* p = in.data() + at;
       int32_t k;
-      std::memcpy(&k, in.data() + at, sizeof k);
+      std::memcpy(&k, p, sizeof k);
       id.push_back(k);
-      for (size_t a = 0; a < vec.size(); ++a) {
+      p += sizeof(int32_t);
+      for (size_t a = 0; a < vec.size(); ++a, p += sizeof(Vec3)) {
         Vec3 v;
-        std::memcpy(&v, in.data() + at + sizeof(int32_t) + a * sizeof(Vec3), sizeof v);
+        std::memcpy(&v, p, sizeof v);
         vec[a].push_back(v);
+      }
+      for (size_t a = 0; a < sca.size(); ++a, p += sizeof(float)) {
+        float v;
+        std::memcpy(&v, p, sizeof v);
+        sca[a].push_back(v);
       }
     }
   }
@@ -75,6 +93,19 @@ std::vector<Buffer<Vec3>*> Simulation::carried() {
   return c;
 }
 
+std::vector<Buffer<float>*> Simulation::carried_scalars() {
+  if (dfsph_) return {&dfsph_->kappa, &dfsph_->kappa_v};
+  return {};
+}
+
+Simulation::Carried Simulation::carried_host() {
+  Carried c;
+  c.id = fluid_.id.to_host();
+  for (Buffer<Vec3>* b : carried()) c.vec.push_back(b->to_host());
+  for (Buffer<float>* b : carried_scalars()) c.sca.push_back(b->to_host());
+  return c;
+}
+
 std::string Simulation::distributed_unsupported(const Case& c) const {
   if (params_.magnetics && params_.mag.solver == MagSolver::GaussSeidel)
     return "magnetics.solver = \"gauss-seidel\" (a sequential sweep)";
@@ -83,7 +114,6 @@ std::string Simulation::distributed_unsupported(const Case& c) const {
            "\"auto\" or \"all_pairs\" runs split)";
   if (params_.traction) return "magnetics.force = \"traction\"";
   if (params_.spikes && c.spikes.method == "physical") return "spikes.method = \"physical\"";
-  if (dfsph_) return "sph.solver = \"dfsph\"";
   return "";
 }
 
@@ -96,35 +126,34 @@ void Simulation::init_split() {
 
 // Every rank has the whole fluid (the same particles in the same order: the case's sample or
 // a checkpoint): each keeps the particles of its cells after a balance on all of them (no
-// messages needed). vec: the carried arrays (carried()), id: the particles' ids.
-void Simulation::keep_own(std::vector<std::vector<Vec3>> vec, std::vector<int32_t> id) {
+// messages needed). all: the carried arrays (carried(), carried_scalars()) and the ids.
+void Simulation::keep_own(Carried all_in) {
+  Packed all(std::move(all_in)), mine(all.vec.size(), all.sca.size());
   std::vector<long long> count(size_t(part_.cells()), 0);
-  for (const Vec3& p : vec[0]) ++count[size_t(part_.cell_of(p))];
+  for (const Vec3& p : all.vec[0]) ++count[size_t(part_.cell_of(p))];
   balanced_fullest_ = part_.balance(count, comm_->size());
   ++rebalances_;
-  Packed all(vec.size()), mine(vec.size());
-  all.id = std::move(id);
-  all.vec = std::move(vec);
   for (size_t i = 0; i < all.size(); ++i)
     if (part_.owner(all.vec[0][i]) == comm_->rank()) mine.push(all, i);
   n_global_ = static_cast<long long>(all.size());
-  set_local(mine.vec, mine.id, int(mine.size()));
+  set_local(mine, int(mine.size()));
   for (auto* s : {&send_old_, &send_slot_, &recv_slot_}) s->assign(size_t(comm_->size()), {});
   recv_first_.assign(size_t(comm_->size()), 0);
 }
 
 // The local arrays: the carried arrays and ids of `owned` owned particles followed by ghosts;
 // the per-particle buffers the stages fill are sized to match (rewritten every step).
-void Simulation::set_local(const std::vector<std::vector<Vec3>>& vec,
-                           const std::vector<int32_t>& id, int owned) {
+void Simulation::set_local(const Carried& p, int owned) {
   const Backend b = exec_.backend;
   FluidState& f = fluid_;
-  f.n = int(id.size());
+  f.n = int(p.id.size());
   n_owned_ = owned;
   const std::vector<Buffer<Vec3>*> c = carried();
-  for (size_t a = 0; a < c.size(); ++a) c[a]->from_host(b, vec[a]);
-  f.id.from_host(b, id);
-  std::vector<float> mask(id.size(), 0.0f);
+  for (size_t a = 0; a < c.size(); ++a) c[a]->from_host(b, p.vec[a]);
+  const std::vector<Buffer<float>*> cs = carried_scalars();
+  for (size_t a = 0; a < cs.size(); ++a) cs[a]->from_host(b, p.sca[a]);
+  f.id.from_host(b, p.id);
+  std::vector<float> mask(p.id.size(), 0.0f);
   std::fill(mask.begin(), mask.begin() + owned, 1.0f);
   owned_.from_host(b, mask);
   const size_t n = size_t(f.n);
@@ -138,16 +167,14 @@ void Simulation::set_local(const std::vector<std::vector<Vec3>>& vec,
     mag_->force.zero();
     mag_->mutual.release();  // a held solve's part is rebuilt (held solves are not split yet)
   }
+  if (dfsph_) dfsph_->alpha.reset(b, n);
 }
 
 void Simulation::exchange_particles() {
   const Comm& C = *comm_;
   const int R = C.size(), me = C.rank();
   FluidState& f = fluid_;
-  const std::vector<Buffer<Vec3>*> c = carried();
-  Packed here(c.size());
-  here.id = f.id.to_host();
-  for (size_t a = 0; a < c.size(); ++a) here.vec[a] = c[a]->to_host();
+  const Packed here(carried_host());
   const std::vector<Vec3>& x = here.vec[0];
   const std::vector<float> own = owned_.to_host();
   std::vector<int> mine;
@@ -165,7 +192,7 @@ void Simulation::exchange_particles() {
   }
   // Owned particles now in another rank's cells go there.
   std::vector<std::vector<char>> send(static_cast<size_t>(R));
-  Packed keep(c.size());
+  Packed keep(here.vec.size(), here.sca.size());
   for (int i : mine) {
     const int to = part_.owner(x[i]);
     if (to == me)
@@ -193,7 +220,7 @@ void Simulation::exchange_particles() {
   }
   ghosts_sum_ += static_cast<long long>(keep.size()) - owned;
   ++exchanges_;
-  set_local(keep.vec, keep.id, owned);
+  set_local(keep, owned);
 }
 
 // After the neighbour sort moved every particle (old index perm[i] to i): where the ghosts

@@ -379,9 +379,7 @@ Simulation::Simulation(const Case& c, Backend backend, const Comm& comm) : comm_
                                "rank");
     init_split();
     if (mag_ && params_.mag.solver != MagSolver::None) split_magnetics();
-    std::vector<std::vector<Vec3>> vec;
-    for (Buffer<Vec3>* b : carried()) vec.push_back(b->to_host());
-    keep_own(std::move(vec), fluid_.id.to_host());
+    keep_own(carried_host());
   }
   // The registry's start-up stages once before the first frame, so frame 0 (and its surface)
   // shows the real state: sorted particles, densities (DFSPH's p stays 0 until the first

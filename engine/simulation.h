@@ -163,6 +163,13 @@ class Simulation {
   long long rebalances() const { return rebalances_; }
   long long migrated() const { return migrated_; }
   double mean_ghosts() const { return exchanges_ ? double(ghosts_sum_) / exchanges_ : 0; }
+  // A rank's particles on the host, as they travel: ids and the carried arrays (x, v, then
+  // what follows a particle between steps: m and H, DFSPH's kappa and kappa_v).
+  struct Carried {
+    std::vector<int32_t> id;
+    std::vector<std::vector<Vec3>> vec;
+    std::vector<std::vector<float>> sca;
+  };
   // Float scratch of the local fluid's size (masked reductions).
   Buffer<float>& scratch3() { return scratch3_; }
   // The whole fluid sorted on rank 0 (empty elsewhere): x, rho, v and, with magnets, H, for
@@ -248,10 +255,11 @@ class Simulation {
   // The first setting this build cannot yet split across ranks ("" if none).
   std::string distributed_unsupported(const Case& c) const;
   void init_split();
-  std::vector<Buffer<Vec3>*> carried();  // the arrays that travel with a particle
-  void keep_own(std::vector<std::vector<Vec3>> vec, std::vector<int32_t> id);
-  void set_local(const std::vector<std::vector<Vec3>>& vec, const std::vector<int32_t>& id,
-                 int owned);
+  std::vector<Buffer<Vec3>*> carried();           // the arrays that travel with a particle
+  std::vector<Buffer<float>*> carried_scalars();  // and its scalars
+  Carried carried_host();                         // all of them, on the host
+  void keep_own(Carried all);
+  void set_local(const Carried& p, int owned);
   SurfaceMesh distributed_surface_mesh(float cube, float iso) const;
   mutable WholeFluid whole_;
 

@@ -110,6 +110,25 @@ TEST(MpiDamBreak, MatchesOneRank) {
   EXPECT_EQ(Comm::world().sum((long long)many.owned_count()), one.fluid_count());
 }
 
+// DFSPH (Bender & Koschier 2015) across ranks: the ghosts take their owners' residuals and
+// velocities inside every solve iteration, and the error is every rank's. Its iteration counts
+// are discrete decisions that rounding can flip, after which the runs part by the solver's
+// tolerance: a one-rank run with its density changed by 1e-7 is 0.87 mm away at 0.04 s, the
+// split run (3 ranks) 3e-8 m until 0.06 s, then 0.4 mm at 0.08 s (measured). Checked at
+// 0.05 s: the same steps and solve iterations, particles within 1e-3 spacing.
+TEST(MpiDfsph, MatchesOneRankUntilAnIterationCountDiffers) {
+  NEED_RANKS();
+  const Case c =
+      load_case(std::string(FERRO_SOURCE_DIR) + "/cases/dam_break_dfsph.toml", {"time.end=0.05"});
+  Simulation many(c, Backend::Cpu), one(c, Backend::Cpu, Comm::self());
+  run_to(many, 0.05);
+  run_to(one, 0.05);
+  EXPECT_EQ(many.steps(), one.steps());
+  EXPECT_EQ(many.dfsph()->density.total_iterations, one.dfsph()->density.total_iterations);
+  EXPECT_EQ(many.dfsph()->divergence.total_iterations, one.dfsph()->divergence.total_iterations);
+  EXPECT_LT(max_distance(many.positions(), one.positions()), 1e-3 * c.fluid.spacing);
+}
+
 // Surface tension and the ambient pressure through the halo, and the free surface of the whole
 // fluid, on a falling drop: positions within 1e-3 spacing after 0.02 s (measured 1.8e-7 m on
 // 2 ranks, 3.5e-5 spacing), the surface's area and volume within 0.1%. Later the surface

@@ -82,6 +82,12 @@ double dfsph_residual(const Exec& ex, const SimParams P, GridView fg, GridView b
   return reduce_sum(ex, err, n);
 }
 
+// Sum of err over the particles with mask 1 (a rank's owned ones), s: n floats of scratch.
+double dfsph_masked_sum(const Exec& ex, const float* err, const float* mask, int n, float* s) {
+  parallel_for(ex, "dfsph_owned_error", n, [=] FERRO_HD(int i) { s[i] = mask[i] * err[i]; });
+  return n > 0 ? reduce_sum(ex, s, n) : 0.0;
+}
+
 // The Jacobi update: dk_i = err_i alpha_i into dk, kappa_i += dk_i.
 void dfsph_update_kappa(const Exec& ex, const float* alpha, const float* err, int n, float* dk,
                         float* kappa) {
@@ -133,7 +139,7 @@ void dfsph_solve(Simulation& sim, bool divergence) {
   BoundaryState& b = sim.boundary();
   DfsphState& d = *sim.dfsph();
   const int n = f.n;
-  if (n == 0) return;
+  if (n == 0 && !sim.distributed()) return;  // across ranks the error is a collective sum
   const Exec& ex = sim.exec();
   const SimParams P = sim.params();
   const GridView fg = f.grid.view(f.x.data());
@@ -148,21 +154,35 @@ void dfsph_solve(Simulation& sim, bool divergence) {
   float* res = f.scratch1.data();
   float* err = f.scratch2.data();
   // Average relative error: divergence per step (dt Drho/Dt / rho0), density (rho* - rho0)/rho0.
-  const double to_rel = (divergence ? dt : 1.0) / (double(P.rho0) * n);
+  const double to_rel = (divergence ? dt : 1.0) / (double(P.rho0) * sim.fluid_count());
   const double tol = divergence ? P.dfsph.divergence_tolerance : P.dfsph.density_tolerance;
   const int min_it = divergence ? kDfsphMinDivergenceIterations : kDfsphMinDensityIterations;
+  // Across ranks (engine/distributed.cpp) the ghosts take their owners' residuals, and v after
+  // each correction, so that the kappa a particle reads from a ghost neighbour is its owner's;
+  // the error is the sum over every rank's owned particles.
+  const float* mask = sim.owned_mask();
   const auto residual = [&] {
-    return to_rel * dfsph_residual(ex, P, fg, bg, b.psi.data(), f.x.data(), f.v.data(),
-                                   f.rho.data(), n, fdt, divergence, res, err);
+    double sum = dfsph_residual(ex, P, fg, bg, b.psi.data(), f.x.data(), f.v.data(), f.rho.data(),
+                                n, fdt, divergence, res, err);
+    if (mask) {
+      sim.sync_ghosts(f.scratch1);
+      sim.sync_ghosts(f.scratch2);
+      sum = sim.comm().sum(dfsph_masked_sum(ex, err, mask, n, sim.scratch3().data()));
+    }
+    return to_rel * sum;
+  };
+  const auto correct = [&](const float* k) {
+    dfsph_correct(ex, P, fg, bg, b.psi.data(), f.x.data(), k, n, scale, f.v.data());
+    if (mask) sim.sync_ghosts(f.v);
   };
   residual();
   dfsph_warm_start(ex, res, n, kappa);
-  dfsph_correct(ex, P, fg, bg, b.psi.data(), f.x.data(), kappa, n, scale, f.v.data());
+  correct(kappa);
   double e = residual();
   int it = 0;
   while ((it < min_it || e > tol) && it < P.dfsph.max_iterations) {
     dfsph_update_kappa(ex, d.alpha.data(), err, n, res, kappa);
-    dfsph_correct(ex, P, fg, bg, b.psi.data(), f.x.data(), res, n, scale, f.v.data());
+    correct(res);
     e = residual();
     ++it;
   }
