@@ -193,6 +193,27 @@ bool cuda_available() {
 #endif
 }
 
+int cuda_device_count() {
+#if defined(FERRO_HAVE_CUDA)
+  int n = 0;
+  if (cudaGetDeviceCount(&n) != cudaSuccess) {
+    cudaGetLastError();
+    return 0;
+  }
+  return n;
+#else
+  return 0;
+#endif
+}
+
+void cuda_use_device(int d) {
+#if defined(FERRO_HAVE_CUDA)
+  cuda_check(cudaSetDevice(d), "cudaSetDevice");
+#else
+  (void)d;
+#endif
+}
+
 std::string device_name(Backend b) {
   if (b == Backend::Cpu) return "cpu: " + std::to_string(omp_get_max_threads()) + " OpenMP threads";
 #if defined(FERRO_HAVE_CUDA)

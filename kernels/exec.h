@@ -80,6 +80,8 @@ void parallel_for(const Exec& ex, const char* name, int n, F f) {
 
 // Whether a CUDA device can be used by this build (compiled with CUDA and a device present).
 bool cuda_available();
+int cuda_device_count();      // 0 without CUDA
+void cuda_use_device(int d);  // this process's GPU (one a rank across MPI ranks)
 // Name of the device that runs a backend ("cpu: N threads" or the GPU's name).
 std::string device_name(Backend b);
 // Waits for the backend's queued work (no-op on the CPU).

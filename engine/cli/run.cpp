@@ -8,8 +8,10 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <initializer_list>
 #include <iostream>
 #include <stdexcept>
 
@@ -346,6 +348,32 @@ double estimated_backend_bytes(const Case& c, Backend b, double* per_fluid) {
   }
   if (per_fluid) *per_fluid = f;
   return 1.25 * (e.fluid * f + e.boundary * 24);
+}
+
+// Across MPI ranks on the CUDA backend: one GPU a rank, the host's ranks numbered by the
+// launcher (Open MPI, MPICH, Slurm). More ranks on a host than GPUs is refused (exit 2, the
+// same decision on every rank). Untested on a GPU: no machine with several GPUs so far.
+int bind_rank_device(Backend b) {
+  const Comm& w = Comm::world();
+  if (b != Backend::Cuda || !w.distributed()) return kExitOk;
+  auto env = [](std::initializer_list<const char*> names, int fallback) {
+    for (const char* n : names)
+      if (const char* v = std::getenv(n)) return std::atoi(v);
+    return fallback;
+  };
+  const int local =
+      env({"OMPI_COMM_WORLD_LOCAL_RANK", "MPI_LOCALRANKID", "SLURM_LOCALID"}, w.rank());
+  const int on_host =
+      env({"OMPI_COMM_WORLD_LOCAL_SIZE", "MPI_LOCALNRANKS", "SLURM_NTASKS_PER_NODE"}, w.size());
+  const int gpus = cuda_device_count();
+  if (on_host > gpus) {
+    std::cerr << "ferro: " << on_host << " MPI ranks on this host but " << gpus
+              << " GPU(s): ferro runs one GPU a rank (start at most " << gpus
+              << " ranks a host, or use --backend cpu)\n";
+    return kExitBadInput;
+  }
+  cuda_use_device(local);
+  return kExitOk;
 }
 
 // One run from its first (or restored) step to its end, with everything that writes output.
@@ -787,6 +815,7 @@ int run_case(const Case& c, const RunOptions& opt) {
     std::cerr << "ferro: " << e.what() << "\n";
     return kExitBadInput;
   }
+  if (const int rc = bind_rank_device(backend)) return rc;
   const fs::path dir = !opt.out_dir.empty()    ? fs::path(opt.out_dir)
                        : !c.output.dir.empty() ? fs::path(c.output.dir)
                                                : fs::path("runs") / c.name;
@@ -861,6 +890,7 @@ int resume_run(const std::string& dir_name, const RunOptions& opt) {
     std::cerr << "ferro: " << e.what() << "\n";
     return kExitBadInput;
   }
+  if (const int rc = bind_rank_device(backend)) return rc;
   Session s(c, dir, opt, backend);
   if (const int rc = s.create()) return rc;
   try {

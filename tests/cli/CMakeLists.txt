@@ -71,3 +71,11 @@ else()
     COMMAND sh -c "echo 'pvbatch or xvfb-run not found at configure time: skipped'; exit 77")
   set_tests_properties(paraview_loads_lines PROPERTIES LABELS "unit" SKIP_RETURN_CODE 77)
 endif()
+
+# `mpirun -np N ferro run` (issue 19): a bad case, a 3-rank run resumed on 2 ranks, bench refused.
+if(FERRO_MPI)
+  add_test(NAME mpi_run_resume
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run.sh $<TARGET_FILE:ferro> ${CMAKE_SOURCE_DIR}
+      ${CMAKE_CURRENT_BINARY_DIR}/mpi_run_resume ${MPIEXEC_EXECUTABLE})
+  set_tests_properties(mpi_run_resume PROPERTIES LABELS "unit;mpi" TIMEOUT 600 PROCESSORS 3)
+endif()

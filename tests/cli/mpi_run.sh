@@ -1,0 +1,51 @@
+#!/usr/bin/env bash
+# CTest mpi_run_resume: `mpirun -np N ferro run` as a user meets it (issue 19). A bad case file
+# gives one file:line:col message and exit 2 from every rank; the magnet case with seeds runs on
+# 3 ranks, is stopped abruptly, and resumes on 2 ranks from its checkpoint; the finished run has
+# the frames of an uninterrupted one, run.json says 2 ranks, completed; `ferro bench` under
+# mpirun is refused.
+#   mpi_run.sh FERRO SOURCE_DIR WORK_DIR MPIEXEC
+set -uo pipefail
+ferro=$1 src=$2 work=$3 mpiexec=$4
+export OMP_NUM_THREADS=1 OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_ALLOW_RUN_AS_ROOT=1 \
+  OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+rm -rf "$work" && mkdir -p "$work"
+fail() {
+  echo "mpi_run: FAIL: $*"
+  exit 1
+}
+case=$src/cases/magnet_below.toml
+sets=(--set fluid.spacing=0.003 --set time.end=0.03 --set output.fps=100
+  --set output.checkpoint_every=0.01 --set spikes.update_interval=0.01)
+
+out=$("$mpiexec" -n 2 "$ferro" run "$case" --set fluid.spacing=-1 --out "$work/bad" 2>&1)
+rc=$?
+((rc == 2)) || fail "bad case: exit $rc, want 2: $out"
+n=$(grep -c "fluid.spacing" <<<"$out")
+((n == 1)) || fail "bad case: $n messages naming the key (want 1): $out"
+[[ ! -e $work/bad ]] || fail "bad case: wrote $work/bad"
+echo "ok: a bad case file: one message, exit 2, nothing written"
+
+"$mpiexec" -n 3 "$ferro" run "$case" "${sets[@]}" --quiet --out "$work/run" \
+  --stop-after-steps 700 >/dev/null 2>&1
+ls "$work/run/checkpoints"/ckpt_*.h5 >/dev/null 2>&1 || fail "no checkpoint after the stop"
+"$mpiexec" -n 2 "$ferro" run --resume "$work/run" --quiet || fail "resume on 2 ranks"
+python3 - "$work/run/run.json" <<'PY' || fail "run.json"
+import json, sys
+j = json.load(open(sys.argv[1]))
+assert j["status"] == "completed", j["status"]
+assert j["ranks"]["count"] == 2, j["ranks"]
+assert j["checkpoints"]["resumed_from_t_s"] > 0, j["checkpoints"]
+assert j["spikes"]["seeds_now"] >= 0
+PY
+frames=$(ls "$work/run/particles"/particles_*.vtu | wc -l)
+((frames == 4)) || fail "$frames particle frames (want 4: t = 0, 0.01, 0.02, 0.03)"
+surf=$(ls "$work/run/surface"/surface_*.vtp | wc -l)
+((surf == 4)) || fail "$surf surface frames (want 4)"
+echo "ok: 3 ranks, stopped, resumed on 2: completed with every frame"
+
+out=$("$mpiexec" -n 2 "$ferro" bench --particles 1000 2>&1)
+rc=$?
+((rc == 2)) || fail "bench under mpirun: exit $rc, want 2"
+[[ $out == *"only \`ferro run\` runs across MPI ranks"* ]] || fail "bench message: $out"
+echo "ok: ferro bench under mpirun refused"
