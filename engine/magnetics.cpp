@@ -51,28 +51,28 @@ double mag_dot(const Exec& ex, const Vec3* a, const Vec3* b, int n, float* s,
   return reduce_sum(ex, s, n);
 }
 
-// Across ranks: the field and force of sources (xs, ms; every rank's dipoles) at nt local
-// targets, by direct summation. The target's own copy among the sources adds nothing (the
-// pairs' Safe form: a coincident pair is skipped).
-void mag_field_from(const Exec& ex, const Vec3* xt, int nt, const Vec3* xs, const Vec3* ms, int ns,
-                    Vec3* out) {
-  const FieldSweepOp t{xt, nullptr, out}, src{xs, ms, nullptr};
-  parallel_for(ex, "dipole_field_split", nt, [=] FERRO_HD(int i) {
-    const FieldSweepOp::Target tg = t.target(i);
-    FieldSweepOp::Acc a{};
+// Across ranks: the field or force of sources (xs, ms; every rank's dipoles) at nt local
+// targets, by direct summation with a sweep Op of kernels/dipole_ops.h (t: the targets', src:
+// the sources' arrays). The target's own copy among the sources adds nothing (the pairs' Safe
+// form: a coincident pair is skipped).
+template <class Op>
+void mag_sweep_from(const Exec& ex, const char* name, const Op t, const Op src, int nt, int ns) {
+  parallel_for(ex, name, nt, [=] FERRO_HD(int i) {
+    const typename Op::Target tg = t.target(i);
+    typename Op::Acc a{};
     for (int j = 0; j < ns; ++j) t.template pair<true>(tg, src.source(j), a);
     t.finish(i, a);
   });
 }
+void mag_field_from(const Exec& ex, const Vec3* xt, int nt, const Vec3* xs, const Vec3* ms, int ns,
+                    Vec3* out) {
+  mag_sweep_from(ex, "dipole_field_split", FieldSweepOp{xt, nullptr, out},
+                 FieldSweepOp{xs, ms, nullptr}, nt, ns);
+}
 void mag_force_from(const Exec& ex, const Vec3* xt, const Vec3* mt, int nt, const Vec3* xs,
                     const Vec3* ms, int ns, Vec3* out) {
-  const ForceSweepOp t{xt, mt, out}, src{xs, ms, nullptr};
-  parallel_for(ex, "dipole_force_split", nt, [=] FERRO_HD(int i) {
-    const ForceSweepOp::Target tg = t.target(i);
-    ForceSweepOp::Acc a{};
-    for (int j = 0; j < ns; ++j) t.template pair<true>(tg, src.source(j), a);
-    t.finish(i, a);
-  });
+  mag_sweep_from(ex, "dipole_force_split", ForceSweepOp{xt, mt, out}, ForceSweepOp{xs, ms, nullptr},
+                 nt, ns);
 }
 
 // out[i] += near-field correction and self term: point dipoles -> smoothed dipoles.

@@ -677,29 +677,52 @@ void add_i32(PointCloud& pc, const char* name, std::vector<int32_t> v) {
 }  // namespace
 
 PointCloud Simulation::fluid_cloud(const std::vector<std::string>& fields) const {
-  const std::vector<Vec3> x = positions();
+  return fluid_points(fields, false);
+}
+
+PointCloud Simulation::fluid_piece(const std::vector<std::string>& fields) const {
+  return fluid_points(fields, distributed());
+}
+
+// This rank's owned values of b, in its local order (a piece of the whole fluid).
+template <class T>
+std::vector<T> Simulation::owned_values(const Buffer<T>& b) const {
+  const std::vector<T> h = b.to_host();
+  const std::vector<float> own = owned_.to_host();
+  std::vector<T> out;
+  for (size_t i = 0; i < h.size(); ++i)
+    if (own[i] > 0.5f) out.push_back(h[i]);
+  return out;
+}
+
+PointCloud Simulation::fluid_points(const std::vector<std::string>& fields, bool piece) const {
+  const auto vec = [&](const Buffer<Vec3>& b) { return piece ? owned_values(b) : by_id(b); };
+  const std::vector<Vec3> x = vec(fluid_.x);
   PointCloud pc = cloud_at(x);
   add_i32(pc, "kind", std::vector<int32_t>(x.size(), 0));  // 0 fluid (2: seed, later)
   for (const std::string& f : fields) {
     if (f == "velocity")
-      add_vec3(pc, "velocity", velocities());
+      add_vec3(pc, "velocity", vec(fluid_.v));
     else if (f == "density")
-      add_f32(pc, "density", densities());
+      add_f32(pc, "density", piece ? owned_values(fluid_.rho) : densities());
     else if (f == "pressure")
-      add_f32(pc, "pressure", pressures());
+      add_f32(pc, "pressure", piece ? owned_values(fluid_.p) : pressures());
     else if (f == "acceleration")
-      add_vec3(pc, "acceleration", by_id(fluid_.a));
+      add_vec3(pc, "acceleration", vec(fluid_.a));
     else if (f == "H" && mag_)
-      add_vec3(pc, "H", by_id(mag_->H));
+      add_vec3(pc, "H", vec(mag_->H));
     else if (f == "M" && mag_) {
-      std::vector<Vec3> m = by_id(mag_->m);
+      std::vector<Vec3> m = vec(mag_->m);
       for (Vec3& v : m) v = (1.0f / params_.mag.volume) * v;
       add_vec3(pc, "M", m);
     } else if (f == "magnetic_force" && mag_)
-      add_vec3(pc, "magnetic_force", by_id(mag_->force));
+      add_vec3(pc, "magnetic_force", vec(mag_->force));
     else if (f == "id") {
       std::vector<int32_t> id(x.size());
-      for (size_t i = 0; i < id.size(); ++i) id[i] = int32_t(i);
+      if (piece)
+        id = owned_values(fluid_.id);
+      else
+        for (size_t i = 0; i < id.size(); ++i) id[i] = int32_t(i);
       add_i32(pc, "id", std::move(id));
     }
   }

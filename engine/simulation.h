@@ -139,6 +139,9 @@ class Simulation {
   std::vector<float> densities() const;
   std::vector<float> pressures() const;
   PointCloud fluid_cloud(const std::vector<std::string>& fields) const;
+  // This rank's owned particles only (the whole fluid on one rank): a frame's piece, with the
+  // particles' ids in `id`. Not a collective.
+  PointCloud fluid_piece(const std::vector<std::string>& fields) const;
   PointCloud boundary_cloud() const;
   double kinetic_energy() const;  // J
   // Device bytes held by this simulation (buffers in the backend's space).
@@ -247,6 +250,9 @@ class Simulation {
   std::vector<T> by_id(const Buffer<T>& b) const;
   template <class T>
   std::vector<T> gathered_by_id(const Buffer<T>& b) const;
+  template <class T>
+  std::vector<T> owned_values(const Buffer<T>& b) const;
+  PointCloud fluid_points(const std::vector<std::string>& fields, bool piece) const;
   template <class T>
   void sync_ghosts_impl(T* data);  // fluid_.n values in the backend's memory
   void far_dipoles(const Vec3* x, const Vec3* m, int n, Vec3* out, bool force);

@@ -811,6 +811,40 @@ std::string PvdSeries::add(double time, const PointCloud& cloud) {
   return full;
 }
 
+std::string PvdSeries::add_piece(double time, const PointCloud& piece, int rank, int pieces,
+                                 bool index) {
+  if (format_ == "vti") fail("PvdSeries " + pvd_path() + ": pieces are for point series");
+  const std::string rel = next_frame();  // base/base_NNNNNN.<format>
+  const std::string stem = rel.substr(0, rel.size() - format_.size() - 1);
+  const auto piece_name = [&](int k) { return stem + "_p" + std::to_string(k) + "." + format_; };
+  write_points((fs::path(dir_) / piece_name(rank)).string(), piece, format_);
+  const std::string prel = stem + ".p" + format_;
+  entries_.push_back({time, prel});
+  if (!index) return prel;
+  // The parallel index (VTK's PUnstructuredGrid / PPolyData): the arrays' names, types and
+  // components, and the pieces relative to it.
+  const bool vtu = format_ == "vtu";
+  const std::string type = vtu ? "PUnstructuredGrid" : "PPolyData";
+  std::string out = "<?xml version=\"1.0\"?>\n<VTKFile type=\"" + type +
+                    "\" version=\"0.1\" byte_order=\"" +
+                    (little_endian() ? "LittleEndian" : "BigEndian") + "\">\n  <" + type +
+                    " GhostLevel=\"0\">\n    <PPointData>\n";
+  for (const PointArray& a : piece.arrays)
+    out += "      <PDataArray type=\"" + std::string(a.is_int ? "Int32" : "Float32") +
+           "\" Name=\"" + xml_escape(a.name) + "\" NumberOfComponents=\"" +
+           std::to_string(a.components) + "\"/>\n";
+  out +=
+      "    </PPointData>\n    <PPoints>\n      <PDataArray type=\"Float32\" "
+      "NumberOfComponents=\"3\"/>\n    </PPoints>\n";
+  for (int k = 0; k < pieces; ++k)
+    out +=
+        "    <Piece Source=\"" + xml_escape(fs::path(piece_name(k)).filename().string()) + "\"/>\n";
+  out += "  </" + type + ">\n</VTKFile>\n";
+  write_file_atomic((fs::path(dir_) / prel).string(), out);
+  write_pvd();
+  return prel;
+}
+
 std::string PvdSeries::add(double time, const ImageGrid& g) {
   if (format_ != "vti")
     fail("PvdSeries " + pvd_path() + ": a \"" + format_ +
@@ -828,7 +862,14 @@ void PvdSeries::truncate(int frames) {
   if (frames >= this->frames()) return;
   for (size_t i = static_cast<size_t>(frames); i < entries_.size(); ++i) {
     std::error_code ec;
-    fs::remove(fs::path(dir_) / entries_[i].file, ec);  // best effort
+    const fs::path f = fs::path(dir_) / entries_[i].file;
+    fs::remove(f, ec);  // best effort
+    const std::string ext = f.extension().string();
+    if (ext == ".pvtu" || ext == ".pvtp") {  // and its pieces, of any rank count
+      const std::string prefix = f.stem().string() + "_p";
+      for (const auto& e : fs::directory_iterator(f.parent_path(), ec))
+        if (e.path().filename().string().rfind(prefix, 0) == 0) fs::remove(e.path(), ec);
+    }
   }
   entries_.resize(static_cast<size_t>(frames));
   write_pvd();

@@ -49,6 +49,11 @@ class PvdSeries {
   // ImageGrid for "vtu"/"vtp").
   std::string add(double time, const PointCloud& cloud);
   std::string add(double time, const ImageGrid& g);
+  // A frame written as pieces, one a rank (mpirun): this rank's piece goes to
+  // DIR/<base>/<base>_NNNNNN_pK.<format>; with `index` (rank 0) also the parallel file
+  // <base>_NNNNNN.p<format> (.pvtu or .pvtp) that lists pieces 0 .. pieces-1 with the arrays
+  // of this piece, and the .pvd, which points to it. Every rank keeps the entry (frames()).
+  std::string add_piece(double time, const PointCloud& piece, int rank, int pieces, bool index);
   int frames() const { return static_cast<int>(entries_.size()); }
   // Keeps the first `frames` entries (restart), deletes the dropped frames' files and rewrites
   // the .pvd; the next add() writes frame number `frames`. No-op if frames >= frames().

@@ -454,7 +454,7 @@ class Session {
     }
     series_ = std::make_unique<PvdSeries>(dir_.string(), "particles", fmt);
     open_extra_series(false);
-    post(series_.get(), 0.0, sim_->fluid_cloud(c_.output.fields));
+    write_particles();
     sim_->record_spike_pattern(wall_before_ + wall());
     write_lines();
     write_surface();
@@ -500,7 +500,7 @@ class Session {
         const double t_frame = std::min(c_.time.end, frame_ * frame_dt);
         sim_->step(t_frame);
         if (sim_->time() >= t_frame) {
-          post(series_.get(), sim_->time(), sim_->fluid_cloud(c_.output.fields));
+          write_particles();
           sim_->record_spike_pattern(wall_before_ + wall());
           write_lines();
           write_surface();
@@ -676,6 +676,18 @@ class Session {
       if (m) m->add(t, pc);
     });
     if (flat_) post(flat_.get(), t, std::move(flat));
+  }
+
+  // The particles: across ranks every rank writes its own particles as a piece of the frame
+  // (rank 0 the .pvtu or .pvtp that lists them), on its own writer thread; else one file.
+  void write_particles() {
+    if (!comm_.distributed()) {
+      post(series_.get(), sim_->time(), sim_->fluid_cloud(c_.output.fields));
+      return;
+    }
+    writer_->post([s = series_.get(), t = sim_->time(), pc = sim_->fluid_piece(c_.output.fields),
+                   r = comm_.rank(), n = comm_.size(),
+                   root = root_] { s->add_piece(t, pc, r, n, root); });
   }
 
   // The magnet bodies with every particle frame.

@@ -36,7 +36,7 @@ void stage_magnetization(Simulation& sim) {
   g.max_residual = std::max(g.max_residual, r.residual);
   if (!r.converged) {
     // Reported, never silently used: counted in run.json, and said on stderr.
-    if (g.unconverged++ < 5) {
+    if (g.unconverged++ < 5 && sim.comm().root()) {                 // across ranks: said once
       if (r.residual <= P.tolerance && r.chi_change > P.tolerance)  // the linear solves met it
         std::fprintf(stderr,
                      "ferro: warning: step %lld: the Langevin susceptibility did not settle: "

@@ -191,7 +191,7 @@ void dfsph_solve(Simulation& sim, bool divergence) {
                          "the DFSPH solve produced a non-finite error");
   const bool converged = e <= tol;
   PressureSolveStats& st = divergence ? d.divergence : d.density;
-  if (!converged && st.unconverged < 5)
+  if (!converged && st.unconverged < 5 && sim.comm().root())  // across ranks: said once
     std::fprintf(stderr,
                  "ferro: warning: step %lld: DFSPH %s solve hit sph.max_iterations = %d: average "
                  "error %.3g > tolerance %.3g\n",

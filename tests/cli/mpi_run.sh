@@ -2,7 +2,8 @@
 # CTest mpi_run_resume: `mpirun -np N ferro run` as a user meets it (issue 19). A bad case file
 # gives one file:line:col message and exit 2 from every rank; the magnet case with seeds runs on
 # 3 ranks, is stopped abruptly, and resumes on 2 ranks from its checkpoint; the finished run has
-# the frames of an uninterrupted one, run.json says 2 ranks, completed; `ferro bench` under
+# the frames of an uninterrupted one (particles as one piece a rank under a .pvtu, which
+# ParaView reads as the whole fluid), run.json says 2 ranks, completed; `ferro bench` under
 # mpirun is refused.
 #   mpi_run.sh FERRO SOURCE_DIR WORK_DIR MPIEXEC
 set -uo pipefail
@@ -38,8 +39,18 @@ assert j["ranks"]["count"] == 2, j["ranks"]
 assert j["checkpoints"]["resumed_from_t_s"] > 0, j["checkpoints"]
 assert j["spikes"]["seeds_now"] >= 0
 PY
-frames=$(ls "$work/run/particles"/particles_*.vtu | wc -l)
+frames=$(ls "$work/run/particles"/particles_*.pvtu | wc -l)
 ((frames == 4)) || fail "$frames particle frames (want 4: t = 0, 0.01, 0.02, 0.03)"
+# Frames of 3 ranks before the stop (3 pieces each), of 2 after the resume; none left over.
+p3=$(ls "$work/run/particles"/particles_000001_p*.vtu | wc -l)
+p2=$(ls "$work/run/particles"/particles_000003_p*.vtu | wc -l)
+((p3 == 3 && p2 == 2)) || fail "pieces: $p3 at t = 0.01 (want 3), $p2 at t = 0.03 (want 2)"
+if command -v pvpython >/dev/null; then  # ParaView reads the pieces as one data set
+  n=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['particles']['fluid'])" \
+    "$work/run/run.json")
+  pvpython "$src/tests/cli/pv_count_points.py" "$work/run/particles.pvd" "$n" velocity H M ||
+    fail "ParaView does not read the pieces"
+fi
 surf=$(ls "$work/run/surface"/surface_*.vtp | wc -l)
 ((surf == 4)) || fail "$surf surface frames (want 4)"
 echo "ok: 3 ranks, stopped, resumed on 2: completed with every frame"
