@@ -231,6 +231,21 @@ def surface_peer(data):
     return out
 
 
+def mpi_cpu(data):
+    """docs/benchmarks.md: scripts/bench_mpi.sh, CPU ranks of one host against one rank."""
+    out = []
+    rs = list(rows_of(data))
+    one = next(r for r in rs if r["ranks"] == 1)
+    for r in rs:
+        st = r["ms_per_step_by_stage_rank0"]
+        ex = st.get("DomainExchange_MortonSFC", 0.0)
+        out.append(f"| {r['commit']} | {r['ranks']} | {r['particles']:,} | {r['ms_per_step_median']:.1f} | "
+                   f"{one['ms_per_step_median'] / r['ms_per_step_median']:.2f} | {ex:.2f} | "
+                   f"{st['Density_Summation_Tait'] + st['Forces_WCSPH_Becker2007']:.1f} | "
+                   f"{st['TimeStep_CFL']:.2f} | {r['mean_ghosts_rank0']:,} |")
+    return out
+
+
 def tree_error(data):
     """cases/README.md: the tree's error per theta (tests/test_tree.cpp's JSON lines)."""
     by = {(r["cloud"], round(r["theta"], 2)): r for r in rows(data)}
@@ -318,6 +333,8 @@ TABLES = [
     ("docs/benchmarks.md", "| commit | code | particles | ms/frame | triangles | bytes/particle |",
      "docs/data/surface_peer_cpu_e2b38e061370.jsonl,docs/data/surface_peer_cpu_cd76ea61b3fa.jsonl",
      surface_peer),
+    ("docs/benchmarks.md", "| commit | ranks | particles | wall ms/step | vs 1 rank | exchange |",
+     "docs/data/mpi_cpu_929183ca9be0.jsonl", mpi_cpu),
     ("cases/README.md", "| theta | fluid layer under a magnet | random cloud | force (layer) |",
      "docs/data/tree_error_cpu_6979e69f1f52.jsonl", tree_error),
 ]
