@@ -112,7 +112,6 @@ std::string Simulation::distributed_unsupported(const Case& c) const {
   if (params_.magnetics && c.magnetics.field_method == "tree")
     return "magnetics.field_method = \"tree\" (across ranks the far field is summed directly; "
            "\"auto\" or \"all_pairs\" runs split)";
-  if (params_.traction) return "magnetics.force = \"traction\"";
   if (params_.spikes && c.spikes.method == "physical") return "spikes.method = \"physical\"";
   return "";
 }
