@@ -18,6 +18,7 @@
 // GPU); ghosts are refreshed through the host too. Output, checkpoints and the surface use the
 // whole fluid, gathered (Simulation::by_id), so the files are those of one rank.
 #include <algorithm>
+#include <cstdio>
 #include <cstring>
 #include <stdexcept>
 
@@ -117,6 +118,11 @@ std::string Simulation::distributed_unsupported(const Case& c) const {
 }
 
 void Simulation::init_split() {
+  char mine[128] = {};
+  std::snprintf(mine, sizeof mine, "%s", device_name(exec_.backend).c_str());
+  const std::vector<char> all = comm_->allgatherv(mine, sizeof mine);
+  for (size_t at = 0; at + sizeof mine <= all.size(); at += sizeof mine)
+    rank_devices_.emplace_back(all.data() + at);
   const GridParams& g = fluid_.grid.params;
   const float cell = 1.0f / g.inv_cell;
   const Vec3 hi = g.origin + make_vec3(g.nx * cell, g.ny * cell, g.nz * cell);

@@ -371,6 +371,7 @@ Simulation::Simulation(const Case& c, Backend backend, const Comm& comm) : comm_
   }
   for (const StageEntry* s : stages_) timing_.push_back({s->name, 0.0, 0});
   init_particles(c, fs);
+  if (!distributed()) rank_devices_ = {device_name(backend)};
   if (distributed()) {
     const std::string no = distributed_unsupported(c);
     if (!no.empty())

@@ -157,6 +157,8 @@ class Simulation {
   void remap_halo();                   // after the neighbour sort (stage_sort)
   void sync_ghosts(Buffer<float>& b);  // ghosts take their owners' values
   void sync_ghosts(Buffer<Vec3>& b);
+  // Every rank's device (device_name), in rank order (gathered at construction).
+  const std::vector<std::string>& rank_devices() const { return rank_devices_; }
   // The rank owning the cell at x (0 on one rank).
   int owner_of(Vec3 x) const { return distributed() ? part_.owner(x) : 0; }
   // The largest value over the ranks and the particle id that came with it.
@@ -277,7 +279,8 @@ class Simulation {
   std::vector<std::vector<int>> send_old_, send_slot_, recv_slot_;
   std::vector<int> recv_first_;
   long long exchanges_ = 0, rebalances_ = 0, migrated_ = 0, ghosts_sum_ = 0;
-  long long balanced_fullest_ = 0;  // the fullest rank's particles after the last balance
+  long long balanced_fullest_ = 0;
+  std::vector<std::string> rank_devices_;  // the fullest rank's particles after the last balance
 
   Exec exec_;
   SimParams params_;

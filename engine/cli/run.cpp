@@ -115,6 +115,7 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     r.set("migrated", sim.migrated());
     r.set("mean_ghosts", sim.mean_ghosts());
     r.set("owned", sim.owned_count());
+    r.set("devices", Json(sim.rank_devices()));
     j.set("ranks", r);
   }
   Json counts = Json::object();
@@ -392,6 +393,10 @@ class Session {
     // case that cannot fit stops here with the resource code, before any allocation.
     {
       double per_fluid = 0, need = estimated_backend_bytes(c_, backend_, &per_fluid);
+      // Across ranks a GPU holds its rank's share and its ghosts (a rough 1.5/N of the case);
+      // CPU ranks on one host share its memory, so the host's check stays the whole case's.
+      if (backend_ == Backend::Cuda && comm_.distributed())
+        need *= std::min(1.0, 1.5 / comm_.size());
       size_t total = 0;
       const size_t avail = mem::available(backend_, &total);
       if (avail > 0 && need > double(avail)) {
