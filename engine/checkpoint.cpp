@@ -198,13 +198,14 @@ void Simulation::restore(const CheckpointData& d) {
   }
   if (dfsph_) {  // a checkpoint of another solver restores with a cold start
     const size_t n = size_t(fluid_.n);
-    if (distributed()) {  // keep_own placed them
-    } else if (d.f32.count("dfsph_kappa")) {
-      dfsph_->kappa.from_host(b, need(d, "dfsph_kappa", n));
-      dfsph_->kappa_v.from_host(b, need(d, "dfsph_kappa_v", n));
-    } else {
-      dfsph_->kappa.zero();
-      dfsph_->kappa_v.zero();
+    if (!distributed()) {  // split: keep_own placed them
+      if (d.f32.count("dfsph_kappa")) {
+        dfsph_->kappa.from_host(b, need(d, "dfsph_kappa", n));
+        dfsph_->kappa_v.from_host(b, need(d, "dfsph_kappa_v", n));
+      } else {
+        dfsph_->kappa.zero();
+        dfsph_->kappa_v.zero();
+      }
     }
     for (auto [name, st] :
          {std::pair<const char*, PressureSolveStats*>{"dfsph_density_stats", &dfsph_->density},

@@ -153,6 +153,7 @@ void Simulation::set_local(const Carried& p, int owned) {
   FluidState& f = fluid_;
   f.n = int(p.id.size());
   n_owned_ = owned;
+  far_x_of_ = nullptr;  // the gathered positions are of the last arrangement
   const std::vector<Buffer<Vec3>*> c = carried();
   for (size_t a = 0; a < c.size(); ++a) c[a]->from_host(b, p.vec[a]);
   const std::vector<Buffer<float>*> cs = carried_scalars();
@@ -246,6 +247,7 @@ void Simulation::remap_halo() {
     recv_slot_[r].resize(size_t(last - first));
     for (int k = first; k < last; ++k) recv_slot_[r][size_t(k - first)] = new_of_old[size_t(k)];
   }
+  far_x_of_ = nullptr;  // the particles moved in the local arrays
   if (f.n == 0) return;
   gather(exec_, f.grid.perm.data(), owned_.data(), f.scratch1.data(), f.n);
   owned_.swap(f.scratch1);
@@ -281,35 +283,31 @@ void Simulation::sync_ghosts(Buffer<float>& b) { sync_ghosts_impl(b.data()); }
 void Simulation::sync_ghosts(Buffer<Vec3>& b) { sync_ghosts_impl(b.data()); }
 
 // The far field (or force) at the n local particles from every rank's owned dipoles, by direct
-// summation (a locally essential tree is the scalable successor): each rank's owned (x, m)
-// gathered, every rank's local particles swept against all of them.
+// summation (a locally essential tree is the scalable successor): each rank's owned moments
+// gathered (and its positions, once per arrangement of the local particles: far_x_ stays valid
+// until set_local or the sort moves them), every rank's local particles swept against all.
 void Simulation::far_dipoles(const Vec3* x, const Vec3* m, int n, Vec3* out, bool force) {
-  struct Dip {
-    Vec3 x, m;
-  };
   const Backend b = exec_.backend;
-  const size_t count = static_cast<size_t>(n);
-  std::vector<Vec3> hx(count), hm(count);
-  std::vector<float> own(count);
-  if (n > 0) {
-    mem::to_host(hx.data(), x, hx.size() * sizeof(Vec3), b);
-    mem::to_host(hm.data(), m, hm.size() * sizeof(Vec3), b);
-    mem::to_host(own.data(), owned_.data(), own.size() * sizeof(float), b);
+  const std::vector<float> own = owned_host();
+  const auto gather_owned = [&](const Vec3* v, Buffer<Vec3>& to) {
+    std::vector<Vec3> h(static_cast<size_t>(n));
+    if (n > 0) mem::to_host(h.data(), v, h.size() * sizeof(Vec3), b);
+    std::vector<Vec3> mine;
+    for (int i = 0; i < n; ++i)
+      if (own[size_t(i)] > 0.5f) mine.push_back(h[size_t(i)]);
+    to.from_host(b, unpack<Vec3>(comm_->allgatherv(mine.data(), mine.size() * sizeof(Vec3))));
+  };
+  if (far_x_of_ != x) {
+    gather_owned(x, far_x_);
+    far_x_of_ = x;
   }
-  std::vector<Dip> mine;
-  for (int i = 0; i < n; ++i)
-    if (own[size_t(i)] > 0.5f) mine.push_back({hx[size_t(i)], hm[size_t(i)]});
-  const std::vector<Dip> all =
-      unpack<Dip>(comm_->allgatherv(mine.data(), mine.size() * sizeof(Dip)));
-  std::vector<Vec3> ax(all.size()), am(all.size());
-  for (size_t k = 0; k < all.size(); ++k) ax[k] = all[k].x, am[k] = all[k].m;
-  far_x_.from_host(b, ax);
-  far_m_.from_host(b, am);
+  gather_owned(m, far_m_);
   if (n == 0) return;
+  const int ns = int(far_m_.size());
   if (force)
-    mag_force_from(exec_, x, m, n, far_x_.data(), far_m_.data(), int(all.size()), out);
+    mag_force_from(exec_, x, m, n, far_x_.data(), far_m_.data(), ns, out);
   else
-    mag_field_from(exec_, x, n, far_x_.data(), far_m_.data(), int(all.size()), out);
+    mag_field_from(exec_, x, n, far_x_.data(), far_m_.data(), ns, out);
 }
 
 void Simulation::split_magnetics() {
@@ -336,19 +334,31 @@ std::pair<double, int> Simulation::global_worst(double value, int id) const {
   return {best.v, best.id};
 }
 
+// This rank's owned values of b, in its local order (a piece of the whole fluid).
+template <class T>
+std::vector<T> Simulation::owned_values(const Buffer<T>& b) const {
+  const std::vector<T> h = b.to_host();
+  const std::vector<float> own = owned_host();
+  std::vector<T> out;
+  for (size_t i = 0; i < h.size(); ++i)
+    if (own.empty() || own[i] > 0.5f) out.push_back(h[i]);
+  return out;
+}
+template std::vector<Vec3> Simulation::owned_values(const Buffer<Vec3>&) const;
+template std::vector<float> Simulation::owned_values(const Buffer<float>&) const;
+template std::vector<int32_t> Simulation::owned_values(const Buffer<int32_t>&) const;
+
 // Every rank's owned values of b, placed by particle id (size: the whole fluid).
 template <class T>
 std::vector<T> Simulation::gathered_by_id(const Buffer<T>& b) const {
-  const std::vector<T> h = b.to_host();
-  const std::vector<int32_t> id = fluid_.id.to_host();
-  const std::vector<float> own = owned_.to_host();
+  const std::vector<T> h = owned_values(b);
+  const std::vector<int32_t> id = owned_values(fluid_.id);
   struct Item {
     int32_t id;
     T v;
   };
   std::vector<Item> mine;
-  for (size_t i = 0; i < h.size(); ++i)
-    if (own[i] > 0.5f) mine.push_back({id[i], h[i]});
+  for (size_t i = 0; i < h.size(); ++i) mine.push_back({id[i], h[i]});
   const std::vector<Item> all =
       unpack<Item>(comm_->allgatherv(mine.data(), mine.size() * sizeof(Item)));
   if (static_cast<long long>(all.size()) != n_global_)

@@ -685,17 +685,6 @@ PointCloud Simulation::fluid_piece(const std::vector<std::string>& fields) const
   return fluid_points(fields, distributed());
 }
 
-// This rank's owned values of b, in its local order (a piece of the whole fluid).
-template <class T>
-std::vector<T> Simulation::owned_values(const Buffer<T>& b) const {
-  const std::vector<T> h = b.to_host();
-  const std::vector<float> own = owned_.to_host();
-  std::vector<T> out;
-  for (size_t i = 0; i < h.size(); ++i)
-    if (own[i] > 0.5f) out.push_back(h[i]);
-  return out;
-}
-
 PointCloud Simulation::fluid_points(const std::vector<std::string>& fields, bool piece) const {
   const auto vec = [&](const Buffer<Vec3>& b) { return piece ? owned_values(b) : by_id(b); };
   const std::vector<Vec3> x = vec(fluid_.x);

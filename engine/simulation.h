@@ -152,6 +152,10 @@ class Simulation {
   const Comm& comm() const { return *comm_; }
   bool distributed() const { return comm_->distributed(); }
   const float* owned_mask() const { return distributed() ? owned_.data() : nullptr; }
+  // The owned mask on the host (empty on one rank, where every particle is owned).
+  std::vector<float> owned_host() const {
+    return distributed() ? owned_.to_host() : std::vector<float>{};
+  }
   int owned_count() const { return n_owned_; }
   void exchange_particles();           // the DomainExchange stage: migrate, rebalance, send ghosts
   void remap_halo();                   // after the neighbour sort (stage_sort)
@@ -258,8 +262,9 @@ class Simulation {
   template <class T>
   void sync_ghosts_impl(T* data);  // fluid_.n values in the backend's memory
   void far_dipoles(const Vec3* x, const Vec3* m, int n, Vec3* out, bool force);
-  void split_magnetics();       // the magnetization solve's hooks across ranks
-  Buffer<Vec3> far_x_, far_m_;  // every rank's dipoles (far_dipoles)
+  void split_magnetics();           // the magnetization solve's hooks across ranks
+  Buffer<Vec3> far_x_, far_m_;      // every rank's dipoles (far_dipoles)
+  const Vec3* far_x_of_ = nullptr;  // the local positions far_x_ was gathered from (null: stale)
   // The first setting this build cannot yet split across ranks ("" if none).
   std::string distributed_unsupported(const Case& c) const;
   void init_split();

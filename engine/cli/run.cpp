@@ -704,15 +704,17 @@ class Session {
   void write_lines() {
     if (!tracer_ || sim_->time() + 1e-12 < next_lines_) return;
     const MagneticsState& g = *sim_->magnetics();
-    // One view of the fluid for both (with the tree it is built here, once a frame).
+    // One view of the fluid for both (with the tree it is built here, once a frame). Across
+    // ranks the view is a collective (the whole fluid onto rank 0), and rank 0 alone traces.
     const FluidDipoles fluid = sim_->fluid_dipoles();
+    next_lines_ += lines_dt_;
+    if (!root_) return;
     post(lines_.get(), sim_->time(), fieldline_cloud(tracer_->trace(sim_->exec(), g.now, fluid)));
     if (grid_) {
       post(grid_.get(), sim_->time(),
            sample_field_grid(sim_->exec(), g.now, fluid, tracer_->params().lo, tracer_->params().hi,
                              c_.fieldlines.grid));
     }
-    next_lines_ += lines_dt_;
   }
 
   // A frame (PointCloud or ImageGrid) to the writer thread, its data moved into the job.

@@ -215,20 +215,15 @@ void stage_magnetic_traction(Simulation& sim) {
   // T_max over the free surface away from the side walls (their edge field: T.wall_margin),
   // over all of it when none is that far. T >= 0, so 0 stands for "no particle". Across ranks:
   // over every rank's owned particles (a ghost's own sums may miss particles).
-  const float* own = sim.owned_mask();
-  const Comm& comm = sim.comm();
-  float* away = f.scratch1.data();  // band is read no more
-  const auto owned_max = [&](bool walls) {
-    parallel_for(sim.exec(), "traction_surface_maximum", n, [=] FERRO_HD(int i) {
-      const bool in =
-          (!own || own[i] > 0.0f) && (!walls || side_wall_distance(T, x[i]) >= T.wall_margin);
-      away[i] = in ? fs[i] : 0.0f;
-    });
-    return float(comm.max(n > 0 ? double(reduce_max(sim.exec(), away, n)) : 0.0));
-  };
   float tmax = 0.0f;
-  if (T.wall_margin > 0.0f) tmax = owned_max(true);
-  if (tmax <= 0.0f) tmax = owned_max(false);
+  if (T.wall_margin > 0.0f) {
+    float* away = f.scratch1.data();  // band is read no more
+    parallel_for(sim.exec(), "traction_away_from_walls", n, [=] FERRO_HD(int i) {
+      away[i] = side_wall_distance(T, x[i]) >= T.wall_margin ? fs[i] : 0.0f;
+    });
+    tmax = float(owned_max(sim, away));
+  }
+  if (tmax <= 0.0f) tmax = float(owned_max(sim, fs));
   Vec3* F = g.force.data();
   Vec3* a = f.a.data();
   parallel_for(sim.exec(), "traction_push", n, [=] FERRO_HD(int i) {

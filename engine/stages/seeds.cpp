@@ -86,15 +86,18 @@ SurfaceProbe probe_surface(Simulation& sim) {
   FluidState& f = sim.fluid();
   BoundaryState& b = sim.boundary();
   SurfaceProbe s;
-  if (f.n == 0 || !sim.magnetics()) return s;
-  seed_probe_kernel(sim.exec(), f.grid.view(f.x.data()), b.grid.view(b.x.data()), b.psi.data(),
-                    sim.magnetics()->m.data(), sim.params(), f.n, f.scratch1.data(),
-                    f.scratch2.data(), f.tmp3.data());
-  s.area = f.scratch1.to_host();
-  s.Mrel = f.scratch2.to_host();
-  s.normal = f.tmp3.to_host();
-  for (int i = 0; i < f.n; ++i)
-    if (s.Mrel[i] >= 1.0f) s.supercritical_area += s.area[i];
+  if (f.n > 0 && sim.magnetics()) {
+    seed_probe_kernel(sim.exec(), f.grid.view(f.x.data()), b.grid.view(b.x.data()), b.psi.data(),
+                      sim.magnetics()->m.data(), sim.params(), f.n, f.scratch1.data(),
+                      f.scratch2.data(), f.tmp3.data());
+    s.area = f.scratch1.to_host();
+    s.Mrel = f.scratch2.to_host();
+    s.normal = f.tmp3.to_host();
+    const std::vector<float> own = sim.owned_host();  // across ranks: a ghost counts at its owner
+    for (int i = 0; i < f.n; ++i)
+      if (s.Mrel[i] >= 1.0f && (own.empty() || own[i] > 0.0f)) s.supercritical_area += s.area[i];
+  }
+  s.supercritical_area = sim.comm().sum(s.supercritical_area);
   return s;
 }
 
@@ -116,13 +119,6 @@ struct Candidate {
   int32_t id;
 };
 
-std::vector<float> sim_owned_host(const Simulation& sim) {
-  const int n = const_cast<Simulation&>(sim).fluid().n;
-  std::vector<float> h(static_cast<size_t>(n));
-  mem::to_host(h.data(), sim.owned_mask(), h.size() * sizeof(float), sim.backend());
-  return h;
-}
-
 }  // namespace
 
 void stage_seed_count(Simulation& sim) {
@@ -133,15 +129,8 @@ void stage_seed_count(Simulation& sim) {
       (std::floor(sim.time() / P.seed_update_interval + 1e-9) + 1) * P.seed_update_interval;
   if (P.seed.fixed && S.placed) return;
   FluidState& f = sim.fluid();
-  SurfaceProbe probe = probe_surface(sim);
-  const float* mask = sim.owned_mask();  // across ranks: this rank's own particles
-  const std::vector<float> own = mask && f.n ? sim_owned_host(sim) : std::vector<float>{};
-  if (mask) {
-    probe.supercritical_area = 0;
-    for (int i = 0; i < f.n; ++i)
-      if (own[i] > 0.0f && probe.Mrel[i] >= 1.0f) probe.supercritical_area += probe.area[i];
-  }
-  probe.supercritical_area = sim.comm().sum(probe.supercritical_area);
+  const SurfaceProbe probe = probe_surface(sim);
+  const std::vector<float> own = sim.owned_host();  // across ranks: this rank's own particles
   const double cell = 0.8660254 * double(P.seed.spacing) * P.seed.spacing;  // sqrt3/2 a^2
   const double target = probe.supercritical_area / cell;
   SeedHost h = seeds_to_host(S);
@@ -156,7 +145,7 @@ void stage_seed_count(Simulation& sim) {
   std::vector<Candidate> cand;
   const std::vector<int32_t> fid = f.id.to_host();
   for (int i = 0; i < f.n; ++i)
-    if ((!mask || own[i] > 0.0f) && on_surface(probe, i, P) &&
+    if ((own.empty() || own[i] > 0.0f) && on_surface(probe, i, P) &&
         (P.seed.fixed || probe.Mrel[i] >= 1.0f))
       cand.push_back({fx[i], fv[i], probe.normal[i], probe.Mrel[i], fid[i]});
   if (sim.distributed()) {

@@ -45,6 +45,7 @@ struct SurfaceProbe {
   std::vector<Vec3> normal;
   double supercritical_area = 0;  // m^2, sum of area where Mrel >= 1
 };
+// Across ranks a collective: supercritical_area is over every rank's owned particles.
 SurfaceProbe probe_surface(Simulation& sim);
 // The probe's calibration: m^2 of flat lattice surface per unit V |grad c| (kernel K, spacing s,
 // particle volume V), so a flat layer's top counts its true area.

@@ -54,11 +54,10 @@ void stage_dfsph_density_alpha(Simulation& sim) {
 }
 
 // Residual of every particle into res (the divergence when divergence, else the density
-// predicted over dt minus rho0) and its compression part into err. Returns the sum of err
-// (kg/m^3/s or kg/m^3).
-double dfsph_residual(const Exec& ex, const SimParams P, GridView fg, GridView bg, const float* psi,
-                      const Vec3* x, const Vec3* v, const float* rho, int n, float dt,
-                      bool divergence, float* res, float* err) {
+// predicted over dt minus rho0) and its compression part into err (kg/m^3/s or kg/m^3).
+void dfsph_residual(const Exec& ex, const SimParams P, GridView fg, GridView bg, const float* psi,
+                    const Vec3* x, const Vec3* v, const float* rho, int n, float dt,
+                    bool divergence, float* res, float* err) {
   parallel_for(ex, divergence ? "dfsph_divergence" : "dfsph_density_error", n, [=] FERRO_HD(int i) {
     const SphKernel& K = P.kernel;
     const float H2 = K.H * K.H;
@@ -79,13 +78,6 @@ double dfsph_residual(const Exec& ex, const SimParams P, GridView fg, GridView b
     res[i] = r;
     err[i] = dfsph_error(r);
   });
-  return reduce_sum(ex, err, n);
-}
-
-// Sum of err over the particles with mask 1 (a rank's owned ones), s: n floats of scratch.
-double dfsph_masked_sum(const Exec& ex, const float* err, const float* mask, int n, float* s) {
-  parallel_for(ex, "dfsph_owned_error", n, [=] FERRO_HD(int i) { s[i] = mask[i] * err[i]; });
-  return n > 0 ? reduce_sum(ex, s, n) : 0.0;
 }
 
 // The Jacobi update: dk_i = err_i alpha_i into dk, kappa_i += dk_i.
@@ -162,14 +154,13 @@ void dfsph_solve(Simulation& sim, bool divergence) {
   // the error is the sum over every rank's owned particles.
   const float* mask = sim.owned_mask();
   const auto residual = [&] {
-    double sum = dfsph_residual(ex, P, fg, bg, b.psi.data(), f.x.data(), f.v.data(), f.rho.data(),
-                                n, fdt, divergence, res, err);
+    dfsph_residual(ex, P, fg, bg, b.psi.data(), f.x.data(), f.v.data(), f.rho.data(), n, fdt,
+                   divergence, res, err);
     if (mask) {
       sim.sync_ghosts(f.scratch1);
       sim.sync_ghosts(f.scratch2);
-      sum = sim.comm().sum(dfsph_masked_sum(ex, err, mask, n, sim.scratch3().data()));
     }
-    return to_rel * sum;
+    return to_rel * owned_sum(sim, err);
   };
   const auto correct = [&](const float* k) {
     dfsph_correct(ex, P, fg, bg, b.psi.data(), f.x.data(), k, n, scale, f.v.data());

@@ -214,6 +214,30 @@ void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, fl
   amax = reduce_max(ex, sa, n);
 }
 
+namespace {
+// v itself on one rank, else v with the ghosts' entries zeroed (in scratch3).
+const float* owned_only(Simulation& sim, const float* v) {
+  const float* mask = sim.owned_mask();
+  const int n = sim.fluid().n;
+  if (!mask || n == 0) return v;
+  float* out = sim.scratch3().data();
+  parallel_for(sim.exec(), "owned_values", n, [=] FERRO_HD(int i) { out[i] = mask[i] * v[i]; });
+  return out;
+}
+}  // namespace
+
+double owned_max(Simulation& sim, const float* v) {
+  const int n = sim.fluid().n;
+  const double local = n > 0 ? reduce_max(sim.exec(), owned_only(sim, v), n) : 0.0;
+  return sim.comm().max(local);
+}
+
+double owned_sum(Simulation& sim, const float* v) {
+  const int n = sim.fluid().n;
+  const double local = n > 0 ? reduce_sum(sim.exec(), owned_only(sim, v), n) : 0.0;
+  return sim.comm().sum(local);
+}
+
 // acoustic: WCSPH's CFL on c + |v|_max; otherwise (DFSPH, whose pressure is implicit) on
 // |v|_max alone. Both keep the bound 0.25 sqrt(h/|a|_max) on the explicit accelerations (for
 // DFSPH a holds the non-pressure ones only): the wall contact penalty is stiff, and without
@@ -252,30 +276,17 @@ void timestep_kernel(Simulation& sim, bool acoustic) {
     }
     // Blow-up guard: a particle faster than max_speed (a multiple of c: WCSPH assumes speeds
     // far below c) or compressed past max_compression has left the model's validity.
-    double rmax = 0;
-    if (f.n > 0) {
-      const float* rho = f.rho.data();
-      if (mask) {  // ghosts' densities are their owners' (already counted there)
-        float* r = sim.scratch3().data();
-        parallel_for(sim.exec(), "owned_density", f.n,
-                     [=] FERRO_HD(int i) { r[i] = mask[i] * rho[i]; });
-        rho = r;
-      }
-      rmax = reduce_max(sim.exec(), rho, f.n);
-    }
-    rmax = comm.max(rmax);
+    const double rmax = owned_max(sim, f.rho.data());
     if (vmax > P.max_speed || rmax > P.rho0 * (1.0 + P.max_compression)) {
       const bool speed = vmax > P.max_speed;
       const std::vector<float> hv = f.scratch1.to_host(), hr = f.rho.to_host();
       const std::vector<int32_t> id = f.id.to_host();
-      const std::vector<float> own = mask ? sim.scratch3().to_host() : std::vector<float>{};
+      const std::vector<float> own = sim.owned_host();  // hv is 0 on ghosts already
+      const std::vector<float>& q = speed ? hv : hr;
       int worst = -1;
-      for (int i = 0; i < f.n; ++i) {
-        const float r = mask ? own[i] : hr[i];
-        if (worst < 0 || (speed ? hv[i] > hv[worst] : r > (mask ? own[worst] : hr[worst])))
-          worst = i;
-      }
-      const double mine = worst < 0 ? -1.0 : speed ? hv[worst] : (mask ? own[worst] : hr[worst]);
+      for (int i = 0; i < f.n; ++i)
+        if ((own.empty() || own[i] > 0.0f) && (worst < 0 || q[i] > q[worst])) worst = i;
+      const double mine = worst < 0 ? -1.0 : q[worst];
       const auto [value, worst_id] = sim.global_worst(mine, worst < 0 ? -1 : id[worst]);
       char msg[200];
       if (speed)

@@ -34,6 +34,11 @@ void stage_integrate(Simulation& sim);
 // rest (a distributed run's ghosts).
 void max_speed_and_accel(const Exec& ex, const Vec3* v, const Vec3* a, int n, float* sv, float* sa,
                          double& vmax, double& amax, const float* mask = nullptr);
+// The maximum (of non-negative values; 0 when there are none) and the sum of v over the local
+// fluid's particles, across ranks over every rank's owned ones (ghosts are their owners'):
+// collectives then, plain reductions on one rank.
+double owned_max(Simulation& sim, const float* v);
+double owned_sum(Simulation& sim, const float* v);
 
 // sph_dfsph.cpp: density and alpha; the divergence solve (corrects v, records its iterations in
 // sim.dfsph()); the density solve; the split integrator.
