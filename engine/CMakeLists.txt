@@ -6,11 +6,11 @@
 set(FERRO_ENGINE_SOURCES neighbor_search.cpp simulation.cpp state.cpp scene.cpp magnets.cpp magnetics.cpp
   fieldlines.cpp checkpoint.cpp surface.cpp dipole_tree.cpp accuracy_metrics.cpp spike_pattern.cpp
   stages/registry.cpp stages/sph_wcsph.cpp stages/sph_dfsph.cpp stages/magnetics_stages.cpp
-  stages/seeds.cpp stages/spikes.cpp domain.cpp distributed.cpp)
+  stages/seeds.cpp stages/spikes.cpp domain.cpp distributed.cpp dipole_let.cpp)
 add_library(ferro_engine STATIC ${FERRO_ENGINE_SOURCES})
 ferro_device_sources(neighbor_search.cpp magnetics.cpp fieldlines.cpp surface.cpp dipole_tree.cpp
   stages/sph_wcsph.cpp stages/sph_dfsph.cpp stages/magnetics_stages.cpp stages/seeds.cpp
-  stages/spikes.cpp)
+  stages/spikes.cpp dipole_let.cpp)
 target_link_libraries(ferro_engine PUBLIC ferro_io ferro_kernels ferro_options)
 if(FERRO_MPI)  # only domain.cpp sees mpi.h (never nvcc)
   set_source_files_properties(domain.cpp PROPERTIES COMPILE_DEFINITIONS FERRO_HAVE_MPI)

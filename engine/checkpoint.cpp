@@ -53,8 +53,9 @@ CheckpointData Simulation::checkpoint() const {
   if (mag_) {  // in the particles' order (split: by id, as x)
     d.f32["mag_m"] = flat(distributed() ? by_id(mag_->m) : mag_->m.to_host());
     d.f32["mag_H"] = flat(distributed() ? by_id(mag_->H) : mag_->H.to_host());
-    if (!distributed() && mag_->mutual.size() == size_t(fluid_.n))
-      d.f32["mag_mutual"] = flat(mag_->mutual.to_host());
+    if (distributed() ? held_mutual() && mag_->mutual_valid
+                      : mag_->mutual.size() == size_t(fluid_.n))  // alike on every rank
+      d.f32["mag_mutual"] = flat(distributed() ? by_id(mag_->mutual) : mag_->mutual.to_host());
     d.scalars["mag_solves"] = double(mag_->solves);
     d.scalars["mag_unconverged"] = double(mag_->unconverged);
     d.scalars["mag_total_iterations"] = double(mag_->total_iterations);
@@ -144,6 +145,10 @@ void Simulation::restore(const CheckpointData& d) {
       all.vec.push_back(unflat(need(d, "mag_m", n3)));
       all.vec.push_back(unflat(need(d, "mag_H", n3)));
     }
+    if (held_mutual())  // carried (carried()); zeros, marked invalid, without it
+      all.vec.push_back(d.f32.count("mag_mutual")
+                            ? unflat(need(d, "mag_mutual", n3))
+                            : std::vector<Vec3>(size_t(n_global_), Vec3{0, 0, 0}));
     if (dfsph_) {  // a checkpoint of another solver: a cold start
       const size_t n = size_t(n_global_);
       const bool warm = d.f32.count("dfsph_kappa") > 0;
@@ -175,10 +180,16 @@ void Simulation::restore(const CheckpointData& d) {
       mag_->m.from_host(b, unflat(need(d, "mag_m", n3)));
       mag_->H.from_host(b, unflat(need(d, "mag_H", n3)));
     }
-    if (d.f32.count("mag_mutual") && !distributed())
+    const bool mutual = d.f32.count("mag_mutual") > 0;
+    if (distributed()) {
+      mag_->mutual_valid = mutual && held_mutual();  // keep_own placed it
+    } else if (mutual) {
       mag_->mutual.from_host(b, unflat(need(d, "mag_mutual", n3)));
-    else
+      mag_->mutual_valid = true;
+    } else {
       mag_->mutual.release();
+      mag_->mutual_valid = false;
+    }
     mag_->solves = static_cast<long long>(d.scalar("mag_solves"));
     mag_->unconverged = static_cast<long long>(d.scalar("mag_unconverged"));
     mag_->total_iterations = static_cast<long long>(d.scalar("mag_total_iterations"));

@@ -376,6 +376,20 @@ DipoleTreeView DipoleTree::view(float theta) const {
   return v;
 }
 
+DipoleTree::Host DipoleTree::host_copy() const {
+  Host h;
+  h.topo = topo_.to_host();
+  h.node = node_.to_host();
+  h.leaf = leaf_.to_host();
+  h.far = far_node_.to_host();
+  h.topo.resize(size_t(nodes_));
+  h.node.resize(size_t(nodes_));
+  h.far.resize(size_t(nodes_));
+  h.leaf.resize(size_t(n_));
+  h.leaf_size = view(0.0f).leaf_size;
+  return h;
+}
+
 size_t DipoleTree::bytes() const {
   return key_.size() * 4 + key_sorted_.size() * 4 + idx_.size() * 4 + perm_.size() * 4 +
          scan_.size() * 4 + box_.size() * 4 + topo_.size() * sizeof(TreeNode) +

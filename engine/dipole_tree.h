@@ -18,6 +18,18 @@ class DipoleTree {
   // up, every node.
   void set_moments(const Exec& ex, const Vec3* m);
   DipoleTreeView view(float theta) const;
+  // The tree on the host (after set_moments): what a locally essential tree sends to other
+  // ranks (engine/dipole_let.cpp). node: centre and bmax (pad0); far: the nodes used whole.
+  struct Host {
+    std::vector<TreeNode> topo;
+    std::vector<DipoleSource> node, leaf;
+    std::vector<TreeFarNode> far;
+    int leaf_size = kTreeLeaf;
+  };
+  Host host_copy() const;
+  // The bounding boxes of the groups of kTreeGroup Morton slots (after make_lists; backend
+  // memory): lo, hi of group g at 2 g, 2 g + 1.
+  const Vec3* group_boxes() const { return gbox_.data(); }
   // The groups' interaction lists for opening angle theta (after build; positions only).
   void make_lists(const Exec& ex, float theta);
   TreeLists lists() const;

@@ -91,6 +91,7 @@ struct Packed : Simulation::Carried {
 std::vector<Buffer<Vec3>*> Simulation::carried() {
   std::vector<Buffer<Vec3>*> c{&fluid_.x, &fluid_.v};
   if (mag_) c.insert(c.end(), {&mag_->m, &mag_->H});
+  if (held_mutual()) c.push_back(&mag_->mutual);  // held solves: the solve's mutual part
   return c;
 }
 
@@ -102,7 +103,12 @@ std::vector<Buffer<float>*> Simulation::carried_scalars() {
 Simulation::Carried Simulation::carried_host() {
   Carried c;
   c.id = fluid_.id.to_host();
-  for (Buffer<Vec3>* b : carried()) c.vec.push_back(b->to_host());
+  for (Buffer<Vec3>* b : carried()) {
+    c.vec.push_back(b->to_host());
+    // Before the first solve (and after a restore) the held part is not there yet: zeros,
+    // marked invalid (mutual_valid) until the next whole force.
+    if (c.vec.back().size() != c.id.size()) c.vec.back().assign(c.id.size(), Vec3{0, 0, 0});
+  }
   for (Buffer<float>* b : carried_scalars()) c.sca.push_back(b->to_host());
   return c;
 }
@@ -110,9 +116,6 @@ Simulation::Carried Simulation::carried_host() {
 std::string Simulation::distributed_unsupported(const Case& c) const {
   if (params_.magnetics && params_.mag.solver == MagSolver::GaussSeidel)
     return "magnetics.solver = \"gauss-seidel\" (a sequential sweep)";
-  if (params_.magnetics && c.magnetics.field_method == "tree")
-    return "magnetics.field_method = \"tree\" (across ranks the far field is summed directly; "
-           "\"auto\" or \"all_pairs\" runs split)";
   if (params_.spikes && c.spikes.method == "physical") return "spikes.method = \"physical\"";
   return "";
 }
@@ -142,6 +145,7 @@ void Simulation::keep_own(Carried all_in) {
     if (part_.owner(all.vec[0][i]) == comm_->rank()) mine.push(all, i);
   n_global_ = static_cast<long long>(all.size());
   set_local(mine, int(mine.size()));
+  if (mag_) mag_->mutual_valid = false;  // carried as zeros until the next whole force
   for (auto* s : {&send_old_, &send_slot_, &recv_slot_}) s->assign(size_t(comm_->size()), {});
   recv_first_.assign(size_t(comm_->size()), 0);
 }
@@ -171,7 +175,7 @@ void Simulation::set_local(const Carried& p, int owned) {
   if (mag_) {
     mag_->force.reset(b, n);
     mag_->force.zero();
-    mag_->mutual.release();  // a held solve's part is rebuilt (held solves are not split yet)
+    if (!held_mutual()) mag_->mutual.release();  // else carried, as set above
   }
   if (dfsph_) dfsph_->alpha.reset(b, n);
 }
@@ -287,6 +291,10 @@ void Simulation::sync_ghosts(Buffer<Vec3>& b) { sync_ghosts_impl(b.data()); }
 // gathered (and its positions, once per arrangement of the local particles: far_x_ stays valid
 // until set_local or the sort moves them), every rank's local particles swept against all.
 void Simulation::far_dipoles(const Vec3* x, const Vec3* m, int n, Vec3* out, bool force) {
+  if (let_) {
+    far_tree(x, m, n, out, force);
+    return;
+  }
   const Backend b = exec_.backend;
   const std::vector<float> own = owned_host();
   const auto gather_owned = [&](const Vec3* v, Buffer<Vec3>& to) {
@@ -310,7 +318,42 @@ void Simulation::far_dipoles(const Vec3* x, const Vec3* m, int n, Vec3* out, boo
     mag_field_from(exec_, x, n, far_x_.data(), far_m_.data(), ns, out);
 }
 
+// The owned particles' far field (or force) from the locally essential trees; a ghost takes
+// its owner's, as the direct sum above gives it (the same position and moment). The positions
+// go to the trees once per arrangement of the local particles, as far_x_ above.
+void Simulation::far_tree(const Vec3* x, const Vec3* m, int n, Vec3* out, bool force) {
+  const Backend b = exec_.backend;
+  const auto owned_of = [&](const Vec3* v, Buffer<Vec3>& to) {
+    std::vector<Vec3> h(static_cast<size_t>(n)), mine(let_idx_.size());
+    if (n > 0) mem::to_host(h.data(), v, h.size() * sizeof(Vec3), b);
+    for (size_t k = 0; k < let_idx_.size(); ++k) mine[k] = h[size_t(let_idx_[k])];
+    to.from_host(b, mine);
+  };
+  if (far_x_of_ != x) {
+    const std::vector<float> own = owned_host();
+    let_idx_.clear();
+    for (int i = 0; i < n; ++i)
+      if (own[size_t(i)] > 0.5f) let_idx_.push_back(i);
+    owned_of(x, let_x_);
+    let_->prepare(exec_, let_x_.data(), static_cast<int>(let_idx_.size()));
+    far_x_of_ = x;
+  }
+  owned_of(m, let_m_);
+  let_out_.reset(b, let_idx_.size());
+  let_->apply(exec_, let_m_.data(), let_out_.data(), force);
+  if (n > 0) {
+    const std::vector<Vec3> mine = let_out_.to_host();
+    std::vector<Vec3> h(static_cast<size_t>(n), Vec3{0, 0, 0});
+    for (size_t k = 0; k < let_idx_.size(); ++k) h[size_t(let_idx_[k])] = mine[k];
+    mem::from_host(out, h.data(), h.size() * sizeof(Vec3), b);
+  }
+  // apply_K refreshes the ghosts after its near field; the force is not refreshed there.
+  if (force) sync_ghosts_impl(out);
+}
+
 void Simulation::split_magnetics() {
+  if (split_field_method_ == "tree")
+    let_ = std::make_unique<DipoleField_LocallyEssentialTree>(*comm_, params_.mag.theta);
   MagnetizationSolver::Split sp;
   sp.mask = [this] { return static_cast<const float*>(owned_.data()); };
   sp.sum = [this](double v) { return comm_->sum(v); };

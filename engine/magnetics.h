@@ -172,6 +172,10 @@ struct MagneticsState {
   // |H_ext| over the fluid at the last solve (A/m): held steps scale the held part by it.
   double hext_norm_at_solve = 0;
   Buffer<Vec3> mutual;
+  // Whether mutual holds the last solve's part (set where it is computed; cleared when the
+  // particles are set anew, at the start and a restore). Across ranks mutual travels with the
+  // particles (engine/distributed.cpp) and is always sized, so this decides, alike on every rank.
+  bool mutual_valid = false;
   long long solves = 0, unconverged = 0, total_iterations = 0;
   double max_residual = 0;
   std::vector<SolveRecord> history;  // one per solve

@@ -343,13 +343,14 @@ Simulation::Simulation(const Case& c, Backend backend, const Comm& comm) : comm_
   surface_.smoothing = float(c.surface.smoothing);
   stages_ = build_step(c, params_);
   if (params_.magnetics) {
-    mag_ = std::make_unique<MagneticsState>(
-        c.magnets, params_.mag,
-        // Across ranks the far field is a direct sum over every rank's dipoles (the hooks of
-        // split_magnetics); the tree is not split yet.
-        comm.distributed()
-            ? std::string("all_pairs")
-            : resolve_field_method(c.magnetics.field_method, int(fs.x.size()), backend));
+    // Across ranks the far field comes from the hooks of split_magnetics (the solver's own
+    // method is not used): the direct sum over every rank's dipoles, or with the tree the
+    // locally essential trees; the method is chosen for the whole fluid, as on one rank.
+    const std::string method =
+        resolve_field_method(c.magnetics.field_method, int(fs.x.size()), backend);
+    split_field_method_ = method;
+    mag_ = std::make_unique<MagneticsState>(c.magnets, params_.mag,
+                                            comm.distributed() ? std::string("all_pairs") : method);
     mag_->now = mag_->system.at(0.0);
     if (params_.mag.solver == MagSolver::GaussSeidel && backend != Backend::Cpu)
       throw std::runtime_error(
@@ -434,6 +435,12 @@ FluidDipoles Simulation::fluid_dipoles() const {
     d.x = w.x.data();
     d.m = w.m.data();
     d.n = w.n;
+    if (let_ && d.n > 0) {  // the whole fluid's tree for its field lines and grids
+      if (!mag_->output_tree) mag_->output_tree = std::make_unique<DipoleTree>();
+      mag_->output_tree->build(exec_, d.x, d.n);
+      mag_->output_tree->set_moments(exec_, d.m);
+      d.tree = mag_->output_tree->view(let_->theta());
+    }
     return d;
   }
   d.x = fluid_.x.data();
@@ -447,6 +454,11 @@ FluidDipoles Simulation::fluid_dipoles() const {
     d.tree = mag_->output_tree->view(bh->theta());
   }
   return d;
+}
+
+std::string Simulation::field_method_name() const {
+  if (let_) return let_->name();
+  return mag_ ? mag_->solver.field_method().name() : "";
 }
 
 void Simulation::init_particles(const Case& c, const FluidSample& fs) {

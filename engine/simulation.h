@@ -5,6 +5,7 @@
 #include <utility>
 #include <vector>
 
+#include "engine/dipole_let.h"
 #include "engine/domain.h"
 #include "engine/magnetics.h"
 #include "engine/scene.h"
@@ -172,6 +173,8 @@ class Simulation {
   long long rebalances() const { return rebalances_; }
   long long migrated() const { return migrated_; }
   double mean_ghosts() const { return exchanges_ ? double(ghosts_sum_) / exchanges_ : 0; }
+  // The locally essential trees of field_method "tree" across ranks (null otherwise).
+  const DipoleField_LocallyEssentialTree* let() const { return let_.get(); }
   // A rank's particles on the host, as they travel: ids and the carried arrays (x, v, then
   // what follows a particle between steps: m and H, DFSPH's kappa and kappa_v).
   struct Carried {
@@ -230,6 +233,9 @@ class Simulation {
   void move_bodies(double t);
   bool bodies_move() const { return bodies_move_; }
   const MagneticsState* magnetics() const { return mag_.get(); }
+  // The class that computes the dipoles' far field (run.json): across ranks with the tree,
+  // DipoleField_LocallyEssentialTree; otherwise the solver's field method.
+  std::string field_method_name() const;
   SeedState* seeds() { return seeds_.get(); }
   const SeedState* seeds() const { return seeds_.get(); }
   // [spikes] method = "physical" (issue 17): the tips found on the fluid at each recorded
@@ -262,13 +268,23 @@ class Simulation {
   template <class T>
   void sync_ghosts_impl(T* data);  // fluid_.n values in the backend's memory
   void far_dipoles(const Vec3* x, const Vec3* m, int n, Vec3* out, bool force);
-  void split_magnetics();           // the magnetization solve's hooks across ranks
-  Buffer<Vec3> far_x_, far_m_;      // every rank's dipoles (far_dipoles)
+  void split_magnetics();  // the magnetization solve's hooks across ranks
+  // field_method "tree" across ranks: far_dipoles through locally essential trees of the
+  // owned particles (let_x_: their positions, in the order of let_idx_, their local indices).
+  void far_tree(const Vec3* x, const Vec3* m, int n, Vec3* out, bool force);
+  std::unique_ptr<DipoleField_LocallyEssentialTree> let_;
+  std::vector<int> let_idx_;
+  Buffer<Vec3> let_x_, let_m_, let_out_;
+  std::string split_field_method_ = "all_pairs";  // the case's method for the whole fluid
+  Buffer<Vec3> far_x_, far_m_;                    // every rank's dipoles (far_dipoles)
   const Vec3* far_x_of_ = nullptr;  // the local positions far_x_ was gathered from (null: stale)
   // The first setting this build cannot yet split across ranks ("" if none).
   std::string distributed_unsupported(const Case& c) const;
   void init_split();
-  std::vector<Buffer<Vec3>*> carried();           // the arrays that travel with a particle
+  std::vector<Buffer<Vec3>*> carried();  // the arrays that travel with a particle
+  bool held_mutual() const {             // held solves keep a mutual part that travels too
+    return mag_ && params_.mag.update_every > 1 && params_.mag.solver != MagSolver::None;
+  }
   std::vector<Buffer<float>*> carried_scalars();  // and its scalars
   Carried carried_host();                         // all of them, on the host
   void keep_own(Carried all);

@@ -272,10 +272,81 @@ TEST(MpiTraction, MatchesOneRank) {
   EXPECT_LT(max_distance(many.positions(), one.positions()), 1e-3 * c.fluid.spacing);
 }
 
-// What cannot run split yet says so instead of computing something else.
-TEST(MpiSplit, TreeAndGaussSeidelAreRefusedClearly) {
+// field_method = "tree" across ranks: locally essential trees (engine/dipole_let.cpp). The
+// reference is the all-pairs solve on one rank; the fluid's own field (H minus the magnets',
+// from a run with solver "none") of the split tree must be as close to it as one rank's tree
+// over the whole fluid is, at a coarse theta (0.5) where the tree's error stands well above
+// float rounding. Measured (magnet_below at 2 mm, 3,000 particles): relative RMS error 8.9e-4
+// on 2 ranks and 1.0e-3 on 3 against 9.2e-4 on one rank; the worst particle 2.9e-3 and 5.3e-3
+// of the largest fluid field against 2.5e-3 (the ranks' trees group and cut the fluid
+// differently, and the worst of 3,000 moves with that; at theta 0.3: 2.0e-4 and 2.4e-4 against
+// 1.7e-4, at 0.7: 4.5e-2 and 5.6e-2 against 4.9e-2). Bounds: RMS 1.25x one rank's + 1e-4,
+// worst 2.5x; the same solve iterations within 2 and the same steps.
+TEST(MpiMagnetics, TreeFieldIsOneRanksTreeField) {
   NEED_RANKS();
-  for (const char* set : {"magnetics.field_method=\"tree\"", "magnetics.solver=\"gauss-seidel\""}) {
+  const auto layer = [](const char* method, const char* solver) {
+    return load_case(std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml",
+                     {"fluid.spacing=0.002", "time.end=0.001",
+                      std::string("magnetics.field_method=\"") + method + "\"",
+                      std::string("magnetics.solver=\"") + solver + "\"", "magnetics.theta=0.5"});
+  };
+  const auto field = [](const Simulation& s) {
+    const PointCloud pc = s.fluid_cloud({"H"});
+    for (const PointArray& a : pc.arrays)
+      if (a.name == "H") return a.f32;
+    return std::vector<float>{};
+  };
+  Simulation many(layer("tree", "cg"), Backend::Cpu);
+  Simulation tree(layer("tree", "cg"), Backend::Cpu, Comm::self());
+  Simulation exact(layer("all_pairs", "cg"), Backend::Cpu, Comm::self());
+  Simulation ext(layer("all_pairs", "none"), Backend::Cpu, Comm::self());
+  ASSERT_NE(many.let(), nullptr);
+  EXPECT_EQ(many.field_method_name(), "DipoleField_LocallyEssentialTree");
+  EXPECT_GT(many.let()->received_nodes(), 0);
+  const std::vector<float> Hm = field(many), Ht = field(tree), He = field(exact), H0 = field(ext);
+  ASSERT_EQ(Hm.size(), He.size());
+  ASSERT_GT(He.size(), 3000u);
+  const auto errors = [&](const std::vector<float>& H) {
+    double d2 = 0, f2 = 0, worst = 0, fmax = 0;
+    for (size_t i = 0; i < He.size(); i += 3) {
+      const double d = std::hypot(H[i] - He[i], H[i + 1] - He[i + 1], H[i + 2] - He[i + 2]);
+      const double f = std::hypot(He[i] - H0[i], He[i + 1] - H0[i + 1], He[i + 2] - H0[i + 2]);
+      d2 += d * d, f2 += f * f, worst = std::max(worst, d), fmax = std::max(fmax, f);
+    }
+    return std::pair<double, double>{std::sqrt(d2 / f2), worst / fmax};
+  };
+  const auto [rms_many, max_many] = errors(Hm);
+  const auto [rms_one, max_one] = errors(Ht);
+  std::printf(
+      "fluid field error against all-pairs: split tree rms %.3g max %.3g, one rank's "
+      "tree rms %.3g max %.3g; received nodes %lld particles %lld\n",
+      rms_many, max_many, rms_one, max_one, many.let()->received_nodes(),
+      many.let()->received_particles());
+  EXPECT_GT(rms_one, 0);  // the tree is not all-pairs (else the bound says nothing)
+  EXPECT_LT(rms_many, 1.25 * rms_one + 1e-4);
+  EXPECT_LT(max_many, 2.5 * max_one);
+  EXPECT_NEAR(many.magnetics()->total_iterations, tree.magnetics()->total_iterations, 2);
+  run_to(many, 0.001);
+  run_to(tree, 0.001);
+  EXPECT_EQ(many.steps(), tree.steps());
+  // The forces through the split tree (the far force on each rank's own particles, ghosts
+  // refreshed) move the particles as one rank's tree does: after 1 ms the split run is as far
+  // from the all-pairs run as one rank's tree run is, within 2x (measured 8.6e-7 m on 2 ranks
+  // and 1.17e-6 m on 3, against 8.2e-7 m).
+  run_to(exact, 0.001);
+  const double split_error = max_distance(many.positions(), exact.positions());
+  const double tree_error = max_distance(tree.positions(), exact.positions());
+  std::printf(
+      "positions after 1 ms from all-pairs: split tree %.3g m, one rank's tree %.3g m "
+      "(%.3g m apart)\n",
+      split_error, tree_error, max_distance(many.positions(), tree.positions()));
+  EXPECT_LT(split_error, 2.0 * tree_error);
+}
+
+// What cannot run split yet says so instead of computing something else.
+TEST(MpiSplit, GaussSeidelIsRefusedClearly) {
+  NEED_RANKS();
+  for (const char* set : {"magnetics.solver=\"gauss-seidel\""}) {
     const Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml", {set});
     try {
       Simulation s(c, Backend::Cpu);

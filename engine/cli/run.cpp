@@ -116,6 +116,10 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     r.set("mean_ghosts", sim.mean_ghosts());
     r.set("owned", sim.owned_count());
     r.set("devices", Json(sim.rank_devices()));
+    if (const DipoleField_LocallyEssentialTree* t = sim.let()) {  // field_method "tree"
+      r.set("let_received_nodes", t->received_nodes());
+      r.set("let_received_particles", t->received_particles());
+    }
     j.set("ranks", r);
   }
   Json counts = Json::object();
@@ -198,7 +202,7 @@ Json run_record(const Case& c, const Simulation& sim, const std::string& status,
     m.set("law", c.magnetics.law);
     m.set("susceptibility", c.magnetics.susceptibility);
     m.set("tolerance", c.magnetics.tolerance);
-    m.set("field_method", g->solver.field_method().name());
+    m.set("field_method", sim.field_method_name());
     m.set("magnets", static_cast<long long>(c.magnets.size()));
     m.set("solves", g->solves);
     m.set("total_iterations", g->total_iterations);

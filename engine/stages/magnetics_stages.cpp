@@ -74,9 +74,8 @@ void stage_magnetic_force(Simulation& sim) {
   if (n == 0 && !sim.distributed()) return;  // across ranks the force's sums are collective
   const MagneticsParams& P = g.solver.params();
   const bool held = P.update_every > 1 && P.solver != MagSolver::None;
-  // Across ranks the held mutual part does not follow its particles (yet): every step's force
-  // is computed whole, from the moments of the last solve.
-  if (!held || sim.distributed() || g.steps_since_solve == 0 || g.mutual.size() != size_t(n)) {
+  const bool have_mutual = g.mutual_valid && g.mutual.size() == size_t(n);
+  if (!held || g.steps_since_solve == 0 || !have_mutual) {
     g.solver.force(sim.exec(), f.x.data(), f.grid.view(f.x.data()), n, g.now, g.m.data(),
                    g.force.data(), g.steps_since_solve == 0);
     if (held) {  // keep the mutual part until the next solve
@@ -84,6 +83,7 @@ void stage_magnetic_force(Simulation& sim) {
       g.solver.external_force(sim.exec(), n, g.now, f.x.data(), g.m.data(), f.tmp3.data());
       magnetics_scaled_sum(sim.exec(), "magnetic_force_mutual", 1.0f, g.force.data(), -1.0f,
                            f.tmp3.data(), g.mutual.data(), n);
+      g.mutual_valid = true;
     }
   } else {
     // Between solves the moments are held; the field the magnets apply may have changed (a
@@ -135,8 +135,10 @@ void stage_magnetic_traction(Simulation& sim) {
   const bool held_solves = MP.update_every > 1;
   float s = 1.0f;
   if (own_field) {
-    if (!held_solves || g.steps_since_solve == 0 || g.mutual.size() != size_t(n)) {
+    if (!held_solves || g.steps_since_solve == 0 || !g.mutual_valid ||
+        g.mutual.size() != size_t(n)) {
       g.mutual.reset(sim.backend(), n);
+      g.mutual_valid = true;
       const Vec3* x = f.x.data();
       const Vec3* H = g.H.data();
       Vec3* hf = g.mutual.data();

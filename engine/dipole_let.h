@@ -1,0 +1,44 @@
+// The far field across MPI ranks with field_method = "tree": locally essential trees
+// (kernels/dipole_let.h has the per-node work; docs/architecture.md, "Across MPI ranks").
+#pragma once
+#include <vector>
+
+#include "engine/dipole_tree.h"
+#include "kernels/buffer.h"
+#include "kernels/dipole_let.h"
+
+namespace ferro {
+
+class Comm;
+
+// Barnes-Hut over every rank's dipoles, each rank holding its own tree and the locally
+// essential part of the others' (Warren & Salmon 1992). Collective: every rank calls
+// prepare and apply together, an empty rank with n = 0.
+class DipoleField_LocallyEssentialTree {
+ public:
+  DipoleField_LocallyEssentialTree(const Comm& comm, float theta) : comm_(comm), own_(theta) {}
+  const char* name() const { return "DipoleField_LocallyEssentialTree"; }
+  // The n positions of this rank's own dipoles (kept by pointer until the next prepare): the
+  // own tree and the bounding boxes of every rank's, which decide what is sent where.
+  void prepare(const Exec& ex, const Vec3* x, int n);
+  // out[i] = the point-dipole field (force = false, A/m) or force on m[i] (N) at x[i] from
+  // every rank's dipoles but particle i itself, for this rank's n dipoles (moments m).
+  void apply(const Exec& ex, const Vec3* m, Vec3* out, bool force);
+  // Of the last apply: received nodes and particles (summed over the other ranks).
+  long long received_nodes() const { return recv_nodes_; }
+  long long received_particles() const { return recv_parts_; }
+  float theta() const { return own_.theta(); }
+
+ private:
+  const Comm& comm_;
+  DipoleField_BarnesHut own_;
+  const Vec3* x_ = nullptr;
+  int n_ = 0;
+  std::vector<Vec3> box_;  // every rank's [lo, hi] (2 per rank; lo > hi: no particles)
+  Buffer<LetNode> nodes_;
+  Buffer<DipoleSource> parts_;
+  Buffer<int32_t> roots_;
+  long long recv_nodes_ = 0, recv_parts_ = 0;
+};
+
+}  // namespace ferro
