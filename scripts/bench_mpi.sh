@@ -5,7 +5,8 @@
 # particles, ms per step, particle-steps per second, bytes per particle, ms per step by stage).
 #   bash scripts/bench_mpi.sh [CASE] [--set key=value ...]
 # FERRO (default build/ferro), NPS (default "1 2"), REPEATS (default 3). Default case: the dam
-# break at 6.25 mm (23k fluid particles) for 0.05 s.
+# break at 6.25 mm (23k fluid particles) for 0.05 s. Magnet cases add the field method and, with
+# the tree across ranks, rank 0's received locally essential tree (nodes, particles).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ferro=${FERRO:-build/ferro}
@@ -44,6 +45,9 @@ print(json.dumps({"bench": "mpi_cpu", "commit": rev, "card": "cpu: " + cpu, "cas
                   "bytes_per_particle_rank0": round(best["backend_bytes_per_particle"], 1),
                   "mean_ghosts_rank0": round(best["ranks"]["mean_ghosts"]),
                   "owned_rank0": best["ranks"]["owned"],
-                  "ms_per_step_by_stage_rank0": stages}))
+                  "ms_per_step_by_stage_rank0": stages,
+                  "field_method": best.get("magnetics", {}).get("field_method"),
+                  "let_received_nodes_rank0": best["ranks"].get("let_received_nodes"),
+                  "let_received_particles_rank0": best["ranks"].get("let_received_particles")}))
 PY
 done

@@ -246,6 +246,23 @@ def mpi_cpu(data):
     return out
 
 
+def mpi_cpu_magnets(data):
+    """docs/benchmarks.md: scripts/bench_mpi.sh on a magnet case, the far field across ranks."""
+    out = []
+    rs = list(rows_of(data))
+    one = next(r for r in rs if r["ranks"] == 1)
+    for r in rs:
+        st = r["ms_per_step_by_stage_rank0"]
+        rn, rp = r.get("let_received_nodes_rank0"), r.get("let_received_particles_rank0")
+        let = f"{rn:,} / {rp:,}" if rn is not None else "-"
+        out.append(f"| {r['commit']} | {r['ranks']} | `{r['field_method']}` | {r['particles']:,} | "
+                   f"{r['ms_per_step_median']:.1f} | "
+                   f"{one['ms_per_step_median'] / r['ms_per_step_median']:.2f} | "
+                   f"{st['Magnetization_ConjugateGradient']:.1f} | {st['MagneticForce_Kelvin']:.1f} | "
+                   f"{st.get('DomainExchange_MortonSFC', 0.0):.2f} | {let} |")
+    return out
+
+
 def tree_error(data):
     """cases/README.md: the tree's error per theta (tests/test_tree.cpp's JSON lines)."""
     by = {(r["cloud"], round(r["theta"], 2)): r for r in rows(data)}
