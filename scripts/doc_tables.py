@@ -352,6 +352,8 @@ TABLES = [
      surface_peer),
     ("docs/benchmarks.md", "| commit | ranks | particles | wall ms/step | vs 1 rank | exchange |",
      "docs/data/mpi_cpu_929183ca9be0.jsonl", mpi_cpu),
+    ("docs/benchmarks.md", "| commit | ranks | far field | particles | wall ms/step | vs 1 rank (tree) |",
+     "docs/data/mpi_cpu_magnets_f24211e14151.jsonl", mpi_cpu_magnets),
     ("cases/README.md", "| theta | fluid layer under a magnet | random cloud | force (layer) |",
      "docs/data/tree_error_cpu_6979e69f1f52.jsonl", tree_error),
 ]
