@@ -5,9 +5,13 @@ SPACING, DFSPH by default, settled from its lattice start for END s); the last s
 top-face vertices (normal within 45 degrees of +z, at least 6 spacings from the side walls) are
 fitted with a plane z = a x + b y + c, and the RMS and largest residual are reported in spacings
 (issue 18: RMS < 0.05 spacing). The first frame (the lattice start) is reported beside it.
+With --tilt DEG gravity leans by that angle in the x-z plane, so the liquid settles with its
+surface sloped by DEG across the lattice it started on (where terraces would show); the layer
+is then --depth deep (default 6 mm, or 6 mm plus the rise across the box), and the plane fit
+takes the slope.
 
   /usr/bin/python3 scripts/flat_surface_rms.py --ferro build-cpu/ferro [--spacing 0.001]
-      [--end 0.4] [--solver dfsph] [--out DIR] > flat.jsonl
+      [--end 0.4] [--solver dfsph] [--tilt 0] [--depth M] [--out DIR] > flat.jsonl
 
 Needs VTK's Python module (the `python3-paraview` / `python3-vtk9` package: /usr/bin/python3)."""
 import argparse
@@ -21,7 +25,7 @@ import tempfile
 import numpy as np
 
 CASE = """name = "flat"
-gravity = [0, 0, -9.81]
+gravity = [{gx}, 0, {gz}]
 [time]
 end = {end}
 dt_max = 1e-3
@@ -30,14 +34,14 @@ fps = {fps}
 fields = ["velocity", "density"]
 [domain]
 min = [0, 0, 0]
-max = [0.04, 0.04, 0.02]
+max = [0.04, 0.04, {top}]
 [fluid]
 spacing = {s}
 density = 1000
 viscosity = 0.01
 [[fluid.block]]
 min = [0, 0, 0]
-max = [0.04, 0.04, 0.006]
+max = [0.04, 0.04, {depth}]
 [sph]
 solver = "{solver}"
 [surface]
@@ -74,13 +78,20 @@ def main():
     ap.add_argument("--solver", default="dfsph")
     ap.add_argument("--backend", default="cpu")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--tilt", type=float, default=0.0, help="degrees")
+    ap.add_argument("--depth", type=float, default=None, help="m")
     a = ap.parse_args()
+    t = np.radians(a.tilt)
+    depth = a.depth if a.depth else 0.006 + 0.04 * np.tan(t)
+    gx, gz = 9.81 * np.sin(t), -9.81 * np.cos(t)
     out = a.out or tempfile.mkdtemp(prefix="flat_")
     os.makedirs(out, exist_ok=True)
     for mode in ("isotropic", "anisotropic"):
         case = os.path.join(out, f"flat_{mode}.toml")
         open(case, "w").write(CASE.format(end=a.end, fps=1.0 / a.end, s=a.spacing,
-                                          solver=a.solver, mode=mode))
+                                          solver=a.solver, mode=mode, gx=f"{gx:.6g}",
+                                          gz=f"{gz:.6g}", depth=f"{depth:.6g}",
+                                          top=f"{max(0.02, 2.5 * depth):.6g}"))
         run = os.path.join(out, mode)
         p = subprocess.run([a.ferro, "run", case, "--backend", a.backend, "--quiet", "--overwrite",
                             "--out", run], capture_output=True, text=True)
@@ -90,6 +101,7 @@ def main():
         j = json.load(open(os.path.join(run, "run.json")))
         print(json.dumps({
             "mode": mode, "solver": a.solver, "spacing_m": a.spacing, "t_s": a.end,
+            "tilt_deg": a.tilt, "depth_m": depth,
             "particles": j["particles"]["fluid"], "commit": j["git_revision"],
             "device": j["device"], "start": plane_rms(frames[0], a.spacing),
             "settled": plane_rms(frames[-1], a.spacing)}), flush=True)
