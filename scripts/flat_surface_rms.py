@@ -65,9 +65,16 @@ def plane_rms(path, s, lx=0.04, ly=0.04):
     A = np.c_[x[sel, 0], x[sel, 1], np.ones(int(sel.sum()))]
     coef, *_ = np.linalg.lstsq(A, z, rcond=None)
     res = z - A @ coef
+    # Beside the plane, a cubic in x and y: what a slow slosh or a meniscus bends away from the
+    # plane, so what is left is the particle-scale roughness (terraces).
+    X, Y = x[sel, 0], x[sel, 1]
+    C = np.c_[tuple(X ** i * Y ** j for i in range(4) for j in range(4 - i))]
+    cc, *_ = np.linalg.lstsq(C, z, rcond=None)
+    rc = z - C @ cc
     return {"vertices": int(sel.sum()), "mean_height_spacings": float(z.mean() / s),
             "rms_spacings": float(np.sqrt(np.mean(res ** 2)) / s),
-            "max_spacings": float(np.abs(res).max() / s)}
+            "max_spacings": float(np.abs(res).max() / s),
+            "cubic_rms_spacings": float(np.sqrt(np.mean(rc ** 2)) / s)}
 
 
 def main():
@@ -80,6 +87,8 @@ def main():
     ap.add_argument("--out", default=None)
     ap.add_argument("--tilt", type=float, default=0.0, help="degrees")
     ap.add_argument("--depth", type=float, default=None, help="m")
+    ap.add_argument("--reuse", action="store_true",
+                    help="measure the runs already in --out (same settings) instead of running")
     a = ap.parse_args()
     t = np.radians(a.tilt)
     depth = a.depth if a.depth else 0.006 + 0.04 * np.tan(t)
@@ -93,7 +102,8 @@ def main():
                                           gz=f"{gz:.6g}", depth=f"{depth:.6g}",
                                           top=f"{max(0.02, 2.5 * depth):.6g}"))
         run = os.path.join(out, mode)
-        p = subprocess.run([a.ferro, "run", case, "--backend", a.backend, "--quiet", "--overwrite",
+        p = subprocess.CompletedProcess([], 0) if a.reuse and os.path.exists(
+            os.path.join(run, "run.json")) else subprocess.run([a.ferro, "run", case, "--backend", a.backend, "--quiet", "--overwrite",
                             "--out", run], capture_output=True, text=True)
         if p.returncode != 0:
             sys.exit(f"flat_surface_rms.py: ferro failed ({p.returncode}): {p.stderr[-2000:]}")
