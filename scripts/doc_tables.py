@@ -217,6 +217,18 @@ def flat_surface(data):
     return out
 
 
+def sloped_surface(data):
+    """docs/physics.md: scripts/flat_surface_rms.py --tilt, the layer settled under leaning
+    gravity, its top against a plane and against a cubic."""
+    out = []
+    for r in rows_of(data):
+        a, b = r["start"], r["settled"]
+        out.append(f"| {r['tilt_deg']:g} | {r['mode']} | {r['particles']:,} | {a['rms_spacings']:.4f} | "
+                   f"{b['rms_spacings']:.4f} | {b['cubic_rms_spacings']:.4f} | "
+                   f"{b['max_spacings']:.3f} |")
+    return out
+
+
 def surface_peer(data):
     """docs/benchmarks.md: scripts/bench_surface_peer.py, ferro's surface beside pysplashsurf on
     the same particles (one row per code and size, the files in the order given)."""
@@ -338,6 +350,8 @@ TABLES = [
     ("docs/physics.md", "| solver | mode | RMS at start (spacings) | RMS settled (spacings) |",
      "docs/data/flat_surface_dfsph_cpu_69781dffb95a.jsonl,docs/data/flat_surface_wcsph_cpu_69781dffb95a.jsonl",
      flat_surface),
+    ("docs/physics.md", "| tilt (degrees) | mode | particles | RMS at start (spacings) |",
+     "docs/data/sloped_surface_cpu_660137e9b366.jsonl", sloped_surface),
     ("docs/benchmarks.md", "| particles | build | field | force | all-pairs field | speedup",
      "docs/data/tree_cpu_0cbab79.jsonl", tree_cpu),
     ("docs/benchmarks.md", "| particles | build | field | force | field error | force error | all-pairs field |",
