@@ -341,7 +341,6 @@ Simulation::Simulation(const Case& c, Backend backend, const Comm& comm) : comm_
   surface_.mode =
       c.surface.mode == "anisotropic" ? SurfaceMode::Anisotropic : SurfaceMode::Isotropic;
   surface_.smoothing = float(c.surface.smoothing);
-  surface_.fairing = c.surface.fairing;
   stages_ = build_step(c, params_);
   if (params_.magnetics) {
     // Across ranks the far field comes from the hooks of split_magnetics (the solver's own

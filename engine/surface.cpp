@@ -7,7 +7,6 @@
 #include "engine/state.h"
 #include "kernels/anisotropy.h"
 #include "kernels/buffer.h"
-#include "kernels/mesh_fairing.h"
 #include "kernels/surface_mt.h"
 
 namespace ferro {
@@ -434,48 +433,7 @@ SurfaceMesh reconstruct_surface(const Exec& ex, const GridView& g, const Vec3* x
   } else {
     fill_colour_field(ex, g, rho, mass, K, ng, f);
   }
-  SurfaceMesh m = extract_isosurface(ex, f.data(), lo, o.cube, dims, o.iso, offset);
-  if (o.fairing > 0) fair_mesh(ex, m, o.fairing);
-  return m;
-}
-
-void fair_mesh(const Exec& ex, SurfaceMesh& m, int iterations) {
-  const int nv = static_cast<int>(m.vertex.size());
-  if (nv == 0 || iterations <= 0) return;
-  // The edges of the triangles, each once per direction, as a compressed neighbour list.
-  std::vector<std::pair<int32_t, int32_t>> e;
-  e.reserve(6 * m.triangles());
-  for (size_t t = 0; t + 2 < m.tri.size(); t += 3)
-    for (int k = 0; k < 3; ++k) {
-      const int32_t a = m.tri[t + size_t(k)], b = m.tri[t + size_t((k + 1) % 3)];
-      e.push_back({a, b});
-      e.push_back({b, a});
-    }
-  std::sort(e.begin(), e.end());
-  e.erase(std::unique(e.begin(), e.end()), e.end());
-  std::vector<int32_t> start(size_t(nv) + 1, 0), nbr(e.size());
-  for (size_t k = 0; k < e.size(); ++k) {
-    ++start[size_t(e[k].first) + 1];
-    nbr[k] = e[k].second;
-  }
-  for (int i = 0; i < nv; ++i) start[size_t(i) + 1] += start[size_t(i)];
-  const Backend b = ex.backend;
-  Buffer<int32_t> ds, dn;
-  ds.from_host(b, start);
-  dn.from_host(b, nbr.empty() ? std::vector<int32_t>{0} : nbr);
-  Buffer<Vec3> x0, x1(b, size_t(nv));
-  x0.from_host(b, m.vertex);
-  const FairingParams P;
-  const int32_t *S = ds.data(), *N = dn.data();
-  for (int it = 0; it < 2 * iterations; ++it) {
-    const float f = it % 2 == 0 ? P.lambda : P.mu;
-    const Vec3* in = x0.data();
-    Vec3* out = x1.data();
-    parallel_for(ex, "mesh_fairing", nv,
-                 [=] FERRO_HD(int i) { out[i] = umbrella_step(i, S, N, in, f); });
-    x0.swap(x1);
-  }
-  m.vertex = x0.to_host();
+  return extract_isosurface(ex, f.data(), lo, o.cube, dims, o.iso, offset);
 }
 
 SurfaceMesh reconstruct_surface(const Exec& ex, const GridView& g, const Vec3* x, const float* rho,

@@ -36,10 +36,8 @@ struct SurfaceOptions {
   float cube = 0;          // grid node spacing, m
   float iso = 0.5f;        // level of the colour field
   float smoothing = 0.9f;  // anisotropic: Laplacian smoothing lambda of the kernel centres
-  int fairing = 0;         // Taubin lambda|mu iterations on the extracted mesh (0: none)
   bool operator==(const SurfaceOptions& o) const {
-    return mode == o.mode && cube == o.cube && iso == o.iso && smoothing == o.smoothing &&
-           fairing == o.fairing;
+    return mode == o.mode && cube == o.cube && iso == o.iso && smoothing == o.smoothing;
   }
 };
 
@@ -77,9 +75,5 @@ SurfaceMesh reconstruct_surface(const Exec& ex, const GridView& g, const Vec3* x
 
 // Triangles with a "normal" point array, for write_points(..., "vtp").
 PointCloud surface_cloud(const SurfaceMesh& m);
-// Taubin's lambda|mu fairing (kernels/mesh_fairing.h), `iterations` times, on the backend: the
-// vertices move, the triangles and normals stay (the normals are the colour field's gradient,
-// smoother than the facets'; the moves are a fraction of a spacing).
-void fair_mesh(const Exec& ex, SurfaceMesh& m, int iterations);
 
 }  // namespace ferro

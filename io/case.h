@@ -153,7 +153,6 @@ struct Case {
     double cube = 0.5;               // grid cell edge, in fluid spacings
     double iso = 0.5;                // level of the colour field sum (m/rho) W
     double smoothing = 0.9;          // anisotropic: Laplacian smoothing lambda of the centres
-    int fairing = 0;                 // Taubin lambda|mu iterations on the extracted mesh
   } surface;
 
   // Spikes (paper Sec. 3): seeds on the surface and the spike shape mapped at each; present = on.

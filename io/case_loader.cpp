@@ -238,11 +238,6 @@ Case Loader::build(const toml::table& root) {
     n = opt_number(t, "smoothing", "surface", c.surface.smoothing);
     FERRO_CHECK(c.surface.smoothing >= 0 && c.surface.smoothing <= 1, n, "surface.smoothing",
                 "must be in [0, 1] (got " + fmt(c.surface.smoothing) + ")");
-    long long fairing = c.surface.fairing;
-    n = opt_integer(t, "fairing", "surface", fairing);
-    FERRO_CHECK(fairing >= 0 && fairing <= 100, n, "surface.fairing",
-                "must be an iteration count in [0, 100] (got " + std::to_string(fairing) + ")");
-    c.surface.fairing = static_cast<int>(fairing);
   }
 
   FERRO_CHECK(c.output.mesh == "none" || c.surface.enabled, mesh_n, "output.mesh",

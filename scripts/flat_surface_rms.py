@@ -11,7 +11,7 @@ is then --depth deep (default 6 mm, or 6 mm plus the rise across the box), and t
 takes the slope.
 
   /usr/bin/python3 scripts/flat_surface_rms.py --ferro build-cpu/ferro [--spacing 0.001]
-      [--end 0.4] [--solver dfsph] [--tilt 0] [--depth M] [--fairing 0] [--out DIR] > flat.jsonl
+      [--end 0.4] [--solver dfsph] [--tilt 0] [--depth M] [--out DIR] > flat.jsonl
 
 Needs VTK's Python module (the `python3-paraview` / `python3-vtk9` package: /usr/bin/python3)."""
 import argparse
@@ -46,7 +46,6 @@ max = [0.04, 0.04, {depth}]
 solver = "{solver}"
 [surface]
 mode = "{mode}"
-fairing = {fairing}
 """
 
 
@@ -88,7 +87,6 @@ def main():
     ap.add_argument("--out", default=None)
     ap.add_argument("--tilt", type=float, default=0.0, help="degrees")
     ap.add_argument("--depth", type=float, default=None, help="m")
-    ap.add_argument("--fairing", type=int, default=0, help="surface.fairing iterations")
     ap.add_argument("--reuse", action="store_true",
                     help="measure the runs already in --out (same settings) instead of running")
     a = ap.parse_args()
@@ -102,8 +100,7 @@ def main():
         open(case, "w").write(CASE.format(end=a.end, fps=1.0 / a.end, s=a.spacing,
                                           solver=a.solver, mode=mode, gx=f"{gx:.6g}",
                                           gz=f"{gz:.6g}", depth=f"{depth:.6g}",
-                                          top=f"{max(0.02, 2.5 * depth):.6g}",
-                                          fairing=a.fairing))
+                                          top=f"{max(0.02, 2.5 * depth):.6g}"))
         run = os.path.join(out, mode)
         p = subprocess.CompletedProcess([], 0) if a.reuse and os.path.exists(
             os.path.join(run, "run.json")) else subprocess.run([a.ferro, "run", case, "--backend", a.backend, "--quiet", "--overwrite",
@@ -114,7 +111,7 @@ def main():
         j = json.load(open(os.path.join(run, "run.json")))
         print(json.dumps({
             "mode": mode, "solver": a.solver, "spacing_m": a.spacing, "t_s": a.end,
-            "tilt_deg": a.tilt, "depth_m": depth, "fairing": a.fairing,
+            "tilt_deg": a.tilt, "depth_m": depth,
             "particles": j["particles"]["fluid"], "commit": j["git_revision"],
             "device": j["device"], "start": plane_rms(frames[0], a.spacing),
             "settled": plane_rms(frames[-1], a.spacing)}), flush=True)
