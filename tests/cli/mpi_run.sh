@@ -17,6 +17,7 @@ fail() {
 }
 case=$src/cases/magnet_below.toml
 sets=(--set fluid.spacing=0.003 --set time.end=0.03 --set output.fps=100
+  --set magnetics.field_method="\"tree\""
   --set output.checkpoint_every=0.01 --set spikes.update_interval=0.01)
 
 out=$("$mpiexec" -n 2 "$ferro" run "$case" --set fluid.spacing=-1 --out "$work/bad" 2>&1)
