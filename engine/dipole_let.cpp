@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
 
 #include "engine/domain.h"
 #include "kernels/dipole_ops.h"
@@ -124,6 +125,10 @@ void DipoleField_LocallyEssentialTree::apply(const Exec& ex, const Vec3* m, Vec3
     if (b.size() < 2 * sizeof(int32_t)) continue;
     int32_t counts[2];
     std::memcpy(counts, b.data(), sizeof counts);
+    if (counts[0] < 0 || counts[1] < 0 ||
+        b.size() != sizeof counts + size_t(counts[0]) * sizeof(LetNode) +
+                        size_t(counts[1]) * sizeof(DipoleSource))
+      throw std::logic_error("locally essential tree: a rank sent a malformed tree");
     const int32_t nb = static_cast<int32_t>(nodes.size()), pb = static_cast<int32_t>(parts.size());
     const char* at = b.data() + sizeof counts;
     nodes.resize(nodes.size() + size_t(counts[0]));

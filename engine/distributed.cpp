@@ -352,7 +352,9 @@ void Simulation::far_tree(const Vec3* x, const Vec3* m, int n, Vec3* out, bool f
 }
 
 void Simulation::split_magnetics() {
-  if (split_field_method_ == "tree")
+  // "auto" resolves on each rank's backend: ranks of mixed backends must still agree (their
+  // collectives differ), so the tree if any rank chose it.
+  if (comm_->max(split_field_method_ == "tree" ? 1 : 0) > 0)
     let_ = std::make_unique<DipoleField_LocallyEssentialTree>(*comm_, params_.mag.theta);
   MagnetizationSolver::Split sp;
   sp.mask = [this] { return static_cast<const float*>(owned_.data()); };

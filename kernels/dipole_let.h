@@ -25,6 +25,7 @@ struct alignas(16) LetNode {
   int32_t child, nchild, begin, count;
   float pad[3];
 };
+static_assert(sizeof(LetNode) == 128, "LetNode travels between ranks as bytes");
 
 // Whether the opening criterion accepts node s (centre c, radius bmax) for every point of the
 // box [lo, hi]: bmax < theta times the distance from c to the box (the group criterion of
