@@ -4,7 +4,7 @@
 # field after the first solve (frame 0). Prints one JSON line per (theta, ranks): the fluid's own
 # field's relative RMS error and its worst particle over the largest fluid field (the fluid's
 # field = H minus the magnets', from a run with solver "none"). Needs mpiexec and pvpython.
-#   FERRO=build/ferro bash scripts/let_accuracy.sh > docs/data/let_accuracy_cpu_<commit>.jsonl
+#   FERRO=build/ferro bash scripts/let_accuracy.sh > let_accuracy.jsonl  (kept in docs/data/)
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ferro=${FERRO:-build/ferro}
