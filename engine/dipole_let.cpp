@@ -51,20 +51,10 @@ void append(std::vector<char>& b, const T* p, size_t n) {
 }
 
 template <class Op>
-void let_sweep(const Exec& ex, const char* name, Op op, const LetNode* nodes,
-               const DipoleSource* parts, const int32_t* roots, int nroots, float theta2,
-               const Vec3* gbox, const uint32_t* perm, int n, Vec3* out) {
-  if (ex.backend == Backend::Cuda) {
-    parallel_for(ex, name, n, [=] FERRO_HD(int s) {
-      let_block<1>(nodes, roots, nroots, parts, theta2, gbox, perm, n, op, out, s);
-    });
-    return;
-  }
-  const int groups = (n + kTreeGroup - 1) / kTreeGroup;
-  parallel_for(ex, name, groups, [=] FERRO_HD(int g) {
-    let_block<kTreeGroup>(nodes, roots, nroots, parts, theta2, gbox, perm, n, op, out,
-                          g * kTreeGroup);
-  });
+void let_whole_sweep(const Exec& ex, const char* name, Op op, const TreeFarNode* whole, int nw,
+                     int n, Vec3* out) {
+  parallel_for(ex, name, n,
+               [=] FERRO_HD(int i) { out[i] += let_whole_sum(whole, nw, op, op.target(i)); });
 }
 
 }  // namespace
@@ -72,9 +62,10 @@ void let_sweep(const Exec& ex, const char* name, Op op, const LetNode* nodes,
 void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, int n) {
   x_ = x;
   n_ = n;
+  rebuild_ = true;
   Vec3 mine[2] = {{1, 1, 1}, {-1, -1, -1}};  // lo > hi: no particles
   if (n > 0) {
-    own_.prepare(ex, x, n);
+    own_.build(ex, x, n);
     std::vector<Vec3> h(static_cast<size_t>(n));
     mem::to_host(h.data(), x, h.size() * sizeof(Vec3), ex.backend);
     mine[0] = mine[1] = h[0];
@@ -89,17 +80,14 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
 }
 
 void DipoleField_LocallyEssentialTree::apply(const Exec& ex, const Vec3* m, Vec3* out, bool force) {
-  const float theta2 = theta() * theta();
+  const float theta2 = theta_ * theta_;
   const int me = comm_.rank(), ranks = comm_.size();
-  // Own dipoles through the own tree (it writes out), then the moments into the tree that
-  // is sent.
+  const Backend b = ex.backend;
+  // The moments into the own tree, and each other rank's part of it.
   std::vector<std::vector<char>> send(static_cast<size_t>(ranks));
   if (n_ > 0) {
-    if (force)
-      own_.force(ex, x_, m, n_, out);
-    else
-      own_.field(ex, x_, m, n_, out);
-    const DipoleTree::Host h = own_.tree().host_copy();
+    own_.set_moments(ex, m);
+    const DipoleTree::Host h = own_.host_copy();
     std::vector<LetNode> nodes;
     std::vector<DipoleSource> parts;
     for (int r = 0; r < ranks; ++r) {
@@ -108,55 +96,70 @@ void DipoleField_LocallyEssentialTree::apply(const Exec& ex, const Vec3* m, Vec3
       nodes.clear();
       parts.clear();
       export_tree(h, theta2, lo, hi, nodes, parts);
-      const int32_t counts[2] = {static_cast<int32_t>(nodes.size()),
+      std::vector<TreeFarNode> whole;
+      for (const LetNode& L : nodes)
+        if (L.nchild == 0 && L.count == 0) whole.push_back(L.f);
+      const int32_t counts[2] = {static_cast<int32_t>(whole.size()),
                                  static_cast<int32_t>(parts.size())};
-      std::vector<char>& b = send[size_t(r)];
-      append(b, counts, 2);
-      append(b, nodes.data(), nodes.size());
-      append(b, parts.data(), parts.size());
+      std::vector<char>& s = send[size_t(r)];
+      append(s, counts, 2);
+      append(s, whole.data(), whole.size());
+      append(s, parts.data(), parts.size());
     }
   }
   const std::vector<std::vector<char>> recv = comm_.alltoallv(send);
-  // The received trees, one after the other: children and particles offset by what precedes.
-  std::vector<LetNode> nodes;
+  std::vector<TreeFarNode> whole;
   std::vector<DipoleSource> parts;
-  std::vector<int32_t> roots;
-  for (const std::vector<char>& b : recv) {
-    if (b.size() < 2 * sizeof(int32_t)) continue;
+  for (const std::vector<char>& r : recv) {
+    if (r.size() < 2 * sizeof(int32_t)) continue;
     int32_t counts[2];
-    std::memcpy(counts, b.data(), sizeof counts);
+    std::memcpy(counts, r.data(), sizeof counts);
     if (counts[0] < 0 || counts[1] < 0 ||
-        b.size() != sizeof counts + size_t(counts[0]) * sizeof(LetNode) +
+        r.size() != sizeof counts + size_t(counts[0]) * sizeof(TreeFarNode) +
                         size_t(counts[1]) * sizeof(DipoleSource))
       throw std::logic_error("locally essential tree: a rank sent a malformed tree");
-    const int32_t nb = static_cast<int32_t>(nodes.size()), pb = static_cast<int32_t>(parts.size());
-    const char* at = b.data() + sizeof counts;
-    nodes.resize(nodes.size() + size_t(counts[0]));
-    std::memcpy(nodes.data() + nb, at, size_t(counts[0]) * sizeof(LetNode));
-    at += size_t(counts[0]) * sizeof(LetNode);
-    parts.resize(parts.size() + size_t(counts[1]));
-    std::memcpy(parts.data() + pb, at, size_t(counts[1]) * sizeof(DipoleSource));
-    for (size_t k = size_t(nb); k < nodes.size(); ++k) {
-      if (nodes[k].nchild > 0) nodes[k].child += nb;
-      if (nodes[k].count > 0) nodes[k].begin += pb;
-    }
-    roots.push_back(nb);
+    const char* at = r.data() + sizeof counts;
+    const size_t w0 = whole.size(), p0 = parts.size();
+    whole.resize(w0 + size_t(counts[0]));
+    std::memcpy(whole.data() + w0, at, size_t(counts[0]) * sizeof(TreeFarNode));
+    at += size_t(counts[0]) * sizeof(TreeFarNode);
+    parts.resize(p0 + size_t(counts[1]));
+    std::memcpy(parts.data() + p0, at, size_t(counts[1]) * sizeof(DipoleSource));
   }
-  recv_nodes_ = static_cast<long long>(nodes.size());
+  recv_nodes_ = static_cast<long long>(whole.size());
   recv_parts_ = static_cast<long long>(parts.size());
-  if (n_ == 0 || roots.empty()) return;
-  const Backend b = ex.backend;
-  nodes_.from_host(b, nodes);
-  parts_.from_host(b, parts);
-  roots_.from_host(b, roots);
-  const int nr = static_cast<int>(roots.size());
-  const DipoleTreeView v = own_.tree().view(theta());
+  if (n_ == 0) return;
+  // One tree over the own dipoles and the received particles (the received ones come in the
+  // same order every application of an arrangement: the export depends on positions only).
+  const int nc = n_ + static_cast<int>(parts.size());
+  if (rebuild_ || xc_.size() != size_t(nc)) {
+    std::vector<Vec3> xc(static_cast<size_t>(nc));
+    mem::to_host(xc.data(), x_, size_t(n_) * sizeof(Vec3), b);
+    for (size_t k = 0; k < parts.size(); ++k)
+      xc[size_t(n_) + k] = Vec3{parts[k].x, parts[k].y, parts[k].z};
+    xc_.from_host(b, xc);
+    combined_.prepare(ex, xc_.data(), nc);
+    rebuild_ = false;
+  }
+  std::vector<Vec3> mc(parts.size());
+  for (size_t k = 0; k < parts.size(); ++k) mc[k] = Vec3{parts[k].mx, parts[k].my, parts[k].mz};
+  mc_.reset(b, size_t(nc));
+  mem::copy(mc_.data(), m, size_t(n_) * sizeof(Vec3), b);
+  if (!mc.empty()) mem::from_host(mc_.data() + n_, mc.data(), mc.size() * sizeof(Vec3), b);
+  outc_.reset(b, size_t(nc));
   if (force)
-    let_sweep(ex, "let_force", ForceSweepOp{x_, m, nullptr}, nodes_.data(), parts_.data(),
-              roots_.data(), nr, theta2, own_.tree().group_boxes(), v.perm, n_, out);
+    combined_.force(ex, xc_.data(), mc_.data(), nc, outc_.data());
   else
-    let_sweep(ex, "let_field", FieldSweepOp{x_, nullptr, nullptr}, nodes_.data(), parts_.data(),
-              roots_.data(), nr, theta2, own_.tree().group_boxes(), v.perm, n_, out);
+    combined_.field(ex, xc_.data(), mc_.data(), nc, outc_.data());
+  mem::copy(out, outc_.data(), size_t(n_) * sizeof(Vec3), b);
+  if (whole.empty()) return;
+  whole_.from_host(b, whole);
+  const int nw = static_cast<int>(whole.size());
+  if (force)
+    let_whole_sweep(ex, "let_force", ForceSweepOp{x_, m, nullptr}, whole_.data(), nw, n_, out);
+  else
+    let_whole_sweep(ex, "let_field", FieldSweepOp{x_, nullptr, nullptr}, whole_.data(), nw, n_,
+                    out);
 }
 
 }  // namespace ferro

@@ -16,7 +16,8 @@ class Comm;
 // prepare and apply together, an empty rank with n = 0.
 class DipoleField_LocallyEssentialTree {
  public:
-  DipoleField_LocallyEssentialTree(const Comm& comm, float theta) : comm_(comm), own_(theta) {}
+  DipoleField_LocallyEssentialTree(const Comm& comm, float theta)
+      : comm_(comm), combined_(theta), theta_(theta) {}
   const char* name() const { return "DipoleField_LocallyEssentialTree"; }
   // The n positions of this rank's own dipoles (kept by pointer until the next prepare): the
   // own tree and the bounding boxes of every rank's, which decide what is sent where.
@@ -24,20 +25,22 @@ class DipoleField_LocallyEssentialTree {
   // out[i] = the point-dipole field (force = false, A/m) or force on m[i] (N) at x[i] from
   // every rank's dipoles but particle i itself, for this rank's n dipoles (moments m).
   void apply(const Exec& ex, const Vec3* m, Vec3* out, bool force);
-  // Of the last apply: received nodes and particles (summed over the other ranks).
+  // Of the last apply: nodes received whole and particles received (from all other ranks).
   long long received_nodes() const { return recv_nodes_; }
   long long received_particles() const { return recv_parts_; }
-  float theta() const { return own_.theta(); }
+  float theta() const { return theta_; }
 
  private:
   const Comm& comm_;
-  DipoleField_BarnesHut own_;
+  DipoleTree own_;                  // this rank's dipoles: what is sent
+  DipoleField_BarnesHut combined_;  // this rank's dipoles and the received particles
+  float theta_;
   const Vec3* x_ = nullptr;
   int n_ = 0;
-  std::vector<Vec3> box_;  // every rank's [lo, hi] (2 per rank; lo > hi: no particles)
-  Buffer<LetNode> nodes_;
-  Buffer<DipoleSource> parts_;
-  Buffer<int32_t> roots_;
+  bool rebuild_ = true;          // the combined tree is of another arrangement
+  std::vector<Vec3> box_;        // every rank's [lo, hi] (2 per rank; lo > hi: no particles)
+  Buffer<Vec3> xc_, mc_, outc_;  // the combined tree's positions, moments, sums
+  Buffer<TreeFarNode> whole_;    // the nodes received whole
   long long recv_nodes_ = 0, recv_parts_ = 0;
 };
 

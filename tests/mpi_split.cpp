@@ -276,12 +276,13 @@ TEST(MpiTraction, MatchesOneRank) {
 // reference is the all-pairs solve on one rank; the fluid's own field (H minus the magnets',
 // from a run with solver "none") of the split tree must be as close to it as one rank's tree
 // over the whole fluid is, at a coarse theta (0.5) where the tree's error stands well above
-// float rounding. Measured (magnet_below at 2 mm, 1,800 particles): relative RMS error 8.9e-4
-// on 2 ranks and 1.0e-3 on 3 against 9.2e-4 on one rank; the worst particle 2.9e-3 and 5.3e-3
-// of the largest fluid field against 2.5e-3 (the ranks' trees group and cut the fluid
-// differently, and the worst of 3,000 moves with that; at theta 0.3: 2.0e-4 and 2.4e-4 against
-// 1.7e-4, at 0.7: 4.5e-2 and 5.6e-2 against 4.9e-2). Bounds: RMS 1.25x one rank's + 1e-4,
-// worst 2.5x; the same solve iterations within 2 and the same steps.
+// float rounding, on magnet_below at 2 mm (1,800 particles). Measured: on 2 ranks the same
+// field as one rank's tree (each rank's box reaches all of the other's leaves, so its tree is
+// the whole fluid's); on 3 ranks (nodes go whole) relative RMS error 8.2e-4 against 9.2e-4 and
+// the worst particle 2.48e-3 against 2.53e-3 of the largest fluid field. Bounds: RMS 1.25x one
+// rank's + 1e-4, worst 1.5x; the same solve iterations within 2, the same steps, the particles
+// after 1 ms as close to all-pairs as one rank's tree's within 2x; on 3 ranks fewer particles
+// received than the others own. Finer layers: docs/architecture.md (not all of it holds there).
 TEST(MpiMagnetics, TreeFieldIsOneRanksTreeField) {
   NEED_RANKS();
   const auto layer = [](const char* method, const char* solver) {
@@ -302,8 +303,7 @@ TEST(MpiMagnetics, TreeFieldIsOneRanksTreeField) {
   Simulation ext(layer("all_pairs", "none"), Backend::Cpu, Comm::self());
   ASSERT_NE(many.let(), nullptr);
   EXPECT_EQ(many.field_method_name(), "DipoleField_LocallyEssentialTree");
-  // Pruned (on 3 ranks; on 2 each rank's box reaches all of the other's leaves at this size):
-  // the ranks received fewer particles than the other ranks own, so nodes went whole.
+  // Pruned (3 ranks): the ranks received fewer particles than the other ranks own.
   const Comm& w = Comm::world();
   const long long n_all = static_cast<long long>(many.positions().size());
   const long long received = w.sum(many.let()->received_particles());
@@ -333,15 +333,14 @@ TEST(MpiMagnetics, TreeFieldIsOneRanksTreeField) {
       many.let()->received_particles());
   EXPECT_GT(rms_one, 0);  // the tree is not all-pairs (else the bound says nothing)
   EXPECT_LT(rms_many, 1.25 * rms_one + 1e-4);
-  EXPECT_LT(max_many, 2.5 * max_one);
+  EXPECT_LT(max_many, 1.5 * max_one);
   EXPECT_NEAR(many.magnetics()->total_iterations, tree.magnetics()->total_iterations, 2);
   run_to(many, 0.001);
   run_to(tree, 0.001);
   EXPECT_EQ(many.steps(), tree.steps());
   // The forces through the split tree (the far force on each rank's own particles, ghosts
   // refreshed) move the particles as one rank's tree does: after 1 ms the split run is as far
-  // from the all-pairs run as one rank's tree run is, within 2x (measured 8.6e-7 m on 2 ranks
-  // and 1.17e-6 m on 3, against 8.2e-7 m).
+  // from the all-pairs run as one rank's tree run is, within 2x.
   run_to(exact, 0.001);
   const double split_error = max_distance(many.positions(), exact.positions());
   const double tree_error = max_distance(tree.positions(), exact.positions());
