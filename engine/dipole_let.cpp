@@ -14,33 +14,23 @@ namespace ferro {
 
 namespace {
 
-// The part of tree h that a rank with targets in [lo, hi] needs (kernels/dipole_let.h), its
-// root at nodes[first]; children of a node are consecutive.
+// What a rank with targets in [lo, hi] needs of tree h (kernels/dipole_let.h): the nodes the
+// opening criterion accepts for the whole box (whole), and the Morton slots of the particles of
+// the leaves that fail it (slots).
 void export_tree(const DipoleTree::Host& h, float theta2, Vec3 lo, Vec3 hi,
-                 std::vector<LetNode>& nodes, std::vector<DipoleSource>& parts) {
-  const auto fill = [&](auto&& self, size_t slot, int k) -> void {
+                 std::vector<int32_t>& whole, std::vector<int32_t>& slots) {
+  const auto visit = [&](auto&& self, int k) -> void {
     const DipoleSource& g = h.node[size_t(k)];
     const TreeNode t = h.topo[size_t(k)];
-    LetNode L{};
-    L.f = h.far[size_t(k)];
-    L.bmax = g.pad0;
     if (let_accepts_box(Vec3{g.x, g.y, g.z}, g.pad0, theta2, lo, hi)) {
-      // sent whole: no children, no particles
+      whole.push_back(k);
     } else if (t.nchild == 0 || t.count <= h.leaf_size) {
-      L.begin = static_cast<int32_t>(parts.size());
-      L.count = t.count;
-      parts.insert(parts.end(), h.leaf.begin() + t.begin, h.leaf.begin() + t.begin + t.count);
+      for (int q = t.begin; q < t.begin + t.count; ++q) slots.push_back(q);
     } else {
-      L.child = static_cast<int32_t>(nodes.size());
-      L.nchild = t.nchild;
-      nodes.resize(nodes.size() + size_t(t.nchild));
-      for (int c = 0; c < t.nchild; ++c) self(self, size_t(L.child + c), t.child + c);
+      for (int c = t.child; c < t.child + t.nchild; ++c) self(self, c);
     }
-    nodes[slot] = L;
   };
-  const size_t root = nodes.size();
-  nodes.emplace_back();
-  fill(fill, root, 0);
+  visit(visit, 0);
 }
 
 template <class T>
@@ -64,12 +54,13 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
   n_ = n;
   rebuild_ = true;
   Vec3 mine[2] = {{1, 1, 1}, {-1, -1, -1}};  // lo > hi: no particles
+  x_host_.resize(static_cast<size_t>(n));
   if (n > 0) {
     own_.build(ex, x, n);
-    std::vector<Vec3> h(static_cast<size_t>(n));
-    mem::to_host(h.data(), x, h.size() * sizeof(Vec3), ex.backend);
-    mine[0] = mine[1] = h[0];
-    for (const Vec3& p : h) {
+    host_ = own_.host_copy();
+    mem::to_host(x_host_.data(), x, x_host_.size() * sizeof(Vec3), ex.backend);
+    mine[0] = mine[1] = x_host_[0];
+    for (const Vec3& p : x_host_) {
       mine[0] = Vec3{fminf(mine[0].x, p.x), fminf(mine[0].y, p.y), fminf(mine[0].z, p.z)};
       mine[1] = Vec3{fmaxf(mine[1].x, p.x), fmaxf(mine[1].y, p.y), fmaxf(mine[1].z, p.z)};
     }
@@ -77,28 +68,34 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
   const std::vector<char> all = comm_.allgatherv(mine, sizeof mine);
   box_.assign(all.size() / sizeof(Vec3), Vec3{});
   std::memcpy(box_.data(), all.data(), all.size());
+  const int ranks = comm_.size();
+  send_nodes_.assign(size_t(ranks), {});
+  send_slots_.assign(size_t(ranks), {});
+  for (int r = 0; r < ranks && n > 0; ++r) {
+    const Vec3 lo = box_[size_t(2 * r)], hi = box_[size_t(2 * r + 1)];
+    if (r != comm_.rank() && lo.x <= hi.x)
+      export_tree(host_, theta_ * theta_, lo, hi, send_nodes_[size_t(r)], send_slots_[size_t(r)]);
+  }
 }
 
 void DipoleField_LocallyEssentialTree::apply(const Exec& ex, const Vec3* m, Vec3* out, bool force) {
-  const float theta2 = theta_ * theta_;
-  const int me = comm_.rank(), ranks = comm_.size();
+  const int ranks = comm_.size();
   const Backend b = ex.backend;
   // The moments into the own tree, and each other rank's part of it.
   std::vector<std::vector<char>> send(static_cast<size_t>(ranks));
   if (n_ > 0) {
     own_.set_moments(ex, m);
-    const DipoleTree::Host h = own_.host_copy();
-    std::vector<LetNode> nodes;
+    own_.host_moments(host_);
+    std::vector<TreeFarNode> whole;
     std::vector<DipoleSource> parts;
     for (int r = 0; r < ranks; ++r) {
-      const Vec3 lo = box_[size_t(2 * r)], hi = box_[size_t(2 * r + 1)];
-      if (r == me || lo.x > hi.x) continue;
-      nodes.clear();
+      const std::vector<int32_t>& wn = send_nodes_[size_t(r)];
+      const std::vector<int32_t>& ps = send_slots_[size_t(r)];
+      if (wn.empty() && ps.empty()) continue;
+      whole.clear();
       parts.clear();
-      export_tree(h, theta2, lo, hi, nodes, parts);
-      std::vector<TreeFarNode> whole;
-      for (const LetNode& L : nodes)
-        if (L.nchild == 0 && L.count == 0) whole.push_back(L.f);
+      for (const int32_t k : wn) whole.push_back(host_.far[size_t(k)]);
+      for (const int32_t q : ps) parts.push_back(host_.leaf[size_t(q)]);
       const int32_t counts[2] = {static_cast<int32_t>(whole.size()),
                                  static_cast<int32_t>(parts.size())};
       std::vector<char>& s = send[size_t(r)];
@@ -130,11 +127,11 @@ void DipoleField_LocallyEssentialTree::apply(const Exec& ex, const Vec3* m, Vec3
   recv_parts_ = static_cast<long long>(parts.size());
   if (n_ == 0) return;
   // One tree over the own dipoles and the received particles (the received ones come in the
-  // same order every application of an arrangement: the export depends on positions only).
+  // same order every application of an arrangement: each sender decided them in prepare).
   const int nc = n_ + static_cast<int>(parts.size());
   if (rebuild_ || xc_.size() != size_t(nc)) {
-    std::vector<Vec3> xc(static_cast<size_t>(nc));
-    mem::to_host(xc.data(), x_, size_t(n_) * sizeof(Vec3), b);
+    std::vector<Vec3> xc(x_host_);
+    xc.resize(static_cast<size_t>(nc));
     for (size_t k = 0; k < parts.size(); ++k)
       xc[size_t(n_) + k] = Vec3{parts[k].x, parts[k].y, parts[k].z};
     xc_.from_host(b, xc);

@@ -37,8 +37,13 @@ class DipoleField_LocallyEssentialTree {
   float theta_;
   const Vec3* x_ = nullptr;
   int n_ = 0;
-  bool rebuild_ = true;          // the combined tree is of another arrangement
-  std::vector<Vec3> box_;        // every rank's [lo, hi] (2 per rank; lo > hi: no particles)
+  bool rebuild_ = true;       // the combined tree is of another arrangement
+  std::vector<Vec3> box_;     // every rank's [lo, hi] (2 per rank; lo > hi: no particles)
+  std::vector<Vec3> x_host_;  // the own positions, on the host
+  DipoleTree::Host host_;     // the own tree on the host (moments refreshed per apply)
+  // Per other rank, what it is sent (decided on positions only, once per arrangement): the
+  // own tree's nodes sent whole and the Morton slots of the particles sent.
+  std::vector<std::vector<int32_t>> send_nodes_, send_slots_;
   Buffer<Vec3> xc_, mc_, outc_;  // the combined tree's positions, moments, sums
   Buffer<TreeFarNode> whole_;    // the nodes received whole
   long long recv_nodes_ = 0, recv_parts_ = 0;

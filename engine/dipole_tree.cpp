@@ -390,6 +390,13 @@ DipoleTree::Host DipoleTree::host_copy() const {
   return h;
 }
 
+void DipoleTree::host_moments(Host& h) const {
+  h.leaf = leaf_.to_host();
+  h.far = far_node_.to_host();
+  h.leaf.resize(size_t(n_));
+  h.far.resize(size_t(nodes_));
+}
+
 size_t DipoleTree::bytes() const {
   return key_.size() * 4 + key_sorted_.size() * 4 + idx_.size() * 4 + perm_.size() * 4 +
          scan_.size() * 4 + box_.size() * 4 + topo_.size() * sizeof(TreeNode) +

@@ -27,9 +27,8 @@ class DipoleTree {
     int leaf_size = kTreeLeaf;
   };
   Host host_copy() const;
-  // The bounding boxes of the groups of kTreeGroup Morton slots (after make_lists; backend
-  // memory): lo, hi of group g at 2 g, 2 g + 1.
-  const Vec3* group_boxes() const { return gbox_.data(); }
+  // Only what set_moments changes (h.far and h.leaf) into a copy of this tree.
+  void host_moments(Host& h) const;
   // The groups' interaction lists for opening angle theta (after build; positions only).
   void make_lists(const Exec& ex, float theta);
   TreeLists lists() const;

@@ -3,14 +3,13 @@
 // '92; Salmon 1991): every rank builds the Barnes-Hut tree of its own dipoles
 // (kernels/dipole_tree.h) and sends each other rank the part of it that rank's targets can
 // need: traversed against the bounding box of that rank's particles, a node that the opening
-// criterion accepts for the whole box is sent whole (its STF multipole) and not opened; a
-// node that fails it is sent with its children; a leaf that fails it is sent with its
-// particles. The receiving rank builds one tree over its own dipoles and the received
-// particles together, so that a target near its border sees both sides of the border alike
-// (a tree's small error in a fluid rests on its node errors cancelling around a target; a
-// rank's own tree beside another treatment of the other side measured 5-23x worse), and adds
-// the nodes sent whole, which the opening criterion accepts anywhere in its box: the field is
-// one tree's, to the tree's own error.
+// criterion accepts for the whole box is sent whole (its STF multipole) and not opened, and
+// the particles of every leaf that fails it are sent as particles. The receiving rank builds one
+// tree over its own dipoles and the received particles together, so that a target near its border
+// sees both sides of the border alike (a tree's small error in a fluid rests on its node errors
+// cancelling around a target; a rank's own tree beside another treatment of the other side measured
+// 5-23x worse), and adds the nodes sent whole, which the opening criterion accepts anywhere in its
+// box: the field is one tree's, to the tree's own error.
 #pragma once
 #include <cstdint>
 
@@ -18,17 +17,6 @@
 #include "kernels/hd.h"
 
 namespace ferro {
-
-// A node of a received tree. Children are the nodes [child, child + nchild) of the same array;
-// a node without children is either used whole (count = 0: it was accepted for the whole box)
-// or a leaf whose particles [begin, begin + count) came with it.
-struct alignas(16) LetNode {
-  TreeFarNode f;  // centre, M and the STF moments (kernels/dipole_tree.h)
-  float bmax;     // every particle of the node within bmax of its centre (m)
-  int32_t child, nchild, begin, count;
-  float pad[3];
-};
-static_assert(sizeof(LetNode) == 128, "LetNode travels between ranks as bytes");
 
 // Whether the opening criterion accepts node s (centre c, radius bmax) for every point of the
 // box [lo, hi]: bmax < theta times the distance from c to the box (the group criterion of
