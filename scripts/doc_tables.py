@@ -243,16 +243,22 @@ def surface_peer(data):
     return out
 
 
-def mpi_cpu(data):
-    """docs/benchmarks.md: scripts/bench_mpi.sh, CPU ranks of one host against one rank."""
-    out = []
+def against_one_rank(data):
+    """scripts/bench_mpi.sh's rows, each with its stage times (rank 0's, ms per step) and its
+    speedup over the file's one-rank row."""
     rs = list(rows_of(data))
     one = next(r for r in rs if r["ranks"] == 1)
     for r in rs:
-        st = r["ms_per_step_by_stage_rank0"]
+        yield r, r["ms_per_step_by_stage_rank0"], one["ms_per_step_median"] / r["ms_per_step_median"]
+
+
+def mpi_cpu(data):
+    """docs/benchmarks.md: scripts/bench_mpi.sh, CPU ranks of one host against one rank."""
+    out = []
+    for r, st, speedup in against_one_rank(data):
         ex = st.get("DomainExchange_MortonSFC", 0.0)
         out.append(f"| {r['commit']} | {r['ranks']} | {r['particles']:,} | {r['ms_per_step_median']:.1f} | "
-                   f"{one['ms_per_step_median'] / r['ms_per_step_median']:.2f} | {ex:.2f} | "
+                   f"{speedup:.2f} | {ex:.2f} | "
                    f"{st['Density_Summation_Tait'] + st['Forces_WCSPH_Becker2007']:.1f} | "
                    f"{st['TimeStep_CFL']:.2f} | {r['mean_ghosts_rank0']:,} |")
     return out
@@ -261,15 +267,11 @@ def mpi_cpu(data):
 def mpi_cpu_magnets(data):
     """docs/benchmarks.md: scripts/bench_mpi.sh on a magnet case, the far field across ranks."""
     out = []
-    rs = list(rows_of(data))
-    one = next(r for r in rs if r["ranks"] == 1)
-    for r in rs:
-        st = r["ms_per_step_by_stage_rank0"]
+    for r, st, speedup in against_one_rank(data):
         rn, rp = r.get("let_received_nodes_rank0"), r.get("let_received_particles_rank0")
         let = f"{rn:,} / {rp:,}" if rn is not None else "-"
         out.append(f"| {r['commit']} | {r['ranks']} | `{r['field_method']}` | {r['particles']:,} | "
-                   f"{r['ms_per_step_median']:.1f} | "
-                   f"{one['ms_per_step_median'] / r['ms_per_step_median']:.2f} | "
+                   f"{r['ms_per_step_median']:.1f} | {speedup:.2f} | "
                    f"{st['Magnetization_ConjugateGradient']:.1f} | {st['MagneticForce_Kelvin']:.1f} | "
                    f"{st.get('DomainExchange_MortonSFC', 0.0):.2f} | {let} |")
     return out
