@@ -296,13 +296,8 @@ void Simulation::far_dipoles(const Vec3* x, const Vec3* m, int n, Vec3* out, boo
     return;
   }
   const Backend b = exec_.backend;
-  const std::vector<float> own = owned_host();
   const auto gather_owned = [&](const Vec3* v, Buffer<Vec3>& to) {
-    std::vector<Vec3> h(static_cast<size_t>(n));
-    if (n > 0) mem::to_host(h.data(), v, h.size() * sizeof(Vec3), b);
-    std::vector<Vec3> mine;
-    for (int i = 0; i < n; ++i)
-      if (own[size_t(i)] > 0.5f) mine.push_back(h[size_t(i)]);
+    const std::vector<Vec3> mine = owned_values(v, static_cast<size_t>(n));
     to.from_host(b, unpack<Vec3>(comm_->allgatherv(mine.data(), mine.size() * sizeof(Vec3))));
   };
   if (far_x_of_ != x) {
@@ -382,7 +377,12 @@ std::pair<double, int> Simulation::global_worst(double value, int id) const {
 // This rank's owned values of b, in its local order (a piece of the whole fluid).
 template <class T>
 std::vector<T> Simulation::owned_values(const Buffer<T>& b) const {
-  const std::vector<T> h = b.to_host();
+  return owned_values(b.data(), b.size());
+}
+template <class T>
+std::vector<T> Simulation::owned_values(const T* v, size_t n) const {
+  std::vector<T> h(n);
+  if (n) mem::to_host(h.data(), v, n * sizeof(T), exec_.backend);
   const std::vector<float> own = owned_host();
   std::vector<T> out;
   for (size_t i = 0; i < h.size(); ++i)

@@ -264,6 +264,8 @@ class Simulation {
   std::vector<T> gathered_by_id(const Buffer<T>& b) const;
   template <class T>
   std::vector<T> owned_values(const Buffer<T>& b) const;
+  template <class T>
+  std::vector<T> owned_values(const T* v, size_t n) const;  // n local values, backend memory
   PointCloud fluid_points(const std::vector<std::string>& fields, bool piece) const;
   template <class T>
   void sync_ghosts_impl(T* data);  // fluid_.n values in the backend's memory
