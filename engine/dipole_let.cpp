@@ -2,6 +2,7 @@
 // (ferro_device_sources), the sums on the run's backend; the export runs on the host.
 #include "engine/dipole_let.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -56,8 +57,6 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
   Vec3 mine[2] = {{1, 1, 1}, {-1, -1, -1}};  // lo > hi: no particles
   x_host_.resize(static_cast<size_t>(n));
   if (n > 0) {
-    own_.build(ex, x, n);
-    host_ = own_.host_copy();
     mem::to_host(x_host_.data(), x, x_host_.size() * sizeof(Vec3), ex.backend);
     mine[0] = mine[1] = x_host_[0];
     for (const Vec3& p : x_host_) {
@@ -69,6 +68,29 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
   box_.assign(all.size() / sizeof(Vec3), Vec3{});
   std::memcpy(box_.data(), all.data(), all.size());
   const int ranks = comm_.size();
+  // Every tree in the cube the whole fluid's tree would have (its bounding cube and finest
+  // level): then the combined tree near this rank's particles has the single-rank tree's cells.
+  // In a cube of its own, the combined tree cut the particle lattice elsewhere, into lopsided
+  // leaves that theta accepts at the edge of their accuracy: at theta 0.5 on magnet_below at
+  // 1.5 mm (3 ranks) its far field came out 7% off all-pairs against 0.4% for the single tree.
+  Vec3 glo{0, 0, 0}, ghi{0, 0, 0};
+  bool any = false;
+  for (int r = 0; r < ranks; ++r) {
+    const Vec3 a = box_[size_t(2 * r)], c = box_[size_t(2 * r + 1)];
+    if (a.x > c.x) continue;
+    glo = any ? Vec3{fminf(glo.x, a.x), fminf(glo.y, a.y), fminf(glo.z, a.z)} : a;
+    ghi = any ? Vec3{fmaxf(ghi.x, c.x), fmaxf(ghi.y, c.y), fmaxf(ghi.z, c.z)} : c;
+    any = true;
+  }
+  // As DipoleTree::bounding_cube makes it for the whole fluid on one rank.
+  cube_.lo = glo;
+  cube_.size =
+      std::max(std::max({ghi.x - glo.x, ghi.y - glo.y, ghi.z - glo.z}) * (1.0f + 1e-5f), 1e-12f);
+  cube_.finest = DipoleTree::finest_level(static_cast<long long>(comm_.sum(double(n))));
+  if (n > 0) {
+    own_.build(ex, x, n, &cube_);
+    host_ = own_.host_copy();
+  }
   send_nodes_.assign(size_t(ranks), {});
   send_slots_.assign(size_t(ranks), {});
   for (int r = 0; r < ranks && n > 0; ++r) {
@@ -135,7 +157,7 @@ void DipoleField_LocallyEssentialTree::apply(const Exec& ex, const Vec3* m, Vec3
     for (size_t k = 0; k < parts.size(); ++k)
       xc[size_t(n_) + k] = Vec3{parts[k].x, parts[k].y, parts[k].z};
     xc_.from_host(b, xc);
-    combined_.prepare(ex, xc_.data(), nc);
+    combined_.prepare_in(ex, xc_.data(), nc, cube_);
     rebuild_ = false;
   }
   std::vector<Vec3> mc(parts.size());

@@ -39,6 +39,7 @@ class DipoleField_LocallyEssentialTree {
   int n_ = 0;
   bool rebuild_ = true;       // the combined tree is of another arrangement
   std::vector<Vec3> box_;     // every rank's [lo, hi] (2 per rank; lo > hi: no particles)
+  TreeCube cube_;             // the whole fluid's tree cube: every tree's cells
   std::vector<Vec3> x_host_;  // the own positions, on the host
   DipoleTree::Host host_;     // the own tree on the host (moments refreshed per apply)
   // Per other rank, what it is sent (decided on positions only, once per arrangement): the

@@ -218,7 +218,32 @@ void tree_force_sweep(const Exec& ex, DipoleTreeView t, TreeLists L, const Vec3*
 
 // ---- DipoleTree ----
 
-void DipoleTree::build(const Exec& ex, const Vec3* x, int n) {
+TreeCube DipoleTree::bounding_cube(const Exec& ex, const Vec3* x, int n, Buffer<float>& scratch) {
+  TreeCube c;
+  c.finest = finest_level(n);
+  if (n <= 0) return c;
+  scratch.reset(ex.backend, n);
+  float ext[6];
+  for (int a = 0; a < 3; ++a)
+    for (int s = 0; s < 2; ++s) {
+      tree_axis_extent(ex, x, n, a, s ? -1.0f : 1.0f, scratch.data());
+      ext[2 * a + s] = (s ? -1.0f : 1.0f) * reduce_max(ex, scratch.data(), n);  // max, then min
+    }
+  c.lo = Vec3{ext[1], ext[3], ext[5]};
+  // A little larger, so that the largest coordinate stays inside.
+  const float size = std::max({ext[0] - ext[1], ext[2] - ext[3], ext[4] - ext[5]});
+  c.size = std::max(size * (1.0f + 1e-5f), 1e-12f);
+  return c;
+}
+
+// Finest level: about one particle per cell for a filled cube, more levels for flat or sparse
+// clouds; leaves of kTreeLeaf particles stop the traversal above it anyway.
+int DipoleTree::finest_level(long long n) {
+  if (n <= 0) return 1;
+  return std::clamp(int(std::lround(std::log(double(n)) / std::log(8.0))) + 1, 1, kTreeMaxLevel);
+}
+
+void DipoleTree::build(const Exec& ex, const Vec3* x, int n, const TreeCube* cube) {
   const Backend b = ex.backend;
   b_ = b;
   n_ = n;
@@ -227,21 +252,10 @@ void DipoleTree::build(const Exec& ex, const Vec3* x, int n) {
   level_base_.clear();
   level_count_.clear();
   if (n <= 0) return;
-  // Bounding cube, a little larger so that the largest coordinate stays inside.
-  box_.reset(b, n);
-  float ext[6];
-  for (int a = 0; a < 3; ++a)
-    for (int s = 0; s < 2; ++s) {
-      tree_axis_extent(ex, x, n, a, s ? -1.0f : 1.0f, box_.data());
-      ext[2 * a + s] = (s ? -1.0f : 1.0f) * reduce_max(ex, box_.data(), n);  // max, then min
-    }
-  const Vec3 lo{ext[1], ext[3], ext[5]};
-  float size = std::max({ext[0] - ext[1], ext[2] - ext[3], ext[4] - ext[5]});
-  size = std::max(size * (1.0f + 1e-5f), 1e-12f);
-  // Finest level: about one particle per cell for a filled cube, more levels for flat or
-  // sparse clouds; leaves of kTreeLeaf particles stop the traversal above it anyway.
-  const int L =
-      std::clamp(int(std::lround(std::log(double(n)) / std::log(8.0))) + 1, 1, kTreeMaxLevel);
+  const TreeCube c = cube ? *cube : bounding_cube(ex, x, n, box_);
+  const Vec3 lo = c.lo;
+  const float size = c.size;
+  const int L = std::clamp(c.finest, 1, kTreeMaxLevel);
   levels_ = L + 1;
   const int cells = 1 << L;
   key_.reset(b, n);
@@ -408,6 +422,13 @@ size_t DipoleTree::bytes() const {
 }
 
 // ---- DipoleField_BarnesHut ----
+
+void DipoleField_BarnesHut::prepare_in(const Exec& ex, const Vec3* x, int n, const TreeCube& cube) {
+  tree_.build(ex, x, n, &cube);
+  tree_.make_lists(ex, theta_);
+  x_ = x;
+  b_ = ex.backend;
+}
 
 void DipoleField_BarnesHut::prepare(const Exec& ex, const Vec3* x, int n) {
   tree_.build(ex, x, n);

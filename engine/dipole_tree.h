@@ -9,11 +9,26 @@
 
 namespace ferro {
 
+// The cube a tree's Morton cells divide (lo: its lowest corner, m; size: its edge, m) and its
+// finest level (levels = that + 1). A tree built in a given cube has the cells of any other tree
+// built in it: the locally essential trees of MPI ranks build every rank's tree in the cube of the
+// whole fluid, so that the tree a rank sums near its particles is the single-rank tree's.
+struct TreeCube {
+  Vec3 lo{0, 0, 0};
+  float size = 0;
+  int finest = 0;
+};
+
 class DipoleTree {
  public:
-  // Sorts the n positions by Morton key in their bounding cube and builds the octree levels
-  // (topology and particle order; moments come with set_moments).
-  void build(const Exec& ex, const Vec3* x, int n);
+  // The cube of n positions (their bounding cube) and the finest level a tree of n particles
+  // gets (about one particle a cell for a filled cube).
+  static TreeCube bounding_cube(const Exec& ex, const Vec3* x, int n, Buffer<float>& scratch);
+  static int finest_level(long long n);
+  // Sorts the n positions by Morton key in their bounding cube (or in `cube`, which must hold
+  // them) and builds the octree levels (topology and particle order; moments come with
+  // set_moments).
+  void build(const Exec& ex, const Vec3* x, int n, const TreeCube* cube = nullptr);
   // Moments m (A m^2, particle order, at the positions of build) into the leaves and, bottom
   // up, every node.
   void set_moments(const Exec& ex, const Vec3* m);
@@ -62,6 +77,8 @@ class DipoleField_BarnesHut final : public DipoleFieldMethod {
   explicit DipoleField_BarnesHut(float theta) : theta_(theta) {}
   const char* name() const override { return "DipoleField_BarnesHut"; }
   void prepare(const Exec& ex, const Vec3* x, int n) override;
+  // prepare with the tree's cells in `cube` (TreeCube; every position inside it).
+  void prepare_in(const Exec& ex, const Vec3* x, int n, const TreeCube& cube);
   void field(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* H_far) override;
   void force(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* F) override;
   float theta() const { return theta_; }

@@ -9,7 +9,9 @@
 // sees both sides of the border alike (a tree's small error in a fluid rests on its node errors
 // cancelling around a target; a rank's own tree beside another treatment of the other side measured
 // 5-23x worse), and adds the nodes sent whole, which the opening criterion accepts anywhere in its
-// box: the field is one tree's, to the tree's own error.
+// box. Every rank's trees divide the cube of the whole fluid (TreeCube, engine/dipole_tree.h),
+// so the combined tree's cells are the single-rank tree's: the field is one tree's, to the
+// tree's own error.
 #pragma once
 #include <cstdint>
 

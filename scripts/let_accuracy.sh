@@ -5,12 +5,34 @@
 # field's relative RMS error and its worst particle over the largest fluid field (the fluid's
 # field = H minus the magnets', from a run with solver "none"). Needs mpiexec and pvpython.
 #   FERRO=build/ferro bash scripts/let_accuracy.sh > let_accuracy.jsonl  (kept in docs/data/)
+# With --steps: the state two steps into a run instead (the start-up solve can hide what later
+# steps show), from MpiMagnetics.SplitTreeIsOneRanksTreeAfterTheFirstSteps on 2 and 3 ranks:
+# the far field of the split tree and of one rank's tree against all-pairs, for the run's moments.
+#   MPI_TESTS=build/tests/ferro_mpi_tests bash scripts/let_accuracy.sh --steps > let_steps.jsonl
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 ferro=${FERRO:-build/ferro}
 s=${SPACING:-0.0015}
 export OMP_NUM_THREADS=1 OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_ALLOW_RUN_AS_ROOT=1 \
   OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+if [[ ${1:-} == --steps ]]; then
+  rev=${GIT_REV:-$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)}
+  for np in ${NPS:-2 3}; do
+    mpiexec -n "$np" "${MPI_TESTS:-build/tests/ferro_mpi_tests}" \
+      --gtest_filter=MpiMagnetics.SplitTreeIsOneRanksTreeAfterTheFirstSteps 2>&1 |
+      grep -m1 '^far field relative RMS error' |
+      python3 -c "
+import json, re, sys
+l = sys.stdin.read()
+m = re.search(r'split tree ([0-9.e+-]+), one rank.s tree ([0-9.e+-]+) \((\d+) particles', l)
+if not m: sys.exit('no result line from the test')
+print(json.dumps({'bench': 'let_steps', 'commit': '$rev', 'card': 'cpu',
+                  'case': 'cases/magnet_below.toml', 'spacing_m': 0.0015, 'steps': 2, 'theta': 0.5,
+                  'ranks': $np, 'split_far_rel_rms': float(m.group(1)),
+                  'one_tree_far_rel_rms': float(m.group(2)), 'received_particles': int(m.group(3))}))"
+  done
+  exit 0
+fi
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 rev=$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)

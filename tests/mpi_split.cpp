@@ -9,8 +9,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <string>
 
+#include "engine/dipole_let.h"
+#include "engine/dipole_tree.h"
 #include "engine/domain.h"
 #include "engine/numerical_error.h"
 #include "engine/simulation.h"
@@ -349,6 +352,83 @@ TEST(MpiMagnetics, TreeFieldIsOneRanksTreeField) {
       "(%.3g m apart)\n",
       split_error, tree_error, max_distance(many.positions(), tree.positions()));
   EXPECT_LT(split_error, 2.0 * tree_error);
+}
+
+// The locally essential tree alone, on the state a run hands it: magnet_below at 1.5 mm
+// (4,800 particles), two steps in (the lattice barely moved, the ranks' own split), theta 0.5.
+// Each rank's far field from the split tree, for the run's moments, must be as close to the
+// all-pairs sum (each pair in double: dipole_field_direct_at) as one rank's tree over the
+// gathered fluid, within 1.25x + 1e-4 relative RMS. Before every rank's trees took the whole
+// fluid's cube, the combined tree of a rank cut the lattice into lopsided leaves that theta 0.5
+// accepts at the edge of their accuracy: measured on 3 ranks, 7% against one tree's 0.4% (the
+// field of the run then 10x further from all-pairs after its second step).
+TEST(MpiMagnetics, SplitTreeIsOneRanksTreeAfterTheFirstSteps) {
+  NEED_RANKS();
+  const Comm& w = Comm::world();
+  const Case c = load_case(std::string(FERRO_SOURCE_DIR) + "/cases/magnet_below.toml",
+                           {"fluid.spacing=0.0015", "magnetics.field_method=\"tree\"",
+                            "magnetics.theta=0.5", "magnetics.update_every=1"});
+  Simulation sim(c, Backend::Cpu);
+  sim.step(1.0);
+  sim.step(1.0);
+  ASSERT_NE(sim.magnetics(), nullptr);
+  const std::vector<float> own = sim.owned_host();
+  const std::vector<Vec3> x = sim.fluid().x.to_host(), m = sim.magnetics()->m.to_host();
+  std::vector<Vec3> mx, mm;
+  for (size_t i = 0; i < own.size(); ++i)
+    if (own[i] > 0.5f) mx.push_back(x[i]), mm.push_back(m[i]);
+  const int nm = int(mx.size());
+  const auto gather = [&](const std::vector<Vec3>& v) {
+    const std::vector<char> all = w.allgatherv(v.data(), v.size() * sizeof(Vec3));
+    std::vector<Vec3> out(all.size() / sizeof(Vec3));
+    std::memcpy(out.data(), all.data(), all.size());
+    return out;
+  };
+  const std::vector<Vec3> ax = gather(mx), am = gather(mm);
+  const int n = int(ax.size());
+  ASSERT_EQ(static_cast<long long>(n), static_cast<long long>(sim.positions().size()));
+  // This rank's particles are a block of the gathered arrays (rank order).
+  const std::vector<char> counts = w.allgatherv(&nm, sizeof nm);
+  int first = 0;
+  for (int r = 0; r < w.rank(); ++r) {
+    int k;
+    std::memcpy(&k, counts.data() + r * sizeof k, sizeof k);
+    first += k;
+  }
+  const Exec ex{};
+  Buffer<Vec3> bx, bm, one, ref, lx, lm, lo;
+  bx.from_host(Backend::Cpu, ax);
+  bm.from_host(Backend::Cpu, am);
+  one.reset(Backend::Cpu, size_t(n));
+  DipoleField_BarnesHut tree(0.5f);
+  tree.prepare(ex, bx.data(), n);
+  tree.field(ex, bx.data(), bm.data(), n, one.data());
+  std::vector<int32_t> mine(static_cast<size_t>(nm));
+  for (int k = 0; k < nm; ++k) mine[size_t(k)] = first + k;
+  Buffer<int32_t> targets;
+  targets.from_host(Backend::Cpu, mine);
+  ref.reset(Backend::Cpu, size_t(nm));
+  if (nm > 0) dipole_field_direct_at(ex, bx.data(), bm.data(), n, targets.data(), nm, ref.data());
+  lx.from_host(Backend::Cpu, mx);
+  lm.from_host(Backend::Cpu, mm);
+  lo.reset(Backend::Cpu, size_t(nm));
+  DipoleField_LocallyEssentialTree let(w, 0.5f);
+  let.prepare(ex, lx.data(), nm);
+  let.apply(ex, lm.data(), lo.data(), false);
+  const std::vector<Vec3> H1 = one.to_host(), He = ref.to_host(), Hl = lo.to_host();
+  double dl = 0, d1 = 0, f2 = 0;
+  for (int k = 0; k < nm; ++k) {
+    const Vec3 e = He[size_t(k)], a = Hl[size_t(k)] - e, b = H1[size_t(first + k)] - e;
+    dl += double(dot(a, a)), d1 += double(dot(b, b)), f2 += double(dot(e, e));
+  }
+  dl = w.sum(dl), d1 = w.sum(d1), f2 = w.sum(f2);
+  const double rms_split = std::sqrt(dl / f2), rms_one = std::sqrt(d1 / f2);
+  std::printf(
+      "far field relative RMS error: split tree %.3g, one rank's tree %.3g (%lld particles "
+      "received)\n",
+      rms_split, rms_one, static_cast<long long>(w.sum(let.received_particles())));
+  EXPECT_GT(rms_one, 0);
+  EXPECT_LT(rms_split, 1.25 * rms_one + 1e-4);
 }
 
 // What cannot run split yet says so instead of computing something else.
