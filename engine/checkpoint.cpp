@@ -25,7 +25,13 @@ const std::vector<float>& need(const CheckpointData& d, const char* k, size_t n)
 }
 }  // namespace
 
-CheckpointData Simulation::checkpoint() const {
+CheckpointData Simulation::checkpoint() const { return checkpoint_impl(false); }
+
+CheckpointData Simulation::checkpoint_piece() const { return checkpoint_impl(distributed()); }
+
+// piece: this rank's owned particles only (their ids, in local order), for the split files of
+// a run across ranks; else the whole fluid in id order (gathered across ranks).
+CheckpointData Simulation::checkpoint_impl(bool piece) const {
   CheckpointData d;
   d.scalars["format_version"] = 1;
   d.scalars["t"] = t_;
@@ -35,7 +41,14 @@ CheckpointData Simulation::checkpoint() const {
   for (int b = 0; b < kDtBounds; ++b)
     d.scalars[std::string("dt_bound_steps_") + dt_bound_name(b)] = double(bound_steps_[b]);
   d.scalars["fluid_n"] = double(n_global_);
-  if (distributed()) {  // the whole fluid in id order, as one rank would store it
+  if (piece) {
+    d.f32["x"] = flat(owned_values(fluid_.x));
+    d.f32["v"] = flat(owned_values(fluid_.v));
+    d.i32["id"] = owned_values(fluid_.id);
+    d.scalars["pieces"] = comm_->size();
+    d.scalars["piece"] = comm_->rank();
+    d.scalars["piece_n"] = double(n_owned_);
+  } else if (distributed()) {  // the whole fluid in id order, as one rank would store it
     d.f32["x"] = flat(positions());
     d.f32["v"] = flat(velocities());
     std::vector<int32_t> id(static_cast<size_t>(n_global_));
@@ -50,12 +63,16 @@ CheckpointData Simulation::checkpoint() const {
   for (const StageTiming& s : timing_) secs.push_back(s.seconds), calls.push_back(double(s.calls));
   d.f64["stage_seconds"] = secs;
   d.f64["stage_calls"] = calls;
-  if (mag_) {  // in the particles' order (split: by id, as x)
-    d.f32["mag_m"] = flat(distributed() ? by_id(mag_->m) : mag_->m.to_host());
-    d.f32["mag_H"] = flat(distributed() ? by_id(mag_->H) : mag_->H.to_host());
+  // Per-particle arrays in the order of x: a piece's owned values, split by id, else local.
+  const auto per_particle = [&](const auto& b) {
+    return piece ? owned_values(b) : distributed() ? by_id(b) : b.to_host();
+  };
+  if (mag_) {
+    d.f32["mag_m"] = flat(per_particle(mag_->m));
+    d.f32["mag_H"] = flat(per_particle(mag_->H));
     if (distributed() ? held_mutual() && mag_->mutual_valid
                       : mag_->mutual.size() == size_t(fluid_.n))  // alike on every rank
-      d.f32["mag_mutual"] = flat(distributed() ? by_id(mag_->mutual) : mag_->mutual.to_host());
+      d.f32["mag_mutual"] = flat(per_particle(mag_->mutual));
     d.scalars["mag_solves"] = double(mag_->solves);
     d.scalars["mag_unconverged"] = double(mag_->unconverged);
     d.scalars["mag_total_iterations"] = double(mag_->total_iterations);
@@ -75,8 +92,8 @@ CheckpointData Simulation::checkpoint() const {
     d.f64["solve_converged"] = conv;
   }
   if (dfsph_) {  // the warm start (bit-exact restore) and the solves' statistics
-    d.f32["dfsph_kappa"] = distributed() ? by_id(dfsph_->kappa) : dfsph_->kappa.to_host();
-    d.f32["dfsph_kappa_v"] = distributed() ? by_id(dfsph_->kappa_v) : dfsph_->kappa_v.to_host();
+    d.f32["dfsph_kappa"] = per_particle(dfsph_->kappa);
+    d.f32["dfsph_kappa_v"] = per_particle(dfsph_->kappa_v);
     for (const auto& [name, st] :
          {std::pair<const char*, const PressureSolveStats*>{"dfsph_density", &dfsph_->density},
           {"dfsph_divergence", &dfsph_->divergence}}) {
@@ -133,9 +150,23 @@ void Simulation::restore(const CheckpointData& d) {
   if (static_cast<long long>(d.scalar("fluid_n")) != n_global_)
     throw CheckpointError("checkpoint holds " + std::to_string(int(d.scalar("fluid_n"))) +
                           " fluid particles, the case creates " + std::to_string(n_global_));
-  const size_t n3 = 3 * size_t(n_global_);
+  // A piece (checkpoint_piece, or pieces merged by merge_checkpoint_pieces) holds some of the
+  // particles; across ranks each rank passes the pieces it read and the particles go to their
+  // owners. On one rank a piece must hold them all (any order: a restored run keeps its order).
+  const bool piece = d.scalars.count("piece_n") > 0;
+  const long long held = piece ? static_cast<long long>(d.scalar("piece_n")) : n_global_;
+  if (piece && distributed()) {
+    const long long total = comm_->sum(held);
+    if (total != n_global_)  // alike on every rank: all throw
+      throw CheckpointError("the checkpoint's pieces hold " + std::to_string(total) +
+                            " fluid particles, the case creates " + std::to_string(n_global_));
+  } else if (held != n_global_) {
+    throw CheckpointError("checkpoint piece holds " + std::to_string(held) + " of " +
+                          std::to_string(n_global_) + " fluid particles");
+  }
+  const size_t n3 = 3 * size_t(held);
   auto id = d.i32.find("id");
-  if (id == d.i32.end() || id->second.size() != size_t(n_global_))
+  if (id == d.i32.end() || id->second.size() != size_t(held))
     throw CheckpointError("checkpoint array 'id' is missing or has the wrong size");
   if (distributed()) {  // any rank count's checkpoint: each rank keeps its cells' particles
     Carried all;
@@ -146,16 +177,18 @@ void Simulation::restore(const CheckpointData& d) {
       all.vec.push_back(unflat(need(d, "mag_H", n3)));
     }
     if (held_mutual())  // carried (carried()); zeros, marked invalid, without it
-      all.vec.push_back(d.f32.count("mag_mutual")
-                            ? unflat(need(d, "mag_mutual", n3))
-                            : std::vector<Vec3>(size_t(n_global_), Vec3{0, 0, 0}));
+      all.vec.push_back(d.f32.count("mag_mutual") ? unflat(need(d, "mag_mutual", n3))
+                                                  : std::vector<Vec3>(size_t(held), Vec3{0, 0, 0}));
     if (dfsph_) {  // a checkpoint of another solver: a cold start
-      const size_t n = size_t(n_global_);
+      const size_t n = size_t(held);
       const bool warm = d.f32.count("dfsph_kappa") > 0;
       all.sca.push_back(warm ? need(d, "dfsph_kappa", n) : std::vector<float>(n, 0.0f));
       all.sca.push_back(warm ? need(d, "dfsph_kappa_v", n) : std::vector<float>(n, 0.0f));
     }
-    keep_own(std::move(all));
+    if (piece)
+      send_to_owners(std::move(all));
+    else
+      keep_own(std::move(all));
   } else {
     fluid_.x.from_host(b, unflat(need(d, "x", n3)));
     fluid_.v.from_host(b, unflat(need(d, "v", n3)));
@@ -286,6 +319,46 @@ void Simulation::restore(const CheckpointData& d) {
     if (w != d.f64.end() && w->second.size() == pattern_frames_.size())
       for (size_t q = 0; q < w->second.size(); ++q) pattern_frames_[q].wall = w->second[q];
   }
+}
+
+namespace {
+// The per-particle arrays of a checkpoint (in the order of x), as pieces split them.
+const char* const kParticleF32[] = {"x",          "v",           "mag_m",        "mag_H",
+                                    "mag_mutual", "dfsph_kappa", "dfsph_kappa_v"};
+}  // namespace
+
+CheckpointData merge_checkpoint_pieces(std::vector<CheckpointData> parts) {
+  if (parts.empty()) throw CheckpointError("no checkpoint pieces to merge");
+  CheckpointData out = std::move(parts[0]);
+  double n = out.scalar("piece_n");
+  for (size_t k = 1; k < parts.size(); ++k) {
+    CheckpointData& p = parts[k];
+    for (const char* a : kParticleF32) {
+      auto to = out.f32.find(a);
+      if (to == out.f32.end()) continue;
+      auto from = p.f32.find(a);
+      if (from == p.f32.end())
+        throw CheckpointError(std::string("checkpoint piece lacks array '") + a + "'");
+      to->second.insert(to->second.end(), from->second.begin(), from->second.end());
+    }
+    auto from = p.i32.find("id");
+    if (from == p.i32.end()) throw CheckpointError("checkpoint piece lacks array 'id'");
+    std::vector<int32_t>& id = out.i32["id"];
+    id.insert(id.end(), from->second.begin(), from->second.end());
+    n += p.scalar("piece_n");
+  }
+  out.scalars["piece_n"] = n;
+  return out;
+}
+
+CheckpointData checkpoint_without_particles(CheckpointData d) {
+  for (const char* a : kParticleF32) {
+    auto it = d.f32.find(a);
+    if (it != d.f32.end()) it->second.clear();
+  }
+  d.i32["id"].clear();
+  d.scalars["piece_n"] = 0;
+  return d;
 }
 
 }  // namespace ferro

@@ -150,6 +150,33 @@ void Simulation::keep_own(Carried all_in) {
   recv_first_.assign(size_t(comm_->size()), 0);
 }
 
+// Each rank holds some of the particles (the checkpoint pieces it read, any number): a balance
+// on every rank's counts (the partition keep_own makes of the whole), then each particle goes
+// to its owner. No rank holds the whole fluid.
+void Simulation::send_to_owners(Carried given_in) {
+  const Comm& C = *comm_;
+  const int R = C.size(), me = C.rank();
+  Packed given(std::move(given_in)), keep(given.vec.size(), given.sca.size());
+  std::vector<long long> count(size_t(part_.cells()), 0);
+  for (const Vec3& p : given.vec[0]) ++count[size_t(part_.cell_of(p))];
+  C.sum_in_place(count);
+  balanced_fullest_ = part_.balance(count, R);
+  ++rebalances_;
+  std::vector<std::vector<char>> send(static_cast<size_t>(R));
+  for (size_t i = 0; i < given.size(); ++i) {
+    const int to = part_.owner(given.vec[0][i]);
+    if (to == me)
+      keep.push(given, i);
+    else
+      given.write(send[size_t(to)], i);
+  }
+  for (const std::vector<char>& in : C.alltoallv(send)) keep.read(in);
+  set_local(keep, int(keep.size()));
+  if (mag_) mag_->mutual_valid = false;  // carried as zeros until the next whole force
+  for (auto* s : {&send_old_, &send_slot_, &recv_slot_}) s->assign(size_t(R), {});
+  recv_first_.assign(size_t(R), 0);
+}
+
 // The local arrays: the carried arrays and ids of `owned` owned particles followed by ghosts;
 // the per-particle buffers the stages fill are sized to match (rewritten every step).
 void Simulation::set_local(const Carried& p, int owned) {

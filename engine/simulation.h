@@ -225,6 +225,10 @@ class Simulation {
   // counters), and its inverse on a Simulation built from the same case. On the CPU a restored
   // run continues bit for bit.
   CheckpointData checkpoint() const;
+  // Across ranks, this rank's part of it without gathering: its owned particles (with their
+  // ids) and everything else as checkpoint() has it; scalars pieces, piece, piece_n. Restore
+  // takes pieces too (collective: each rank the pieces it holds, merge_checkpoint_pieces).
+  CheckpointData checkpoint_piece() const;
   void restore(const CheckpointData& d);
   // Factor on every time step (the retry after an instability halves it).
   double dt_scale() const { return dt_scale_; }
@@ -290,6 +294,8 @@ class Simulation {
   std::vector<Buffer<float>*> carried_scalars();  // and its scalars
   Carried carried_host();                         // all of them, on the host
   void keep_own(Carried all);
+  void send_to_owners(Carried given);  // restore from pieces: each particle to its owner
+  CheckpointData checkpoint_impl(bool piece) const;
   void set_local(const Carried& p, int owned);
   SurfaceMesh distributed_surface_mesh(float cube, float iso) const;
   mutable WholeFluid whole_;
@@ -341,5 +347,11 @@ class Simulation {
   double fixed_bound_[3] = {0, 0, 0};
   long long bound_steps_[kDtBounds] = {};
 };
+
+// Pieces of one checkpoint (Simulation::checkpoint_piece) as one piece: the particle arrays
+// concatenated, everything else from the first. Throws CheckpointError if they do not fit.
+CheckpointData merge_checkpoint_pieces(std::vector<CheckpointData> parts);
+// A piece with no particles: what a rank that reads none of a checkpoint's pieces restores.
+CheckpointData checkpoint_without_particles(CheckpointData d);
 
 }  // namespace ferro

@@ -18,9 +18,9 @@ export OMP_NUM_THREADS=1 OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_ALLOW_RUN_AS_R
 if [[ ${1:-} == --steps ]]; then
   rev=${GIT_REV:-$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)}
   for np in ${NPS:-2 3}; do
-    mpiexec -n "$np" "${MPI_TESTS:-build/tests/ferro_mpi_tests}" \
-      --gtest_filter=MpiMagnetics.SplitTreeIsOneRanksTreeAfterTheFirstSteps 2>&1 |
-      grep -m1 '^far field relative RMS error' |
+    out=$(mpiexec -n "$np" "${MPI_TESTS:-build/tests/ferro_mpi_tests}" \
+      --gtest_filter=MpiMagnetics.SplitTreeIsOneRanksTreeAfterTheFirstSteps 2>&1 || true)
+    grep '^far field relative RMS error' <<<"$out" | head -1 |
       python3 -c "
 import json, re, sys
 l = sys.stdin.read()

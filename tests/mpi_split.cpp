@@ -158,8 +158,10 @@ TEST(MpiDroplet, SurfaceTensionAmbientAndSurfaceMatchOneRank) {
 }
 
 // A checkpoint of the split fluid is the whole fluid in id order: one rank continues it as it
-// would its own, and the split run restores a one-rank checkpoint. Both continuations stay
-// within 1e-3 spacing of the uninterrupted one-rank run at t = 0.1 s.
+// would its own, and the split run restores a one-rank checkpoint; each rank's piece alone
+// (checkpoint_piece, the split files' content) restores the split run, its particles sent to
+// their owners. Every continuation stays within 1e-3 spacing of the uninterrupted one-rank run
+// at t = 0.1 s. (The files, and resume on another rank count from them: tests/cli/mpi_run.sh.)
 TEST(MpiCheckpoint, ResumesOnAnotherRankCount) {
   NEED_RANKS();
   const Case c = dam_break(0.1);
@@ -168,14 +170,25 @@ TEST(MpiCheckpoint, ResumesOnAnotherRankCount) {
   run_to(many, 0.05);
   run_to(one, 0.05);
   const CheckpointData from_many = many.checkpoint(), from_one = one.checkpoint();
-  Simulation one_from_many(c, Backend::Cpu, Comm::self()), many_from_one(c, Backend::Cpu);
+  // Each rank's own piece (what the split checkpoint files hold): no rank holds the whole.
+  const CheckpointData piece = many.checkpoint_piece();
+  EXPECT_EQ(static_cast<long long>(piece.i32.at("id").size()),
+            static_cast<long long>(piece.scalar("piece_n")));
+  EXPECT_EQ(Comm::world().sum(static_cast<long long>(piece.scalar("piece_n"))),
+            static_cast<long long>(from_one.i32.at("id").size()));
+  Simulation one_from_many(c, Backend::Cpu, Comm::self()), many_from_one(c, Backend::Cpu),
+      many_from_pieces(c, Backend::Cpu);
   one_from_many.restore(from_many);
   many_from_one.restore(from_one);
+  many_from_pieces.restore(piece);
   EXPECT_EQ(many_from_one.steps(), one.steps());
-  for (Simulation* s : {&many, &one, &one_from_many, &many_from_one}) run_to(*s, 0.1);
+  EXPECT_EQ(many_from_pieces.steps(), one.steps());
+  for (Simulation* s : {&many, &one, &one_from_many, &many_from_one, &many_from_pieces})
+    run_to(*s, 0.1);
   const std::vector<Vec3> ref = one.positions();
   EXPECT_LT(max_distance(one_from_many.positions(), ref), 1e-3 * h);
   EXPECT_LT(max_distance(many_from_one.positions(), ref), 1e-3 * h);
+  EXPECT_LT(max_distance(many_from_pieces.positions(), ref), 1e-3 * h);
   EXPECT_LT(max_distance(many.positions(), ref), 1e-3 * h);
 }
 

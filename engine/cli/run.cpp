@@ -326,17 +326,69 @@ std::vector<std::string> split_lines(const std::string& s) {
   return v;
 }
 
-// Checkpoint files DIR/checkpoints/ckpt_NNNNNN.h5, newest last.
+// Checkpoint files DIR/checkpoints/ckpt_NNNNNN.h5, newest last. Across N ranks each rank
+// writes its own particles: rank r > 0 into ckpt_NNNNNN.part000r.h5, rank 0 into ckpt_NNNNNN.h5
+// last, once every part is on disk, so the listed file stands for a whole checkpoint.
 std::vector<fs::path> list_checkpoints(const fs::path& dir) {
   std::vector<fs::path> v;
   const fs::path d = dir / "checkpoints";
   if (!fs::is_directory(d)) return v;
   for (const auto& e : fs::directory_iterator(d)) {
     const std::string name = e.path().filename().string();
-    if (name.rfind("ckpt_", 0) == 0 && e.path().extension() == ".h5") v.push_back(e.path());
+    if (name.rfind("ckpt_", 0) == 0 && e.path().extension() == ".h5" &&
+        name.find(".part") == std::string::npos)
+      v.push_back(e.path());
   }
   std::sort(v.begin(), v.end());
   return v;
+}
+
+// Piece p (> 0) of the checkpoint whose rank-0 file is `main`.
+fs::path checkpoint_part(const fs::path& main, int p) {
+  char suffix[32];
+  std::snprintf(suffix, sizeof suffix, ".part%04d.h5", p);
+  return main.parent_path() / (main.stem().string() + suffix);
+}
+
+// Removes a checkpoint: its rank-0 file and any parts.
+void remove_checkpoint(const fs::path& main) {
+  std::error_code ec;
+  const std::string stem = main.stem().string() + ".part";
+  for (const auto& e : fs::directory_iterator(main.parent_path(), ec))
+    if (e.path().filename().string().rfind(stem, 0) == 0) fs::remove(e.path(), ec);
+  fs::remove(main, ec);
+}
+
+// What this rank restores of checkpoint `main` (collective: every rank calls it for the same
+// file). A checkpoint of one piece: all of it. Of P pieces: the rank-0 file's run state and the
+// pieces p with p mod ranks == rank, merged (on one rank, all). Throws CheckpointError on every
+// rank alike if any piece is missing or unreadable; the message goes to stderr once.
+CheckpointData read_checkpoint_for_rank(const fs::path& main, const Comm& comm) {
+  std::string shared, own;  // faults every rank finds alike, and those of this rank's reads
+  CheckpointData d;
+  try {
+    d = read_checkpoint(main.string());
+  } catch (const CheckpointError& e) {
+    shared = e.what();
+  }
+  const int pieces = shared.empty() ? static_cast<int>(d.scalar_or("pieces", 1)) : 1;
+  for (int p = 1; p < pieces && shared.empty(); ++p)
+    if (!fs::exists(checkpoint_part(main, p)))
+      shared = checkpoint_part(main, p).string() + ": piece " + std::to_string(p) + " of " +
+               std::to_string(pieces) + " is missing";
+  std::vector<CheckpointData> mine;
+  for (int p = comm.rank(); shared.empty() && own.empty() && p < pieces; p += comm.size()) try {
+      mine.push_back(p == 0 ? d : read_checkpoint(checkpoint_part(main, p).string()));
+    } catch (const CheckpointError& e) {
+      own = e.what();
+    }
+  // Every rank agrees, so that all skip this checkpoint together; one rank says why.
+  if (!own.empty()) std::cerr << "ferro: skipping checkpoint: " << own << "\n";
+  if (!shared.empty() && comm.root()) std::cerr << "ferro: skipping checkpoint: " << shared << "\n";
+  if (comm.max(shared.empty() && own.empty() ? 0 : 1))
+    throw CheckpointError(!shared.empty() ? shared : !own.empty() ? own : "(another rank)");
+  if (pieces <= 1) return d;
+  return mine.empty() ? checkpoint_without_particles(d) : merge_checkpoint_pieces(std::move(mine));
 }
 
 // Bytes the case's buffers will take in the backend's space, from the particle estimate and
@@ -729,8 +781,8 @@ class Session {
   }
 
   CheckpointData snapshot() const {
-    writer_->flush();  // the frame counts below are the files on disk
-    CheckpointData d = sim_->checkpoint();
+    writer_->flush();                             // the frame counts below are the files on disk
+    CheckpointData d = sim_->checkpoint_piece();  // across ranks, this rank's particles
     d.scalars["frame"] = frame_;
     d.scalars["particles_frames"] = series_->frames();
     d.scalars["lines_frames"] = lines_ ? lines_->frames() : 0;
@@ -777,26 +829,38 @@ class Session {
     last_ = snapshot();
     have_last_ = true;
     if (!checkpoints_available()) return false;
-    if (!root_) {  // rank 0 writes the whole fluid's checkpoint (gathered in snapshot())
-      ++ckpt_index_;
-      return true;
-    }
     const fs::path d = dir_ / "checkpoints";
-    fs::create_directories(d);
+    std::error_code ec;
+    fs::create_directories(d, ec);
     char name[64];
     std::snprintf(name, sizeof name, "ckpt_%06d.h5", ckpt_index_);
+    const fs::path main = d / name;
     last_.scalars["ckpt_index"] = ckpt_index_ + 1;  // the index the next one takes
-    try {
-      write_checkpoint((d / name).string(), last_);
-      ++ckpt_index_;
-    } catch (const CheckpointError& e) {  // a full disk (DiskFull) ends the run instead
-      std::cerr << "ferro: warning: checkpoint not written: " << e.what() << "\n";
+    // Across ranks each writes its own particles; rank 0's file comes last, once every part is
+    // on disk (all ranks agree on each stage), so a listed checkpoint is a whole one.
+    const auto write = [&](const fs::path& path) {
+      try {
+        write_checkpoint(path.string(), last_);
+        return true;
+      } catch (const CheckpointError& e) {  // a full disk (DiskFull) ends the run instead
+        std::cerr << "ferro: warning: checkpoint not written: " << e.what() << "\n";
+        return false;
+      }
+    };
+    bool ok = root_ || write(checkpoint_part(main, comm_.rank()));
+    ok = comm_.max(ok ? 0 : 1) == 0;
+    if (ok && root_) ok = write(main);
+    ok = comm_.max(ok ? 0 : 1) == 0;
+    if (!ok) {
+      if (root_ && comm_.distributed())
+        for (int p = 1; p < comm_.size(); ++p) fs::remove(checkpoint_part(main, p), ec);
       return false;
     }
+    ++ckpt_index_;
+    if (!root_) return true;
     std::vector<fs::path> all = list_checkpoints(dir_);
     while (static_cast<int>(all.size()) > c_.output.checkpoint_keep) {
-      std::error_code ec;
-      fs::remove(all.front(), ec);
+      remove_checkpoint(all.front());
       all.erase(all.begin());
     }
     return true;
@@ -884,13 +948,13 @@ int resume_run(const std::string& dir_name, const RunOptions& opt) {
   }
   CheckpointData d;
   bool found = false;
+  const Comm& comm = Comm::world();
   for (auto it = all.rbegin(); it != all.rend() && !found; ++it) {
     try {
-      d = read_checkpoint(it->string());
+      d = read_checkpoint_for_rank(*it, comm);
       found = true;
-      std::cerr << "ferro: resuming from " << it->string() << "\n";
-    } catch (const CheckpointError& e) {
-      std::cerr << "ferro: skipping checkpoint: " << e.what() << "\n";
+      if (comm.root()) std::cerr << "ferro: resuming from " << it->string() << "\n";
+    } catch (const CheckpointError&) {  // said by read_checkpoint_for_rank
     }
   }
   if (!found) {

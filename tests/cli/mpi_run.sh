@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # CTest mpi_run_resume: `mpirun -np N ferro run` as a user meets it (issue 19). A bad case file
 # gives one file:line:col message and exit 2 from every rank; the magnet case with seeds runs on
-# 3 ranks, is stopped abruptly, and resumes on 2 ranks from its checkpoint; the finished run has
+# 3 ranks (each rank writing its own checkpoint file), is stopped abruptly, and resumes on 2
+# ranks from its checkpoint (on one rank too; past a missing part to an older checkpoint, or
+# exit 2 when every checkpoint lacks a part); the finished run has
 # the frames of an uninterrupted one (particles as one piece a rank under a .pvtu, which
 # ParaView reads as the whole fluid), run.json says 2 ranks, completed; `ferro bench` under
 # mpirun is refused.
@@ -31,6 +33,36 @@ echo "ok: a bad case file: one message, exit 2, nothing written"
 "$mpiexec" -n 3 "$ferro" run "$case" "${sets[@]}" --quiet --out "$work/run" \
   --stop-after-steps 700 >/dev/null 2>&1
 ls "$work/run/checkpoints"/ckpt_*.h5 >/dev/null 2>&1 || fail "no checkpoint after the stop"
+# Per-rank checkpoint files: rank 0's ckpt_N.h5 and a part for each other rank, none gathered.
+newest=$(ls "$work/run/checkpoints"/ckpt_??????.h5 | tail -1)
+for p in 1 2; do
+  [[ -f ${newest%.h5}.part000$p.h5 ]] || fail "no part $p of $(basename "$newest")"
+done
+ncks=$(ls "$work/run/checkpoints"/ckpt_??????.h5 | wc -l)
+((ncks >= 2)) || fail "$ncks checkpoints before the stop (want 2 or more for the fallback below)"
+echo "ok: 3 ranks wrote their own checkpoint files"
+# A part missing from the newest checkpoint: the resume says so once, falls back to the one
+# before (and completes); with a part of every checkpoint gone, no resume: exit 2, one message.
+cp -r "$work/run" "$work/lost"
+rm "$work/lost/checkpoints/$(basename "${newest%.h5}").part0002.h5"
+out=$("$mpiexec" -n 2 "$ferro" run --resume "$work/lost" --quiet 2>&1)
+rc=$?
+((rc == 0)) || fail "resume past a missing part: exit $rc: $out"
+n=$(grep -c "piece 2 of 3 is missing" <<<"$out")
+((n == 1)) || fail "missing part: $n messages (want 1): $out"
+grep -q "resuming from .*ckpt_" <<<"$out" || fail "missing part: no fallback said: $out"
+cp -r "$work/run" "$work/none"
+rm "$work/none/checkpoints"/*.part0001.h5
+out=$("$mpiexec" -n 3 "$ferro" run --resume "$work/none" --quiet 2>&1)
+rc=$?
+((rc == 2)) || fail "resume with every checkpoint's part gone: exit $rc, want 2: $out"
+[[ $out == *"no readable checkpoint"* ]] || fail "no readable checkpoint: $out"
+echo "ok: a missing part: the resume falls back to an older checkpoint, or exits 2"
+cp -r "$work/run" "$work/one"
+"$ferro" run --resume "$work/one" --quiet 2>/dev/null || fail "resume of 3 ranks' files on one"
+python3 -c "import json,sys; j=json.load(open(sys.argv[1])); assert j['status']=='completed'" \
+  "$work/one/run.json" || fail "resume on one rank: not completed"
+echo "ok: 3 ranks' checkpoint files resume on one rank"
 "$mpiexec" -n 2 "$ferro" run --resume "$work/run" --quiet || fail "resume on 2 ranks"
 python3 - "$work/run/run.json" <<'PY' || fail "run.json"
 import json, sys
