@@ -44,8 +44,15 @@ void append(std::vector<char>& b, const T* p, size_t n) {
 template <class Op>
 void let_whole_sweep(const Exec& ex, const char* name, Op op, const TreeFarNode* whole, int nw,
                      int n, Vec3* out) {
-  parallel_for(ex, name, n,
-               [=] FERRO_HD(int i) { out[i] += let_whole_sum(whole, nw, op, op.target(i)); });
+  if (ex.cuda()) {
+    parallel_for(ex, name, n,
+                 [=] FERRO_HD(int i) { let_whole_block<1>(whole, nw, op, i, n, out); });
+  } else {  // blocks of targets: measured 9.7 s of a 22 s run one target at a time (2 ranks)
+    const int blocks = (n + kTreeGroup - 1) / kTreeGroup;
+    parallel_for(ex, name, blocks, [=] FERRO_HD(int g) {
+      let_whole_block<kTreeGroup>(whole, nw, op, g * kTreeGroup, n, out);
+    });
+  }
 }
 
 }  // namespace
@@ -157,7 +164,7 @@ void DipoleField_LocallyEssentialTree::apply(const Exec& ex, const Vec3* m, Vec3
     for (size_t k = 0; k < parts.size(); ++k)
       xc[size_t(n_) + k] = Vec3{parts[k].x, parts[k].y, parts[k].z};
     xc_.from_host(b, xc);
-    combined_.prepare_in(ex, xc_.data(), nc, cube_);
+    combined_.prepare_in(ex, xc_.data(), nc, cube_, n_);  // sums at own dipoles only
     rebuild_ = false;
   }
   std::vector<Vec3> mc(parts.size());

@@ -125,18 +125,24 @@ void tree_far_nodes(const Exec& ex, int count, const DipoleSource* node, const T
                [=] FERRO_HD(int k) { far[k] = tree_far_node(node[k], mom[k]); });
 }
 
-// Bounding box of each group of kTreeGroup Morton slots (lo, hi: 2 entries per group).
-void tree_group_boxes(const Exec& ex, DipoleTreeView t, int groups, Vec3* box) {
+// Bounding box of each group of kTreeGroup Morton slots (lo, hi: 2 entries per group); lo > hi
+// for a group with no target (particle index < targets), which gets no lists. The box spans
+// every member, targets or not: a box of the targets alone accepts more nodes (each still
+// within theta), and measured further from all-pairs (tests/mpi_split.cpp: 1.2e-3 against
+// 0.9e-3 relative RMS, worst particle 5.1e-3 against 2.5e-3).
+void tree_group_boxes(const Exec& ex, DipoleTreeView t, int groups, int targets, Vec3* box) {
   parallel_for(ex, "tree_group_boxes", groups, [=] FERRO_HD(int g) {
     const int s0 = g * kTreeGroup, s1 = s0 + kTreeGroup < t.n ? s0 + kTreeGroup : t.n;
     Vec3 lo{t.leaf[s0].x, t.leaf[s0].y, t.leaf[s0].z}, hi = lo;
-    for (int s = s0 + 1; s < s1; ++s) {
+    bool any = false;
+    for (int s = s0; s < s1; ++s) {
       const DipoleSource p = t.leaf[s];
+      any = any || static_cast<int>(t.perm[s]) < targets;
       lo = {fminf(lo.x, p.x), fminf(lo.y, p.y), fminf(lo.z, p.z)};
       hi = {fmaxf(hi.x, p.x), fmaxf(hi.y, p.y), fmaxf(hi.z, p.z)};
     }
-    box[2 * g] = lo;
-    box[2 * g + 1] = hi;
+    box[2 * g] = any ? lo : Vec3{1e30f, 1e30f, 1e30f};
+    box[2 * g + 1] = any ? hi : Vec3{-1e30f, -1e30f, -1e30f};
   });
 }
 
@@ -146,6 +152,10 @@ void tree_list_counts(const Exec& ex, DipoleTreeView t, int items, int nk, int r
                       const Vec3* box, uint32_t* nfar, uint32_t* nnear) {
   parallel_for(ex, "tree_list_counts", items, [=] FERRO_HD(int i) {
     const int g = i / nk;
+    if (box[2 * g].x > box[2 * g + 1].x) {  // no targets in the group: no lists
+      nfar[i] = nnear[i] = 0;
+      return;
+    }
     tree_group_traverse(t, root0 + i % nk, box[2 * g], box[2 * g + 1], nullptr, 0, nullptr, 0,
                         nfar[i], nnear[i]);
   });
@@ -156,6 +166,7 @@ void tree_list_fill(const Exec& ex, DipoleTreeView t, int items, int nk, int roo
                     int32_t* near) {
   parallel_for(ex, "tree_list_fill", items, [=] FERRO_HD(int i) {
     const int g = i / nk;
+    if (box[2 * g].x > box[2 * g + 1].x) return;
     uint32_t nf, nn;
     tree_group_traverse(t, root0 + i % nk, box[2 * g], box[2 * g + 1], far + far_start[i],
                         far_start[i + 1] - far_start[i], near + near_start[i],
@@ -309,7 +320,7 @@ void DipoleTree::set_moments(const Exec& ex, const Vec3* m) {
   tree_far_nodes(ex, nodes_, node_.data(), mom_.data(), far_node_.data());
 }
 
-void DipoleTree::make_lists(const Exec& ex, float theta) {
+void DipoleTree::make_lists(const Exec& ex, float theta, int targets) {
   const int groups = (n_ + kTreeGroup - 1) / kTreeGroup;
   if (n_ <= 0) return;
   const DipoleTreeView v = view(theta);
@@ -327,7 +338,7 @@ void DipoleTree::make_lists(const Exec& ex, float theta) {
   nnear_.reset(b_, items);
   far_start_.reset(b_, items + 1);
   near_start_.reset(b_, items + 1);
-  tree_group_boxes(ex, v, groups, gbox_.data());
+  tree_group_boxes(ex, v, groups, targets, gbox_.data());
   tree_list_counts(ex, v, items, nk, root0, gbox_.data(), nfar_.data(), nnear_.data());
   exclusive_scan(ex, nfar_.data(), far_start_.data(), items);
   exclusive_scan(ex, nnear_.data(), near_start_.data(), items);
@@ -423,9 +434,10 @@ size_t DipoleTree::bytes() const {
 
 // ---- DipoleField_BarnesHut ----
 
-void DipoleField_BarnesHut::prepare_in(const Exec& ex, const Vec3* x, int n, const TreeCube& cube) {
+void DipoleField_BarnesHut::prepare_in(const Exec& ex, const Vec3* x, int n, const TreeCube& cube,
+                                       int targets) {
   tree_.build(ex, x, n, &cube);
-  tree_.make_lists(ex, theta_);
+  tree_.make_lists(ex, theta_, targets);
   x_ = x;
   b_ = ex.backend;
 }

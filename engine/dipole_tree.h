@@ -45,7 +45,9 @@ class DipoleTree {
   // Only what set_moments changes (h.far and h.leaf) into a copy of this tree.
   void host_moments(Host& h) const;
   // The groups' interaction lists for opening angle theta (after build; positions only).
-  void make_lists(const Exec& ex, float theta);
+  // Only particles [0, targets) are read back: a group without one gets no lists (the sums at
+  // its particles stay incomplete).
+  void make_lists(const Exec& ex, float theta, int targets = 0x7fffffff);
   TreeLists lists() const;
   // Per target, averaged over the groups: nodes used whole and particles summed directly.
   void list_stats(double& far_per_target, double& near_pairs_per_target) const;
@@ -78,7 +80,9 @@ class DipoleField_BarnesHut final : public DipoleFieldMethod {
   const char* name() const override { return "DipoleField_BarnesHut"; }
   void prepare(const Exec& ex, const Vec3* x, int n) override;
   // prepare with the tree's cells in `cube` (TreeCube; every position inside it).
-  void prepare_in(const Exec& ex, const Vec3* x, int n, const TreeCube& cube);
+  // The sweeps then give the sums at particles [0, targets) only (the others: sources alone).
+  void prepare_in(const Exec& ex, const Vec3* x, int n, const TreeCube& cube,
+                  int targets = 0x7fffffff);
   void field(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* H_far) override;
   void force(const Exec& ex, const Vec3* x, const Vec3* m, int n, Vec3* F) override;
   float theta() const { return theta_; }

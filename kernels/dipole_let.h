@@ -30,14 +30,23 @@ FERRO_HD inline bool let_accepts_box(Vec3 c, float bmax, float theta2, Vec3 lo, 
   return bmax * bmax < theta2 * (dx * dx + dy * dy + dz * dz);
 }
 
-// The nodes sent whole (count nw) at one target, with an all-pairs Op's node terms
-// (kernels/dipole_ops.h: the field or the force sweep), in the Op's unit (A/m, or N).
-template <class Op>
-FERRO_HD inline Vec3 let_whole_sum(const TreeFarNode* whole, int nw, const Op& op,
-                                   const typename Op::Target& tg) {
-  Vec3 far{0, 0, 0};
-  for (int k = 0; k < nw; ++k) far += tree_far_terms(op, tg, whole[k]);
-  return tree_far_scale(op) * far;
+// The nodes sent whole (count nw) at targets [t0, t0 + B) of n, added into out, with an
+// all-pairs Op's node terms (kernels/dipole_ops.h: the field or the force sweep), in the Op's
+// unit (A/m, or N). Each node is read once for the B targets: a GPU runs B = 1 (a thread a
+// target), the CPU B = kTreeGroup (a thread a block; the loop over the targets vectorizes, as
+// tree_list_block's does). A short last block repeats its first target (results dropped).
+template <int B, class Op>
+FERRO_HD inline void let_whole_block(const TreeFarNode* whole, int nw, const Op& op, int t0, int n,
+                                     Vec3* out) {
+  const int nb = n - t0 < B ? n - t0 : B;
+  typename Op::Target tg[B];
+  Vec3 far[B]{};
+  for (int k = 0; k < B; ++k) tg[k] = op.target(t0 + (k < nb ? k : 0));
+  for (int w = 0; w < nw; ++w) {
+    const TreeFarNode s = whole[w];
+    for (int k = 0; k < B; ++k) far[k] += tree_far_terms(op, tg[k], s);
+  }
+  for (int k = 0; k < nb; ++k) out[t0 + k] += tree_far_scale(op) * far[k];
 }
 
 }  // namespace ferro
