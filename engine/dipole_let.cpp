@@ -15,15 +15,24 @@ namespace ferro {
 
 namespace {
 
+// A node goes whole only if it holds at least this many particles; smaller ones go as their
+// particles. A node sent whole is a term at every target of the receiving rank, while its
+// particles join the combined tree, where far targets see them through that tree's coarser
+// nodes: on magnet_below (18,000 particles, 2 CPU ranks) the 272 nodes rank 0 took whole (14
+// particles each on average) cost 7.8 s of a 22 s run, as much as the combined tree itself;
+// with this bound it takes 22 nodes and 7,552 particles and the step drops from 333 to 231 ms
+// (one rank: 347), its field as close to all-pairs (tests/mpi_split.cpp).
+constexpr int kLetWholeMin = 2 * kTreeLeaf;
+
 // What a rank with targets in [lo, hi] needs of tree h (kernels/dipole_let.h): the nodes the
-// opening criterion accepts for the whole box (whole), and the Morton slots of the particles of
-// the leaves that fail it (slots).
+// opening criterion accepts for the whole box (whole) and hold kLetWholeMin particles or more,
+// and the Morton slots of the particles of the other leaves (slots).
 void export_tree(const DipoleTree::Host& h, float theta2, Vec3 lo, Vec3 hi,
                  std::vector<int32_t>& whole, std::vector<int32_t>& slots) {
   const auto visit = [&](auto&& self, int k) -> void {
     const DipoleSource& g = h.node[size_t(k)];
     const TreeNode t = h.topo[size_t(k)];
-    if (let_accepts_box(Vec3{g.x, g.y, g.z}, g.pad0, theta2, lo, hi)) {
+    if (t.count >= kLetWholeMin && let_accepts_box(Vec3{g.x, g.y, g.z}, g.pad0, theta2, lo, hi)) {
       whole.push_back(k);
     } else if (t.nchild == 0 || t.count <= h.leaf_size) {
       for (int q = t.begin; q < t.begin + t.count; ++q) slots.push_back(q);

@@ -294,11 +294,10 @@ TEST(MpiTraction, MatchesOneRank) {
 // over the whole fluid is, at a coarse theta (0.5) where the tree's error stands well above
 // float rounding, on magnet_below at 2 mm (1,800 particles). Measured: on 2 ranks the same
 // field as one rank's tree (each rank's box reaches all of the other's leaves, so its tree is
-// the whole fluid's); on 3 ranks (nodes go whole) relative RMS error 8.2e-4 against 9.2e-4 and
-// the worst particle 2.48e-3 against 2.53e-3 of the largest fluid field. Bounds: RMS 1.25x one
-// rank's + 1e-4, worst 1.5x; the same solve iterations within 2, the same steps, the particles
-// after 1 ms as close to all-pairs as one rank's tree's within 2x; on 3 ranks fewer particles
-// received than the others own. Finer layers: docs/architecture.md (not all of it holds there).
+// the whole fluid's); on 3 ranks relative RMS error 9.0e-4 against 9.2e-4 and the worst
+// particle 2.52e-3 against 2.53e-3 of the largest fluid field. Bounds: RMS 1.25x one rank's +
+// 1e-4, worst 1.5x; the same solve iterations within 2, the same steps, the particles after 1 ms
+// as close to all-pairs as one rank's tree's within 2x. Finer layers: docs/architecture.md.
 TEST(MpiMagnetics, TreeFieldIsOneRanksTreeField) {
   NEED_RANKS();
   const auto layer = [](const char* method, const char* solver) {
@@ -319,15 +318,13 @@ TEST(MpiMagnetics, TreeFieldIsOneRanksTreeField) {
   Simulation ext(layer("all_pairs", "none"), Backend::Cpu, Comm::self());
   ASSERT_NE(many.let(), nullptr);
   EXPECT_EQ(many.field_method_name(), "DipoleField_LocallyEssentialTree");
-  // Pruned (3 ranks): the ranks received fewer particles than the other ranks own.
+  // At this size nearly every node is too small to go whole (kLetWholeMin): the pruning is
+  // checked at 4,800 particles (SplitTreeIsOneRanksTreeAfterTheFirstSteps).
   const Comm& w = Comm::world();
   const long long n_all = static_cast<long long>(many.positions().size());
   const long long received = w.sum(many.let()->received_particles());
   std::printf("received particles over the ranks: %lld of %lld\n", received,
               (w.size() - 1) * n_all);
-  if (w.size() >= 3) {
-    EXPECT_LT(received, (w.size() - 1) * n_all * 3 / 4);
-  }
   const std::vector<float> Hm = field(many), Ht = field(tree), He = field(exact), H0 = field(ext);
   ASSERT_EQ(Hm.size(), He.size());
   ASSERT_GT(He.size(), 3u * 1500);
@@ -442,6 +439,11 @@ TEST(MpiMagnetics, SplitTreeIsOneRanksTreeAfterTheFirstSteps) {
       rms_split, rms_one, static_cast<long long>(w.sum(let.received_particles())));
   EXPECT_GT(rms_one, 0);
   EXPECT_LT(rms_split, 1.25 * rms_one + 1e-4);
+  // Pruned (3 ranks): the ranks received fewer particles than the other ranks own (measured
+  // 5,835 of 9,600).
+  if (w.size() >= 3) {
+    EXPECT_LT(w.sum(let.received_particles()), (w.size() - 1) * static_cast<long long>(n) * 3 / 4);
+  }
 }
 
 // What cannot run split yet says so instead of computing something else.
