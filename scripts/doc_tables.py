@@ -245,11 +245,14 @@ def surface_peer(data):
 
 def against_one_rank(data):
     """scripts/bench_mpi.sh's rows, each with its stage times (rank 0's, ms per step) and its
-    speedup over the file's one-rank row."""
+    speedup over the one-rank row of its commit (files of several commits: newest first)."""
     rs = list(rows_of(data))
-    one = next(r for r in rs if r["ranks"] == 1)
+    one = {}
     for r in rs:
-        yield r, r["ms_per_step_by_stage_rank0"], one["ms_per_step_median"] / r["ms_per_step_median"]
+        if r["ranks"] == 1:
+            one.setdefault(r["commit"], r)
+    for r in rs:
+        yield r, r["ms_per_step_by_stage_rank0"], one[r["commit"]]["ms_per_step_median"] / r["ms_per_step_median"]
 
 
 def mpi_cpu(data):
@@ -369,7 +372,8 @@ TABLES = [
     ("docs/benchmarks.md", "| commit | ranks | particles | wall ms/step | vs 1 rank | exchange |",
      "docs/data/mpi_cpu_929183ca9be0.jsonl", mpi_cpu),
     ("docs/benchmarks.md", "| commit | ranks | far field | particles | wall ms/step | vs 1 rank (tree) |",
-     "docs/data/mpi_cpu_magnets_f24211e14151.jsonl", mpi_cpu_magnets),
+     "docs/data/mpi_cpu_magnets_382502be99d0.jsonl,docs/data/mpi_cpu_magnets_f24211e14151.jsonl",
+     mpi_cpu_magnets),
     ("cases/README.md", "| theta | fluid layer under a magnet | random cloud | force (layer) |",
      "docs/data/tree_error_cpu_6979e69f1f52.jsonl", tree_error),
 ]
