@@ -98,11 +98,7 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
     ghi = any ? Vec3{fmaxf(ghi.x, c.x), fmaxf(ghi.y, c.y), fmaxf(ghi.z, c.z)} : c;
     any = true;
   }
-  // As DipoleTree::bounding_cube makes it for the whole fluid on one rank.
-  cube_.lo = glo;
-  cube_.size =
-      std::max(std::max({ghi.x - glo.x, ghi.y - glo.y, ghi.z - glo.z}) * (1.0f + 1e-5f), 1e-12f);
-  cube_.finest = DipoleTree::finest_level(static_cast<long long>(comm_.sum(double(n))));
+  cube_ = DipoleTree::cube_of_box(glo, ghi, comm_.sum(static_cast<long long>(n)));
   if (n > 0) {
     own_.build(ex, x, n, &cube_);
     host_ = own_.host_copy();

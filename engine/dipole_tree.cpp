@@ -230,9 +230,7 @@ void tree_force_sweep(const Exec& ex, DipoleTreeView t, TreeLists L, const Vec3*
 // ---- DipoleTree ----
 
 TreeCube DipoleTree::bounding_cube(const Exec& ex, const Vec3* x, int n, Buffer<float>& scratch) {
-  TreeCube c;
-  c.finest = finest_level(n);
-  if (n <= 0) return c;
+  if (n <= 0) return TreeCube{Vec3{0, 0, 0}, 0.0f, finest_level(n)};
   scratch.reset(ex.backend, n);
   float ext[6];
   for (int a = 0; a < 3; ++a)
@@ -240,10 +238,16 @@ TreeCube DipoleTree::bounding_cube(const Exec& ex, const Vec3* x, int n, Buffer<
       tree_axis_extent(ex, x, n, a, s ? -1.0f : 1.0f, scratch.data());
       ext[2 * a + s] = (s ? -1.0f : 1.0f) * reduce_max(ex, scratch.data(), n);  // max, then min
     }
-  c.lo = Vec3{ext[1], ext[3], ext[5]};
+  return cube_of_box(Vec3{ext[1], ext[3], ext[5]}, Vec3{ext[0], ext[2], ext[4]}, n);
+}
+
+TreeCube DipoleTree::cube_of_box(Vec3 lo, Vec3 hi, long long n) {
+  TreeCube c;
+  c.lo = lo;
   // A little larger, so that the largest coordinate stays inside.
-  const float size = std::max({ext[0] - ext[1], ext[2] - ext[3], ext[4] - ext[5]});
+  const float size = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
   c.size = std::max(size * (1.0f + 1e-5f), 1e-12f);
+  c.finest = finest_level(n);
   return c;
 }
 
@@ -436,15 +440,17 @@ size_t DipoleTree::bytes() const {
 
 void DipoleField_BarnesHut::prepare_in(const Exec& ex, const Vec3* x, int n, const TreeCube& cube,
                                        int targets) {
-  tree_.build(ex, x, n, &cube);
-  tree_.make_lists(ex, theta_, targets);
-  x_ = x;
-  b_ = ex.backend;
+  prepare_with(ex, x, n, &cube, targets);
 }
 
 void DipoleField_BarnesHut::prepare(const Exec& ex, const Vec3* x, int n) {
-  tree_.build(ex, x, n);
-  tree_.make_lists(ex, theta_);
+  prepare_with(ex, x, n, nullptr, 0x7fffffff);
+}
+
+void DipoleField_BarnesHut::prepare_with(const Exec& ex, const Vec3* x, int n, const TreeCube* cube,
+                                         int targets) {
+  tree_.build(ex, x, n, cube);
+  tree_.make_lists(ex, theta_, targets);
   x_ = x;
   b_ = ex.backend;
 }

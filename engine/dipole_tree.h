@@ -24,6 +24,8 @@ class DipoleTree {
   // The cube of n positions (their bounding cube) and the finest level a tree of n particles
   // gets (about one particle a cell for a filled cube).
   static TreeCube bounding_cube(const Exec& ex, const Vec3* x, int n, Buffer<float>& scratch);
+  // The same of a box [lo, hi] holding n positions (across ranks: the whole fluid's).
+  static TreeCube cube_of_box(Vec3 lo, Vec3 hi, long long n);
   static int finest_level(long long n);
   // Sorts the n positions by Morton key in their bounding cube (or in `cube`, which must hold
   // them) and builds the octree levels (topology and particle order; moments come with
@@ -90,6 +92,7 @@ class DipoleField_BarnesHut final : public DipoleFieldMethod {
 
  private:
   void ensure(const Exec& ex, const Vec3* x, int n);
+  void prepare_with(const Exec& ex, const Vec3* x, int n, const TreeCube* cube, int targets);
   float theta_;
   DipoleTree tree_;
   const Vec3* x_ = nullptr;  // positions of the last build

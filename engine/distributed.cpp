@@ -144,7 +144,13 @@ void Simulation::keep_own(Carried all_in) {
   for (size_t i = 0; i < all.size(); ++i)
     if (part_.owner(all.vec[0][i]) == comm_->rank()) mine.push(all, i);
   n_global_ = static_cast<long long>(all.size());
-  set_local(mine, int(mine.size()));
+  take_owned(mine);
+}
+
+// After a restore: `mine` are this rank's owned particles, no ghosts yet (the next step's
+// exchange sends them).
+void Simulation::take_owned(const Carried& mine) {
+  set_local(mine, int(mine.id.size()));
   if (mag_) mag_->mutual_valid = false;  // carried as zeros until the next whole force
   for (auto* s : {&send_old_, &send_slot_, &recv_slot_}) s->assign(size_t(comm_->size()), {});
   recv_first_.assign(size_t(comm_->size()), 0);
@@ -171,10 +177,7 @@ void Simulation::send_to_owners(Carried given_in) {
       given.write(send[size_t(to)], i);
   }
   for (const std::vector<char>& in : C.alltoallv(send)) keep.read(in);
-  set_local(keep, int(keep.size()));
-  if (mag_) mag_->mutual_valid = false;  // carried as zeros until the next whole force
-  for (auto* s : {&send_old_, &send_slot_, &recv_slot_}) s->assign(size_t(R), {});
-  recv_first_.assign(size_t(R), 0);
+  take_owned(keep);
 }
 
 // The local arrays: the carried arrays and ids of `owned` owned particles followed by ghosts;

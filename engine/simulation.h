@@ -294,7 +294,8 @@ class Simulation {
   std::vector<Buffer<float>*> carried_scalars();  // and its scalars
   Carried carried_host();                         // all of them, on the host
   void keep_own(Carried all);
-  void send_to_owners(Carried given);  // restore from pieces: each particle to its owner
+  void send_to_owners(Carried given);    // restore from pieces: each particle to its owner
+  void take_owned(const Carried& mine);  // keep_own's and send_to_owners' end: the owned set
   CheckpointData checkpoint_impl(bool piece) const;
   void set_local(const Carried& p, int owned);
   SurfaceMesh distributed_surface_mesh(float cube, float iso) const;
