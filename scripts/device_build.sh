@@ -28,7 +28,8 @@ nvidia-smi -L || echo "device_build.sh: nvidia-smi -L failed (no GPU visible?)"
 cmake -S . -B build-dev -DCMAKE_BUILD_TYPE=Release -DFERRO_VTK=OFF -DFERRO_CUDA=ON \
   -DFERRO_GIT_REV="${GIT_REV:-}" \
   -DCMAKE_CUDA_ARCHITECTURES=90
-cmake --build build-dev -j16
+# FERRO_TARGETS (e.g. "ferro ferro_gpu_tests") builds only those: a GPU call's time is scarce.
+cmake --build build-dev -j16 ${FERRO_TARGETS:+--target $FERRO_TARGETS}
 
 if ((build_only)); then
   echo "device_build.sh: built build-dev/ (no tests run)"

@@ -12,7 +12,7 @@ rev=${GIT_REV:-$(git rev-parse --short=12 HEAD 2>/dev/null || echo unknown)}
 card=$(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1)
 echo "device_gpu_tests.sh: commit $rev on ${card:-no GPU}"
 t0=$(date +%s)
-GIT_REV=$rev bash scripts/device_build.sh --build-only > "$out/build.log" 2>&1 || {
+GIT_REV=$rev FERRO_TARGETS=${FERRO_TARGETS-ferro ferro_gpu_tests} bash scripts/device_build.sh --build-only > "$out/build.log" 2>&1 || {
   tail -40 "$out/build.log"
   exit 1
 }
