@@ -2,9 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
-#include <cstdio>
-#include <vector>
 
 #include "engine/neighbor_search.h"
 #include "engine/state.h"
@@ -75,7 +72,7 @@ void surface_colour_nodes(const Exec& ex, GridView g, const float* rho, float ma
 // yz), the weight (m / rho) det(G) and the ellipsoid's largest semi-axis (units of H).
 void surface_anisotropy(const Exec& ex, GridView g, const Vec3* x, const float* rho, int n,
                         float mass, AnisotropyParams P, Vec3* xbar, Vec3* gdiag, Vec3* goff,
-                        float* w, float* largest, Vec3* disp = nullptr, Vec3* nrm = nullptr) {
+                        float* w, float* largest) {
   GridView wide = g;  // cells of H / reach: twice the reach covers r_a = 2H
   wide.g.reach *= 2;
   const float ra2 = P.radius * P.radius, inv_ra = 1.0f / P.radius;
@@ -90,46 +87,9 @@ void surface_anisotropy(const Exec& ex, GridView g, const Vec3* x, const float* 
     s.finish(mean, C);
     const float det = anisotropy_matrix(C, s.count, P, G, largest + i);
     xbar[i] = xi + P.lambda * mean;
-    if (disp) {
-      float ew[3], EV[3][3];
-      jacobi_eigen3(C, ew, EV);
-      int kmin = 0;
-      for (int q = 1; q < 3; ++q)
-        if (ew[q] < ew[kmin]) kmin = q;
-      disp[i] = P.lambda * mean;
-      nrm[i] = Vec3{EV[0][kmin], EV[1][kmin], EV[2][kmin]};
-    }
     gdiag[i] = Vec3{G.xx, G.yy, G.zz};
     goff[i] = Vec3{G.xy, G.xz, G.yz};
     w[i] = mass / rho[i] * det;
-  });
-}
-
-// EXPERIMENT: remove the systematic part of the centre displacement: its average over the
-// particle's own layer (neighbours within r_a whose offset along the particle's normal is
-// under `layer`).
-void surface_debias(const Exec& ex, GridView g, const Vec3* x, int n, AnisotropyParams P,
-                    float layer, const Vec3* disp, const Vec3* nrm, Vec3* xbar, Vec3* sys) {
-  GridView wide = g;
-  wide.g.reach *= 2;
-  const float ra2 = P.radius * P.radius, inv_ra = 1.0f / P.radius;
-  const float kappa = std::getenv("FERRO_KAPPA") ? std::atof(std::getenv("FERRO_KAPPA")) : 1.0f;
-  parallel_for(ex, "surface_debias", n, [=] FERRO_HD(int i) {
-    const Vec3 xi = x[i], ni = nrm[i];
-    Vec3 acc{0, 0, 0};
-    float ws = 0;
-    const bool onbar = std::getenv("FERRO_ONBAR") != nullptr;
-    const Vec3 bi = xbar[i];
-    for_each_neighbor(wide, xi, ra2, [&](int j, Vec3 d, float r2) {
-      const float dn = dot(onbar ? bi - xbar[j] : d, ni) / layer;
-      if (dn * dn >= 1.0f) return;
-      const float w = aniso_weight(r2, inv_ra) * (1.0f - dn * dn);
-      acc += w * disp[j];
-      ws += w;
-    });
-    const Vec3 D = ws > 0 ? (1.0f / ws) * acc : Vec3{0, 0, 0};
-    if (sys) sys[i] = D;
-    else xbar[i] = xi + kappa * (disp[i] - D);
   });
 }
 
@@ -282,7 +242,7 @@ void fill_colour_field(const Exec& ex, const GridView& g, const float* rho, floa
 // weights, and their reach (m): H times the largest semi-axis of any of them.
 struct AnisoKernels {
   int n = 0;
-  Buffer<Vec3> xbar, gd, go, sys;
+  Buffer<Vec3> xbar, gd, go;
   Buffer<float> w;
   float reach = 0;
 };
@@ -298,32 +258,14 @@ AnisoKernels aniso_kernels(const Exec& ex, const GridView& g, const Vec3* x, con
   k.go.reset(b, n);
   k.w.reset(b, n);
   Buffer<float> largest(b, n);
-  const char* dbl = std::getenv("FERRO_DEBIAS");
-  if (dbl) {
-    Buffer<Vec3> disp(b, n), nrm(b, n);
-    const AnisotropyParams P = AnisotropyParams::make(K.H, smoothing);
-    surface_anisotropy(ex, g, x, rho, n, mass, P, k.xbar.data(), k.gd.data(), k.go.data(),
-                       k.w.data(), largest.data(), disp.data(), nrm.data());
-    const bool vs = std::getenv("FERRO_VSHIFT") != nullptr;
-    if (vs) k.sys.reset(b, n);
-    surface_debias(ex, g, x, n, P, std::atof(dbl) * K.H, disp.data(), nrm.data(), k.xbar.data(),
-                   vs ? k.sys.data() : nullptr);
-  } else {
   surface_anisotropy(ex, g, x, rho, n, mass, AnisotropyParams::make(K.H, smoothing), k.xbar.data(),
                      k.gd.data(), k.go.data(), k.w.data(), largest.data());
-  }
   k.reach = K.H * reduce_max(ex, largest.data(), n);
   return k;
 }
 
-struct AnisoSorted {
-  SortedGrid sg;
-  Buffer<Vec3> xs, gds, gos, sys;
-  Buffer<float> ws;
-};
-
 void fill_aniso_field(const Exec& ex, const AnisoKernels& k, const SphKernel& K, const NodeGrid& ng,
-                      Buffer<float>& f, AnisoSorted* keep = nullptr) {
+                      Buffer<float>& f) {
   const Backend b = ex.backend;
   const int n = k.n;
   f.reset(b, ng.nodes());
@@ -344,10 +286,6 @@ void fill_aniso_field(const Exec& ex, const AnisoKernels& k, const SphKernel& K,
   gather(ex, sg.perm.data(), k.gd.data(), gds.data(), n);
   gather(ex, sg.perm.data(), k.go.data(), gos.data(), n);
   gather(ex, sg.perm.data(), k.w.data(), ws.data(), n);
-  if (keep && k.sys.size()) {
-    keep->sys.reset(b, n);
-    gather(ex, sg.perm.data(), k.sys.data(), keep->sys.data(), n);
-  }
   if (ex.cuda()) {
     surface_aniso_nodes(ex, sg.view(xs.data()), gds.data(), gos.data(), ws.data(), K, k.reach, ng,
                         f.data());
@@ -355,13 +293,6 @@ void fill_aniso_field(const Exec& ex, const AnisoKernels& k, const SphKernel& K,
     f.zero();
     surface_splat_nodes(ex, sg.view(xs.data()), nullptr, 0.0f, ws.data(), gds.data(), gos.data(), K,
                         ng, f.data());
-  }
-  if (keep) {
-    keep->sg = std::move(sg);
-    keep->xs = std::move(xs);
-    keep->gds = std::move(gds);
-    keep->gos = std::move(gos);
-    keep->ws = std::move(ws);
   }
 }
 }  // namespace
@@ -429,45 +360,6 @@ void surface_triangles(const Exec& ex, NodeGrid ng, const uint8_t* emask, const 
   });
 }
 
-// EXPERIMENT: each vertex moved out by the systematic displacement of the kernels that make
-// the field there (weights: their contribution to the field, to the power p).
-void aniso_vertex_shift(const Exec& ex, GridView gs, const Vec3* gdiag, const Vec3* goff,
-                        const float* w, const Vec3* sys, SphKernel K, float reach, float p, int nv,
-                        Vec3* vx, const Vec3* vn) {
-  const bool iso_w = std::getenv("FERRO_ISOW") != nullptr;
-  parallel_for(ex, "surface_vertex_shift", nv, [=] FERRO_HD(int v) {
-    const Vec3 q = vx[v], nr = vn[v];
-    float a = 0.0f, ws = 0.0f;
-    for_each_neighbor(gs, q, reach * reach, [&](int jj, Vec3 d, float) {
-      const Vec3 ga = gdiag[jj], go = goff[jj];
-      const Sym3 G{ga.x, ga.y, ga.z, go.x, go.y, go.z};
-      const float c = iso_w ? K.W(norm(d)) * K.H * K.H * K.H : w[jj] * K.W(norm(sym_mul(G, d)));
-      if (c <= 0) return;
-      if (p > 100) {  // soft max: beta = p - 100 per spacing
-        const float beta = (p - 100.0f) / (0.5f * K.H);
-        const float wt = K.W(norm(d)) * K.H * K.H * K.H * expf(beta * (-dot(sys[jj], nr)));
-        a += wt * dot(sys[jj], nr);
-        ws += wt;
-        return;
-      }
-      if (p < 0) {
-        if (norm(d) < -p * K.H) {
-          a = fminf(a, dot(sys[jj], nr));
-          ws = 1.0f;
-        }
-        return;
-      }
-      const float wt = powf(c, p);
-      a += wt * dot(sys[jj], nr);
-      ws += wt;
-    });
-    if (ws > 0) vx[v] = q - (a / ws) * nr;
-  });
-}
-const AnisoSorted* g_shift = nullptr;
-SphKernel g_K;
-float g_reach = 0;
-
 SurfaceMesh extract_isosurface(const Exec& ex, const float* f, Vec3 lo, float cube,
                                const int dims[3], float iso, float offset) {
   const NodeGrid ng = node_grid(lo, cube, dims);
@@ -485,10 +377,6 @@ SurfaceMesh extract_isosurface(const Exec& ex, const float* f, Vec3 lo, float cu
   Buffer<int32_t> tri(b, size_t(nt) * 3);
   surface_vertices(ex, ng, f, iso, offset, emask.data(), voff.data(), vx.data(), vn.data());
   surface_triangles(ex, ng, emask.data(), cmask.data(), voff.data(), toff.data(), tri.data());
-  if (g_shift && nv)
-    aniso_vertex_shift(ex, g_shift->sg.view(g_shift->xs.data()), g_shift->gds.data(),
-                       g_shift->gos.data(), g_shift->ws.data(), g_shift->sys.data(), g_K, g_reach,
-                       std::atof(std::getenv("FERRO_VSHIFT")), int(nv), vx.data(), vn.data());
   m.vertex.resize(nv);
   m.normal.resize(nv);
   m.tri.resize(size_t(nt) * 3);
@@ -540,18 +428,8 @@ SurfaceMesh reconstruct_surface(const Exec& ex, const GridView& g, const Vec3* x
   Buffer<float> f;
   float offset = 0;
   if (aniso) {
-    AnisoSorted keep;
-    const bool vs = k.sys.size() > 0;
-    fill_aniso_field(ex, k, K, ng, f, vs ? &keep : nullptr);
-    if (vs) {
-      g_shift = &keep;
-      g_K = K;
-      g_reach = k.reach;
-      SurfaceMesh m = extract_isosurface(ex, f.data(), lo, o.cube, dims, o.iso, 0.0f);
-      g_shift = nullptr;
-      return m;
-    }
-    offset = std::getenv("FERRO_DEBIAS") ? (std::getenv("FERRO_SHIFT") ? std::atof(std::getenv("FERRO_SHIFT")) * K.H : 0.0f) : AnisotropyParams::make(K.H, o.smoothing).surface_shift();
+    fill_aniso_field(ex, k, K, ng, f);
+    offset = AnisotropyParams::make(K.H, o.smoothing).surface_shift();
   } else {
     fill_colour_field(ex, g, rho, mass, K, ng, f);
   }

@@ -289,21 +289,3 @@ TEST(SurfaceAniso, EllipsoidExtentBoundsItsKernel) {
     }
   }
 }
-
-TEST(SurfaceAnisoScratch, ThinSheets) {
-  const float s = 1e-3f;
-  for (int nz : {2, 3, 4, 6, 16}) {
-    const int nx = 40, ny = 40;
-    const double V0 = double(nx) * ny * nz * s * s * s;
-    const std::vector<Vec3> pts = jittered_box(nx, ny, nz, s, 0.25f, 7);
-    SurfaceOptions o;
-    o.cube = 0.5f * s;
-    const SurfaceMesh iso = surface_of(pts, s, o);
-    o.mode = SurfaceMode::Anisotropic;
-    const SurfaceMesh an = surface_of(pts, s, o);
-    const SlabStats si = top_face(iso, nx * s, ny * s, nz * s, 6 * s);
-    const SlabStats sa = top_face(an, nx * s, ny * s, nz * s, 6 * s);
-    std::printf("sheet %d layers: volume iso %.4f aniso %.4f; top mean iso %+.3f aniso %+.3f s, rms iso %.4f aniso %.4f\n", nz,
-                iso.volume() / V0, an.volume() / V0, si.mean / s, sa.mean / s, si.rms / s, sa.rms / s);
-  }
-}
