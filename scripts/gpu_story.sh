@@ -91,9 +91,16 @@ for p in ${*:-$all}; do
   f="$out/${p}_${tag}_${rev}.jsonl"
   case $p in
     gpu_tests)
-      OUT=$out GIT_REV=$rev timeout "$limit" bash scripts/device_gpu_tests.sh
+      OUT=$out GIT_REV=$rev PART_S=$limit timeout "$limit" bash scripts/device_gpu_tests.sh
       r=$?
-      [[ -f $out/gpu_tests.jsonl ]] && mv "$out/gpu_tests.jsonl" "$f"
+      # A partial pass (the tests cut off) is kept apart: the part stays to do.
+      if [[ -f $out/gpu_tests.jsonl ]]; then
+        if tail -1 "$out/gpu_tests.jsonl" | grep -q '"complete": true'; then
+          mv "$out/gpu_tests.jsonl" "$f"
+        else
+          mv "$out/gpu_tests.jsonl" "$out/gpu_tests_partial_${tag}_$rev.jsonl"
+        fi
+      fi
       ;;
     sph) bench_part sph --particles 100000 1000000 --support 2 3.5 --steps 50 ;;
     magnetics) bench_part magnetics --magnetics --particles 20000 100000 --steps 10 ;;

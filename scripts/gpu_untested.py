@@ -3,7 +3,7 @@
 
 The last pass is the newest commit (in this history) with a results file
 in docs/data/ named gpu_tests_CARD_COMMIT.jsonl (scripts/device_gpu_tests.sh) in which every `gpu` test
-ran and none failed; before such files existed the record is docs/benchmarks.md's c406a9d.
+ran (its last line says all of them did) and passed (none skipped); before such files existed the record is docs/benchmarks.md's c406a9d.
 CUDA-compiled: the sources CMake hands to nvcc (ferro_device_sources in */CMakeLists.txt), the
 headers under kernels/, engine/ and engine/stages/ they include, and the gpu tests.
 
@@ -53,7 +53,11 @@ def passes():
         if not m:
             continue
         rows = [json.loads(l) for l in open(f) if l.strip()]
-        if rows and all(r.get("status") not in ("fail", "failed") for r in rows):
+        # The last line (scripts/device_gpu_tests.sh) says whether every gpu test ran.
+        if not rows or not rows[-1].get("summary") or not rows[-1].get("complete"):
+            continue
+        # Every test ran and passed: a test that skipped (no GPU seen) is no GPU pass.
+        if all(r.get("status") == "run" for r in rows[:-1]):
             out.append((m.group(2), m.group(1), os.path.relpath(f, ROOT)))
     return out
 
