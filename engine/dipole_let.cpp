@@ -70,20 +70,34 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
   x_ = x;
   n_ = n;
   rebuild_ = true;
-  Vec3 mine[2] = {{1, 1, 1}, {-1, -1, -1}};  // lo > hi: no particles
+  // One collective a prepare: every rank's bounding box and particle count.
+  struct RankBox {
+    Vec3 lo{1, 1, 1}, hi{-1, -1, -1};  // lo > hi: no particles
+    long long n = 0;
+  } mine;
+  mine.n = n;
   x_host_.resize(static_cast<size_t>(n));
   if (n > 0) {
     mem::to_host(x_host_.data(), x, x_host_.size() * sizeof(Vec3), ex.backend);
-    mine[0] = mine[1] = x_host_[0];
+    mine.lo = mine.hi = x_host_[0];
     for (const Vec3& p : x_host_) {
-      mine[0] = Vec3{fminf(mine[0].x, p.x), fminf(mine[0].y, p.y), fminf(mine[0].z, p.z)};
-      mine[1] = Vec3{fmaxf(mine[1].x, p.x), fmaxf(mine[1].y, p.y), fmaxf(mine[1].z, p.z)};
+      mine.lo = Vec3{fminf(mine.lo.x, p.x), fminf(mine.lo.y, p.y), fminf(mine.lo.z, p.z)};
+      mine.hi = Vec3{fmaxf(mine.hi.x, p.x), fmaxf(mine.hi.y, p.y), fmaxf(mine.hi.z, p.z)};
     }
   }
-  const std::vector<char> all = comm_.allgatherv(mine, sizeof mine);
-  box_.assign(all.size() / sizeof(Vec3), Vec3{});
-  std::memcpy(box_.data(), all.data(), all.size());
+  const std::vector<char> all = comm_.allgatherv(&mine, sizeof mine);
   const int ranks = comm_.size();
+  if (all.size() != size_t(ranks) * sizeof(RankBox))
+    throw std::logic_error("locally essential tree: the ranks' boxes did not gather");
+  box_.assign(size_t(2 * ranks), Vec3{});
+  long long total = 0;
+  for (int r = 0; r < ranks; ++r) {
+    RankBox b;
+    std::memcpy(&b, all.data() + size_t(r) * sizeof(RankBox), sizeof b);
+    box_[size_t(2 * r)] = b.lo;
+    box_[size_t(2 * r + 1)] = b.hi;
+    total += b.n;
+  }
   // Every tree in the cube the whole fluid's tree would have (its bounding cube and finest
   // level): then the combined tree near this rank's particles has the single-rank tree's cells.
   // In a cube of its own, the combined tree cut the particle lattice elsewhere, into lopsided
@@ -98,7 +112,7 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
     ghi = any ? Vec3{fmaxf(ghi.x, c.x), fmaxf(ghi.y, c.y), fmaxf(ghi.z, c.z)} : c;
     any = true;
   }
-  cube_ = DipoleTree::cube_of_box(glo, ghi, comm_.sum(static_cast<long long>(n)));
+  cube_ = DipoleTree::cube_of_box(glo, ghi, total);
   if (n > 0) {
     own_.build(ex, x, n, &cube_);
     host_ = own_.host_copy();
