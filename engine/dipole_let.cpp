@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
@@ -25,55 +24,15 @@ namespace {
 // (one rank: 347), its field as close to all-pairs (tests/mpi_split.cpp).
 constexpr int kLetWholeMin = 2 * kTreeLeaf;
 
-// A rank's particles are described to the others by the boxes of the occupied cells of a
-// kLetBoxGrid^3 grid over its bounding box: a node far from all of them goes whole, where one
-// box over them all (a rank's Morton range is seldom a box) would open it.
-constexpr int kLetBoxGrid = 4;
-
-// Boxes (lo, hi pairs) of the occupied cells of a kLetBoxGrid^3 grid over [lo, hi].
-std::vector<Vec3> sub_boxes(const std::vector<Vec3>& x, Vec3 lo, Vec3 hi) {
-  constexpr int G = kLetBoxGrid;
-  std::vector<Vec3> b(size_t(2 * G * G * G));
-  std::vector<char> used(size_t(G * G * G), 0);
-  const auto cell = [&](float v, float a, float c) {
-    return c > a ? std::min(G - 1, std::max(0, int(float(G) * (v - a) / (c - a)))) : 0;
-  };
-  for (const Vec3& p : x) {
-    const int k = (cell(p.z, lo.z, hi.z) * G + cell(p.y, lo.y, hi.y)) * G + cell(p.x, lo.x, hi.x);
-    Vec3& l = b[size_t(2 * k)];
-    Vec3& h = b[size_t(2 * k + 1)];
-    if (!used[size_t(k)]) {
-      l = h = p;
-      used[size_t(k)] = 1;
-    }
-    l = Vec3{fminf(l.x, p.x), fminf(l.y, p.y), fminf(l.z, p.z)};
-    h = Vec3{fmaxf(h.x, p.x), fmaxf(h.y, p.y), fmaxf(h.z, p.z)};
-  }
-  std::vector<Vec3> out;
-  for (int k = 0; k < G * G * G; ++k)
-    if (used[size_t(k)]) {
-      out.push_back(b[size_t(2 * k)]);
-      out.push_back(b[size_t(2 * k + 1)]);
-    }
-  return out;
-}
-
-// What a rank with targets in the boxes [box[2q], box[2q + 1]] (nb of them) needs of tree h
-// (kernels/dipole_let.h): the nodes the opening criterion accepts for every box (whole) and
-// hold kLetWholeMin particles or more, and the Morton slots of the particles of the other
-// leaves (slots).
-void export_tree(const DipoleTree::Host& h, float theta2, const Vec3* box, int nb,
+// What a rank with targets in [lo, hi] needs of tree h (kernels/dipole_let.h): the nodes the
+// opening criterion accepts for the whole box (whole) and hold kLetWholeMin particles or more,
+// and the Morton slots of the particles of the other leaves (slots).
+void export_tree(const DipoleTree::Host& h, float theta2, Vec3 lo, Vec3 hi,
                  std::vector<int32_t>& whole, std::vector<int32_t>& slots) {
-  const auto accepted = [&](const DipoleSource& g) {
-    for (int q = 0; q < nb; ++q)
-      if (!let_accepts_box(Vec3{g.x, g.y, g.z}, g.pad0, theta2, box[2 * q], box[2 * q + 1]))
-        return false;
-    return true;
-  };
   const auto visit = [&](auto&& self, int k) -> void {
     const DipoleSource& g = h.node[size_t(k)];
     const TreeNode t = h.topo[size_t(k)];
-    if (t.count >= kLetWholeMin && accepted(g)) {
+    if (t.count >= kLetWholeMin && let_accepts_box(Vec3{g.x, g.y, g.z}, g.pad0, theta2, lo, hi)) {
       whole.push_back(k);
     } else if (t.nchild == 0 || t.count <= h.leaf_size) {
       for (int q = t.begin; q < t.begin + t.count; ++q) slots.push_back(q);
@@ -111,15 +70,13 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
   x_ = x;
   n_ = n;
   rebuild_ = true;
-  // One collective a prepare: every rank's bounding box, particle count and sub-boxes.
+  // One collective a prepare: every rank's bounding box and particle count.
   struct RankBox {
     Vec3 lo{1, 1, 1}, hi{-1, -1, -1};  // lo > hi: no particles
     long long n = 0;
-    int boxes = 0;
   } mine;
   mine.n = n;
   x_host_.resize(static_cast<size_t>(n));
-  std::vector<Vec3> subs;
   if (n > 0) {
     mem::to_host(x_host_.data(), x, x_host_.size() * sizeof(Vec3), ex.backend);
     mine.lo = mine.hi = x_host_[0];
@@ -127,32 +84,16 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
       mine.lo = Vec3{fminf(mine.lo.x, p.x), fminf(mine.lo.y, p.y), fminf(mine.lo.z, p.z)};
       mine.hi = Vec3{fmaxf(mine.hi.x, p.x), fmaxf(mine.hi.y, p.y), fmaxf(mine.hi.z, p.z)};
     }
-    subs = sub_boxes(x_host_, mine.lo, mine.hi);
-    mine.boxes = static_cast<int>(subs.size() / 2);
   }
-  std::vector<char> send(sizeof mine);
-  std::memcpy(send.data(), &mine, sizeof mine);
-  append(send, subs.data(), subs.size());
-  const std::vector<char> all = comm_.allgatherv(send.data(), send.size());
+  const std::vector<char> all = comm_.allgatherv(&mine, sizeof mine);
   const int ranks = comm_.size();
+  if (all.size() != size_t(ranks) * sizeof(RankBox))
+    throw std::logic_error("locally essential tree: the ranks' boxes did not gather");
   box_.assign(size_t(2 * ranks), Vec3{});
-  sub_.clear();
-  box_at_.assign(size_t(ranks + 1), 0);
   long long total = 0;
-  size_t at = 0;
   for (int r = 0; r < ranks; ++r) {
     RankBox b;
-    if (at + sizeof b > all.size())
-      throw std::logic_error("locally essential tree: the ranks' boxes did not gather");
-    std::memcpy(&b, all.data() + at, sizeof b);
-    at += sizeof b;
-    if (b.boxes < 0 || at + size_t(b.boxes) * 2 * sizeof(Vec3) > all.size())
-      throw std::logic_error("locally essential tree: the ranks' boxes did not gather");
-    const size_t s0 = sub_.size();
-    sub_.resize(s0 + size_t(2 * b.boxes));
-    std::memcpy(sub_.data() + s0, all.data() + at, size_t(b.boxes) * 2 * sizeof(Vec3));
-    at += size_t(b.boxes) * 2 * sizeof(Vec3);
-    box_at_[size_t(r + 1)] = box_at_[size_t(r)] + b.boxes;
+    std::memcpy(&b, all.data() + size_t(r) * sizeof(RankBox), sizeof b);
     box_[size_t(2 * r)] = b.lo;
     box_[size_t(2 * r + 1)] = b.hi;
     total += b.n;
@@ -178,18 +119,10 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
   }
   send_nodes_.assign(size_t(ranks), {});
   send_slots_.assign(size_t(ranks), {});
-  // FERRO_LET_ONE_BOX (set): decide against each rank's whole box, as before the sub-boxes (for
-  // the comparison in docs/benchmarks.md; removed in the next commit).
-  const bool one_box = std::getenv("FERRO_LET_ONE_BOX") != nullptr;
   for (int r = 0; r < ranks && n > 0; ++r) {
-    const int b0 = box_at_[size_t(r)], nb = box_at_[size_t(r + 1)] - b0;
-    if (r == comm_.rank() || nb == 0) continue;
-    if (one_box)
-      export_tree(host_, theta_ * theta_, box_.data() + 2 * r, 1, send_nodes_[size_t(r)],
-                  send_slots_[size_t(r)]);
-    else
-      export_tree(host_, theta_ * theta_, sub_.data() + 2 * b0, nb, send_nodes_[size_t(r)],
-                  send_slots_[size_t(r)]);
+    const Vec3 lo = box_[size_t(2 * r)], hi = box_[size_t(2 * r + 1)];
+    if (r != comm_.rank() && lo.x <= hi.x)
+      export_tree(host_, theta_ * theta_, lo, hi, send_nodes_[size_t(r)], send_slots_[size_t(r)]);
   }
 }
 

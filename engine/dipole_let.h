@@ -37,12 +37,8 @@ class DipoleField_LocallyEssentialTree {
   float theta_;
   const Vec3* x_ = nullptr;
   int n_ = 0;
-  bool rebuild_ = true;    // the combined tree is of another arrangement
-  std::vector<Vec3> box_;  // every rank's [lo, hi] (2 per rank; lo > hi: no particles)
-  // Every rank's sub-boxes (pairs lo, hi: the particles of each occupied cell of a coarse grid
-  // over its box), box_at_[r] .. box_at_[r + 1] in sub_: what is sent is decided against them.
-  std::vector<Vec3> sub_;
-  std::vector<int> box_at_;
+  bool rebuild_ = true;       // the combined tree is of another arrangement
+  std::vector<Vec3> box_;     // every rank's [lo, hi] (2 per rank; lo > hi: no particles)
   TreeCube cube_;             // the whole fluid's tree cube: every tree's cells
   std::vector<Vec3> x_host_;  // the own positions, on the host
   DipoleTree::Host host_;     // the own tree on the host (moments refreshed per apply)
