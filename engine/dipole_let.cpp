@@ -89,27 +89,24 @@ void DipoleField_LocallyEssentialTree::prepare(const Exec& ex, const Vec3* x, in
   const int ranks = comm_.size();
   if (all.size() != size_t(ranks) * sizeof(RankBox))
     throw std::logic_error("locally essential tree: the ranks' boxes did not gather");
+  // Every tree in the cube the whole fluid's tree would have (its bounding cube and finest
+  // level): then the combined tree near this rank's particles has the single-rank tree's cells.
+  // In a cube of its own, the combined tree cut the particle lattice elsewhere, into lopsided
+  // leaves that theta accepts at the edge of their accuracy: at theta 0.5 on magnet_below at
+  // 1.5 mm (3 ranks) its far field came out 7% off all-pairs against 0.4% for the single tree.
   box_.assign(size_t(2 * ranks), Vec3{});
   long long total = 0;
+  Vec3 glo{0, 0, 0}, ghi{0, 0, 0};
+  bool any = false;
   for (int r = 0; r < ranks; ++r) {
     RankBox b;
     std::memcpy(&b, all.data() + size_t(r) * sizeof(RankBox), sizeof b);
     box_[size_t(2 * r)] = b.lo;
     box_[size_t(2 * r + 1)] = b.hi;
     total += b.n;
-  }
-  // Every tree in the cube the whole fluid's tree would have (its bounding cube and finest
-  // level): then the combined tree near this rank's particles has the single-rank tree's cells.
-  // In a cube of its own, the combined tree cut the particle lattice elsewhere, into lopsided
-  // leaves that theta accepts at the edge of their accuracy: at theta 0.5 on magnet_below at
-  // 1.5 mm (3 ranks) its far field came out 7% off all-pairs against 0.4% for the single tree.
-  Vec3 glo{0, 0, 0}, ghi{0, 0, 0};
-  bool any = false;
-  for (int r = 0; r < ranks; ++r) {
-    const Vec3 a = box_[size_t(2 * r)], c = box_[size_t(2 * r + 1)];
-    if (a.x > c.x) continue;
-    glo = any ? Vec3{fminf(glo.x, a.x), fminf(glo.y, a.y), fminf(glo.z, a.z)} : a;
-    ghi = any ? Vec3{fmaxf(ghi.x, c.x), fmaxf(ghi.y, c.y), fmaxf(ghi.z, c.z)} : c;
+    if (b.lo.x > b.hi.x) continue;
+    glo = any ? Vec3{fminf(glo.x, b.lo.x), fminf(glo.y, b.lo.y), fminf(glo.z, b.lo.z)} : b.lo;
+    ghi = any ? Vec3{fmaxf(ghi.x, b.hi.x), fmaxf(ghi.y, b.hi.y), fmaxf(ghi.z, b.hi.z)} : b.hi;
     any = true;
   }
   cube_ = DipoleTree::cube_of_box(glo, ghi, total);
