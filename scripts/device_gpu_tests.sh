@@ -57,7 +57,7 @@ for xml in sorted(glob.glob(out + "/gpu_tests_*.xml")):
         ran += 1
         print(json.dumps({"test": t.get("name"), "status": status,
                           "time_s": float(t.get("time", 0)), "commit": rev, "card": card}))
-print(json.dumps({"summary": True, "gpu_tests": total, "ran": ran, "complete": ran == total > 0,
+print(json.dumps({"summary": True, "gpu_tests": total, "ran": ran, "complete": total > 0 and ran == total,
                   "commit": rev, "card": card}))
 EOF
 python3 -c "

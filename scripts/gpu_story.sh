@@ -48,7 +48,8 @@ echo "gpu_story.sh: commit $rev on ${card:-no GPU} (file tag $tag)"
 limit=${PART_S:-420}
 build() {
   [[ -x build-dev/ferro ]] && return 0
-  GIT_REV=$rev FERRO_TARGETS=${FERRO_TARGETS-ferro ferro_gpu_tests} bash scripts/device_build.sh --build-only > "$out/build.log" 2>&1 || {
+  GIT_REV=$rev FERRO_TARGETS=${FERRO_TARGETS-ferro ferro_gpu_tests} bash scripts/device_build.sh \
+    --build-only > "$out/build.log" 2>&1 || {
     tail -40 "$out/build.log"
     return 1
   }

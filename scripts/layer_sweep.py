@@ -113,6 +113,13 @@ def detached(x, s):
     return int(n - np.bincount(lab).max())
 
 
+def interior(x, s, lo, hi):
+    """Particles at least 2 spacings from the side walls [lo, hi] (x and y)."""
+    m = 2 * s
+    return ((x[:, 0] > lo[0] + m) & (x[:, 0] < hi[0] - m) & (x[:, 1] > lo[1] + m) &
+            (x[:, 1] < hi[1] - m))
+
+
 def measure(run, s, lo, hi, rho0):
     out = {"rho_med_min": 1e9, "rho_med_max": 0, "vol_min": 1e9, "vol_max": 0, "detached_max": 0}
     n0 = None
@@ -126,9 +133,7 @@ def measure(run, s, lo, hi, rho0):
         out["vol_max"] = max(out["vol_max"], vol)
         out["detached_max"] = max(out["detached_max"], detached(x, s))
         n0 = n0 or len(x)
-    m = 2 * s
-    inner = ((x[:, 0] > lo[0] + m) & (x[:, 0] < hi[0] - m) & (x[:, 1] > lo[1] + m) &
-             (x[:, 1] < hi[1] - m))
+    inner = interior(x, s, lo, hi)
     xi = x[inner]
     cols = {}
     for (i, j), z in zip(np.floor(xi[:, :2] / s).astype(int), xi[:, 2]):

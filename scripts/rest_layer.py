@@ -43,8 +43,7 @@ def run(ferro, out, name, sets):
             continue
         x, _, v = L.load(d, f)
         sp = np.linalg.norm(v, axis=1)
-        inner = ((x[:, 0] > 2 * s) & (x[:, 0] < 0.025 - 2 * s) & (x[:, 1] > 2 * s) &
-                 (x[:, 1] < 0.025 - 2 * s))
+        inner = L.interior(x, s, (0, 0), (0.025, 0.025))
         k = int(sp.argmax())
         rows.append({"t_s": round(t, 3), "vmax_m_s": float(sp.max()),
                      "vrms_m_s": float(np.sqrt((sp ** 2).mean())),
